@@ -1,0 +1,39 @@
+//! The joint transform at q, shared by the scalar algorithms. Every joint moves along or about
+//! its local z axis (the model aligns joint frames at build time).
+
+use glam::{DMat3, DVec3};
+
+use crate::model::{Model, Motion};
+
+/// `parent_from_joint` at position `q` of dof `i`: for a revolute joint the constant rotation
+/// times Rz(q) (only the first two columns change), for a prismatic one the constant rotation
+/// and the origin moved by q along the joint axis.
+#[inline(always)]
+pub(crate) fn joint_transform(model: &Model, i: usize, q: f64) -> (DMat3, DVec3) {
+    let rotation0 = model.parent_from_joint_rotation[i];
+    let translation0 = model.parent_from_joint_translation[i];
+    match model.motion[i] {
+        Motion::Revolute => {
+            let (s, c) = q.sin_cos();
+            (
+                DMat3::from_cols(
+                    rotation0.x_axis * c + rotation0.y_axis * s,
+                    rotation0.y_axis * c - rotation0.x_axis * s,
+                    rotation0.z_axis,
+                ),
+                translation0,
+            )
+        }
+        Motion::Prismatic => (rotation0, translation0 + rotation0.z_axis * q),
+    }
+}
+
+/// Rᵀ v: a parent-frame vector expressed in the child frame.
+#[inline(always)]
+pub(crate) fn to_child(rotation: &DMat3, v: DVec3) -> DVec3 {
+    DVec3::new(
+        rotation.x_axis.dot(v),
+        rotation.y_axis.dot(v),
+        rotation.z_axis.dot(v),
+    )
+}

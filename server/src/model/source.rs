@@ -1,0 +1,64 @@
+//! Resolving a model argument: a built-in name, a file path (`.urdf`, DH `.toml` / `.json`), or
+//! `name=path` to serve a file under a chosen name.
+
+use std::path::Path;
+
+use super::builtin::{builtin, builtin_names};
+use super::dh::DhTable;
+use super::urdf::{parse_urdf, UrdfOptions};
+use super::{Model, ModelError};
+
+/// Options that apply to models loaded from files.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LoadOptions {
+    pub urdf: UrdfOptions,
+}
+
+/// Loads a model from a command-line style specification.
+pub fn load_model(spec: &str, options: LoadOptions) -> Result<Model, ModelError> {
+    let (name, target) = match spec.split_once('=') {
+        Some((name, path)) if !name.is_empty() => (Some(name), path),
+        _ => (None, spec),
+    };
+    let looks_like_path = target.contains('/')
+        || target.ends_with(".urdf")
+        || target.ends_with(".toml")
+        || target.ends_with(".json");
+    if !looks_like_path {
+        if let Some(model) = builtin(target) {
+            return model.map(|mut m| {
+                if let Some(name) = name {
+                    m.name = name.to_string();
+                }
+                m
+            });
+        }
+        return Err(ModelError::Unknown {
+            name: target.to_string(),
+            known: builtin_names().join(", "),
+        });
+    }
+    let path = Path::new(target);
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model")
+        .to_string();
+    let mut description = match path.extension().and_then(|e| e.to_str()) {
+        Some("urdf") | Some("xml") => parse_urdf(&text, options.urdf)?,
+        Some("toml") => DhTable::parse_toml(&text)?.to_description(&stem)?,
+        Some("json") => DhTable::parse_json(&text)?.to_description(&stem)?,
+        _ => {
+            return Err(ModelError::Invalid(format!(
+                "{target}: unknown file type (expected .urdf, .toml or .json)"
+            )))
+        }
+    };
+    // A URDF's robot name is often generic; the file stem (or the given name) says more.
+    description.name = name.map(str::to_string).unwrap_or(stem);
+    Model::build(&description)
+}

@@ -1,0 +1,114 @@
+//! URDF → `RobotDescription`, through the `urdf-rs` crate.
+
+use std::collections::HashMap;
+
+use glam::{DMat3, DVec3};
+
+use super::description::{
+    Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, Transform, DEFAULT_GRAVITY,
+};
+use super::ModelError;
+
+/// Options for reading a URDF.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct UrdfOptions {
+    /// Treat `<mimic>` joints as ordinary independent degrees of freedom instead of refusing them.
+    pub mimic_as_independent: bool,
+}
+
+pub fn parse_urdf(text: &str, options: UrdfOptions) -> Result<RobotDescription, ModelError> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf(e.to_string()))?;
+    from_urdf_robot(&robot, options)
+}
+
+pub fn from_urdf_robot(
+    robot: &urdf_rs::Robot,
+    options: UrdfOptions,
+) -> Result<RobotDescription, ModelError> {
+    let mut index_of_link = HashMap::new();
+    let mut links = Vec::with_capacity(robot.links.len());
+    for (i, link) in robot.links.iter().enumerate() {
+        if index_of_link.insert(link.name.as_str(), i).is_some() {
+            return Err(ModelError::Urdf(format!(
+                "link '{}' is defined twice",
+                link.name
+            )));
+        }
+        links.push(LinkDesc {
+            name: link.name.clone(),
+            inertial: inertial_of(&link.inertial),
+        });
+    }
+    let link_index = |name: &str, joint: &str| {
+        index_of_link.get(name).copied().ok_or_else(|| {
+            ModelError::Urdf(format!(
+                "joint '{joint}' names link '{name}', which does not exist"
+            ))
+        })
+    };
+
+    let mut joints = Vec::with_capacity(robot.joints.len());
+    for joint in &robot.joints {
+        let kind = match joint.joint_type {
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Continuous => JointKind::Continuous,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            ref other => {
+                return Err(ModelError::UnsupportedJoint {
+                    joint: joint.name.clone(),
+                    kind: format!("{other:?}").to_lowercase(),
+                })
+            }
+        };
+        if let Some(mimic) = &joint.mimic {
+            if !options.mimic_as_independent && kind != JointKind::Fixed {
+                return Err(ModelError::Mimic {
+                    joint: joint.name.clone(),
+                    leader: mimic.joint.clone(),
+                });
+            }
+        }
+        let limits = match kind {
+            JointKind::Revolute | JointKind::Prismatic => {
+                let (lower, upper) = (joint.limit.lower, joint.limit.upper);
+                // 0..0 (or an inverted range) means no usable limit was given.
+                (lower < upper).then_some(Limits { lower, upper })
+            }
+            _ => None,
+        };
+        joints.push(JointDesc {
+            name: joint.name.clone(),
+            kind,
+            parent_link: link_index(&joint.parent.link, &joint.name)?,
+            child_link: link_index(&joint.child.link, &joint.name)?,
+            parent_from_joint: Transform::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0),
+            axis: DVec3::from_array(joint.axis.xyz.0),
+            limits,
+        });
+    }
+    Ok(RobotDescription {
+        name: robot.name.clone(),
+        links,
+        joints,
+        gravity: DEFAULT_GRAVITY,
+    })
+}
+
+/// A URDF `<inertial>` in its link's frame: the tensor is given in the axes of the inertial
+/// origin (rotated by its rpy), so it is turned into link axes here: I_link = R I Rᵀ.
+fn inertial_of(inertial: &urdf_rs::Inertial) -> Inertial {
+    let i = &inertial.inertia;
+    let tensor = DMat3::from_cols(
+        DVec3::new(i.ixx, i.ixy, i.ixz),
+        DVec3::new(i.ixy, i.iyy, i.iyz),
+        DVec3::new(i.ixz, i.iyz, i.izz),
+    );
+    let link_from_inertial = Transform::from_xyz_rpy(inertial.origin.xyz.0, inertial.origin.rpy.0);
+    Inertial {
+        mass: inertial.mass.value,
+        com: DVec3::ZERO,
+        inertia_about_com: tensor,
+    }
+    .transformed(&link_from_inertial)
+}
