@@ -8,3 +8,9 @@ pub mod model;
 
 pub use dynamics::{gravity, rnea, Data, InputError};
 pub use model::{Model, ModelError};
+pub mod batch_json;
+pub mod cli;
+pub mod config;
+pub mod engine;
+pub mod inputs;
+pub mod service;

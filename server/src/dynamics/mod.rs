@@ -1,6 +1,7 @@
 //! Dynamics algorithms over an immutable [`Model`](crate::model::Model) and a per-worker
 //! [`Data`] workspace. One file per algorithm.
 
+pub mod batch;
 pub mod data;
 pub mod gravity;
 pub mod input;

@@ -10,6 +10,7 @@ pub mod builtin;
 pub mod description;
 pub mod dh;
 pub mod error;
+pub mod info;
 pub mod source;
 pub mod urdf;
 

@@ -1,0 +1,133 @@
+//! The `torqued` command line.
+
+pub mod bench;
+pub mod eval;
+pub mod inspect;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::model::source::{load_model, LoadOptions};
+use crate::model::urdf::UrdfOptions;
+use crate::model::{Model, ModelError};
+
+pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
+
+/// torqued: a robot-dynamics server. Holds robot models in memory and answers inverse-dynamics
+/// and gravity requests from other processes over iceoryx2 shared memory.
+///
+/// Run without a subcommand to serve every built-in model. Models are named by a built-in name
+/// (`torqued models`), a file path (.urdf, DH table .toml/.json), or NAME=PATH.
+#[derive(Debug, Parser)]
+#[command(name = "torqued", version, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    /// Isolated iceoryx2 instance to serve on (services, shared memory and sockets are
+    /// prefixed by it), so that several servers or test runs never collide.
+    #[arg(long, global = true, env = INSTANCE_ENV, default_value = "torqued")]
+    pub instance: String,
+
+    #[command(subcommand)]
+    pub command: Option<Command>,
+
+    #[command(flatten)]
+    pub serve: ServeArgs,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Serve models to other processes (the default).
+    Serve(ServeArgs),
+    /// List the built-in models.
+    Models(ModelsArgs),
+    /// Print a model's degrees of freedom, joints, limits and mass.
+    Inspect(inspect::InspectArgs),
+    /// Evaluate a JSON batch in this process (no server needed).
+    Eval(eval::EvalArgs),
+    /// Time the dynamics kernels in this process.
+    Bench(bench::BenchArgs),
+}
+
+#[derive(Debug, Clone, Args, Default)]
+pub struct ServeArgs {
+    /// Model to serve (repeatable): built-in name, path, or NAME=PATH. Default: all built-ins.
+    #[arg(long = "model", value_name = "M")]
+    pub models: Vec<String>,
+    /// TOML file with the same settings (`models = [..]`, `mode`, `workers`, ...); flags win.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<std::path::PathBuf>,
+    /// spin: busy-poll a core for the lowest latency; wait: sleep on iceoryx2 events (~0% CPU idle).
+    #[arg(long, value_enum)]
+    pub mode: Option<crate::config::Mode>,
+    /// Worker threads for large batches (default: available cores).
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Largest batch (configurations per request) the server accepts.
+    #[arg(long)]
+    pub max_batch: Option<usize>,
+    #[command(flatten)]
+    pub load: ModelLoadArgs,
+}
+
+#[derive(Debug, Clone, Copy, Args, Default)]
+pub struct ModelLoadArgs {
+    /// Treat URDF <mimic> joints as independent degrees of freedom instead of refusing them.
+    #[arg(long, global = true)]
+    pub mimic_independent: bool,
+}
+
+impl ModelLoadArgs {
+    pub fn options(self) -> LoadOptions {
+        LoadOptions {
+            urdf: UrdfOptions {
+                mimic_as_independent: self.mimic_independent,
+            },
+        }
+    }
+
+    pub fn load(self, spec: &str) -> Result<Model, ModelError> {
+        load_model(spec, self.options())
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct ModelsArgs {
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `torqued models`.
+pub fn run_models(args: &ModelsArgs) -> anyhow::Result<()> {
+    use crate::model::builtin::{builtin, default_model_names};
+    use crate::model::info::ModelSummary;
+    let mut summaries = Vec::new();
+    for name in default_model_names() {
+        let model = builtin(name).expect("listed built-in exists")?;
+        summaries.push(ModelSummary::of(&model));
+    }
+    if args.json {
+        let list: Vec<serde_json::Value> = summaries
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "name": s.name,
+                    "dof": s.dof,
+                    "total_mass": s.total_mass,
+                    "joints": s.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&list)?);
+    } else {
+        println!("{:<16} {:>4} {:>10}", "model", "dof", "mass [kg]");
+        for s in &summaries {
+            println!("{:<16} {:>4} {:>10.4}", s.name, s.dof, s.total_mass);
+        }
+        println!(
+            "{:<16} {:>4}  synthetic N-link revolute chain, N = 1..{}",
+            "chain<N>",
+            "N",
+            crate::model::builtin::MAX_CHAIN_LINKS
+        );
+    }
+    Ok(())
+}

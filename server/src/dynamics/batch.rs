@@ -1,0 +1,57 @@
+//! Batches in the wire layout: configuration k occupies `input[k*stride..(k+1)*stride]` as
+//! [q | q̇ | q̈] (inverse dynamics, stride 3·dof) or [q] (gravity, stride dof); τ for
+//! configuration k goes to `output[k*dof..(k+1)*dof]`.
+
+use super::data::Data;
+use super::gravity::gravity_unchecked;
+use super::rnea::rnea_unchecked;
+use crate::batch_json::Op;
+use crate::model::Model;
+
+/// Values per configuration in the request payload.
+pub fn input_stride(op: Op, dof: usize) -> usize {
+    match op {
+        Op::Rnea => 3 * dof,
+        Op::Gravity => dof,
+    }
+}
+
+/// The first non-finite input value: (configuration, field, dof index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NonFiniteInput {
+    pub config: usize,
+    pub field: &'static str,
+    pub index: usize,
+}
+
+/// Finds the first non-finite value of a wire-layout batch.
+pub fn find_non_finite(input: &[f64], op: Op, dof: usize) -> Option<NonFiniteInput> {
+    let stride = input_stride(op, dof).max(1);
+    let at = input.iter().position(|v| !v.is_finite())?;
+    let within = at % stride;
+    Some(NonFiniteInput {
+        config: at / stride,
+        field: ["q", "qd", "qdd"][within / dof.max(1)],
+        index: within % dof.max(1),
+    })
+}
+
+/// Evaluates every configuration of a checked wire-layout batch with the scalar kernel.
+/// `input.len()` must be `count * input_stride` and `output.len()` `count * dof`.
+pub fn evaluate_scalar(model: &Model, data: &mut Data, op: Op, input: &[f64], output: &mut [f64]) {
+    let n = model.dof;
+    if n == 0 {
+        return;
+    }
+    let stride = input_stride(op, n);
+    for (config, tau) in input.chunks_exact(stride).zip(output.chunks_exact_mut(n)) {
+        match op {
+            Op::Rnea => {
+                let (q, rest) = config.split_at(n);
+                let (qd, qdd) = rest.split_at(n);
+                rnea_unchecked(model, data, q, qd, qdd, tau);
+            }
+            Op::Gravity => gravity_unchecked(model, data, config, tau),
+        }
+    }
+}

@@ -1,0 +1,243 @@
+//! Batch evaluation: picks the kernel and splits a batch over a persistent worker pool. The
+//! calling thread works on the first chunk itself, so one thread means no hand-off at all.
+//! Each worker owns its workspaces; the pool never spawns a thread or allocates per batch.
+
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+use crate::batch_json::Op;
+use crate::dynamics::batch::{evaluate_scalar, input_stride};
+use crate::dynamics::Data;
+use crate::model::Model;
+
+/// Which kernel evaluates a batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum KernelChoice {
+    /// One configuration at a time.
+    Scalar,
+    /// Lanes across configurations.
+    Simd,
+    /// SIMD for batches of at least one lane block, scalar otherwise.
+    #[default]
+    Auto,
+}
+
+/// The kernel actually run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    Scalar,
+}
+
+impl Kernel {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Scalar => "scalar",
+        }
+    }
+}
+
+/// Per-thread scratch for one model.
+#[derive(Debug)]
+struct Workspace {
+    data: Data,
+}
+
+impl Workspace {
+    fn new(model: &Model) -> Self {
+        Workspace {
+            data: Data::new(model),
+        }
+    }
+
+    fn run(&mut self, model: &Model, kernel: Kernel, op: Op, input: &[f64], output: &mut [f64]) {
+        match kernel {
+            Kernel::Scalar => evaluate_scalar(model, &mut self.data, op, input, output),
+        }
+    }
+}
+
+/// A chunk of a batch handed to a worker. The slices are raw because they borrow the caller's
+/// buffers across threads; `evaluate` waits for every chunk before it returns.
+struct Job {
+    model: usize,
+    kernel: Kernel,
+    op: Op,
+    input: *const f64,
+    input_len: usize,
+    output: *mut f64,
+    output_len: usize,
+}
+
+// SAFETY: a Job's pointers are only dereferenced while `Pool::evaluate` blocks on the job's
+// completion, so the borrowed buffers outlive every access, and chunks never overlap.
+unsafe impl Send for Job {}
+
+struct WorkerHandle {
+    jobs: SyncSender<Option<Job>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+/// Evaluates batches for a fixed set of models on `threads` threads (the caller included).
+pub struct Pool {
+    models: Vec<Arc<Model>>,
+    local: Vec<Workspace>,
+    workers: Vec<WorkerHandle>,
+    done: Receiver<()>,
+    choice: KernelChoice,
+}
+
+impl std::fmt::Debug for Pool {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Pool")
+            .field("models", &self.models.len())
+            .field("threads", &(self.workers.len() + 1))
+            .finish()
+    }
+}
+
+/// Below this many configurations per thread a batch is not split.
+const MIN_CONFIGS_PER_THREAD: usize = 16;
+
+impl Pool {
+    pub fn new(models: Vec<Arc<Model>>, threads: usize, choice: KernelChoice) -> Pool {
+        let (done_tx, done) = sync_channel(threads.max(1));
+        let workers = (1..threads.max(1))
+            .map(|w| {
+                let (jobs, rx) = sync_channel::<Option<Job>>(1);
+                let models = models.clone();
+                let done_tx = done_tx.clone();
+                let thread = std::thread::Builder::new()
+                    .name(format!("torqued-worker-{w}"))
+                    .spawn(move || worker_loop(models, rx, done_tx))
+                    .expect("spawn worker thread");
+                WorkerHandle {
+                    jobs,
+                    thread: Some(thread),
+                }
+            })
+            .collect();
+        let local = models.iter().map(|m| Workspace::new(m)).collect();
+        Pool {
+            models,
+            local,
+            workers,
+            done,
+            choice,
+        }
+    }
+
+    pub fn threads(&self) -> usize {
+        self.workers.len() + 1
+    }
+
+    pub fn models(&self) -> &[Arc<Model>] {
+        &self.models
+    }
+
+    /// The kernel a batch of `count` configurations will run on.
+    pub fn kernel_for(&self, _count: usize) -> Kernel {
+        match self.choice {
+            KernelChoice::Scalar | KernelChoice::Simd | KernelChoice::Auto => Kernel::Scalar,
+        }
+    }
+
+    /// Evaluates a checked wire-layout batch of model `model` into `output`.
+    pub fn evaluate(&mut self, model: usize, op: Op, input: &[f64], output: &mut [f64]) {
+        let n = self.models[model].dof;
+        if n == 0 {
+            return;
+        }
+        let stride = input_stride(op, n);
+        let count = input.len() / stride;
+        let kernel = self.kernel_for(count);
+        let threads = self.threads().min(count / MIN_CONFIGS_PER_THREAD).max(1);
+        let per_thread = count.div_ceil(threads);
+        let mut handed_out = 0;
+        for (w, worker) in self.workers.iter().enumerate().take(threads - 1) {
+            let start = (w + 1) * per_thread;
+            let end = ((w + 2) * per_thread).min(count);
+            if start >= end {
+                break;
+            }
+            let (inp, out) = (
+                &input[start * stride..end * stride],
+                &mut output[start * n..end * n],
+            );
+            let job = Job {
+                model,
+                kernel,
+                op,
+                input: inp.as_ptr(),
+                input_len: inp.len(),
+                output: out.as_mut_ptr(),
+                output_len: out.len(),
+            };
+            worker.jobs.send(Some(job)).expect("worker alive");
+            handed_out += 1;
+        }
+        let first = per_thread.min(count);
+        self.local[model].run(
+            &self.models[model],
+            kernel,
+            op,
+            &input[..first * stride],
+            &mut output[..first * n],
+        );
+        for _ in 0..handed_out {
+            self.done.recv().expect("worker alive");
+        }
+    }
+}
+
+fn worker_loop(models: Vec<Arc<Model>>, jobs: Receiver<Option<Job>>, done: SyncSender<()>) {
+    let mut workspaces: Vec<Workspace> = models.iter().map(|m| Workspace::new(m)).collect();
+    while let Ok(Some(job)) = jobs.recv() {
+        // SAFETY: see `Job`: the caller keeps both buffers alive and unaliased until `done`.
+        let (input, output) = unsafe {
+            (
+                std::slice::from_raw_parts(job.input, job.input_len),
+                std::slice::from_raw_parts_mut(job.output, job.output_len),
+            )
+        };
+        workspaces[job.model].run(&models[job.model], job.kernel, job.op, input, output);
+        if done.send(()).is_err() {
+            break;
+        }
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        for worker in &self.workers {
+            let _ = worker.jobs.send(None);
+        }
+        for worker in &mut self.workers {
+            if let Some(thread) = worker.thread.take() {
+                let _ = thread.join();
+            }
+        }
+    }
+}
+
+/// A pool over a single model, for in-process use and benchmarks.
+#[derive(Debug)]
+pub struct BatchEngine {
+    pool: Pool,
+}
+
+impl BatchEngine {
+    pub fn new(model: Arc<Model>, threads: usize, choice: KernelChoice) -> Self {
+        BatchEngine {
+            pool: Pool::new(vec![model], threads, choice),
+        }
+    }
+
+    pub fn kernel_for(&self, count: usize) -> Kernel {
+        self.pool.kernel_for(count)
+    }
+
+    pub fn evaluate(&mut self, op: Op, input: &[f64], output: &mut [f64]) {
+        self.pool.evaluate(0, op, input, output)
+    }
+}
