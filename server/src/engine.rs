@@ -2,8 +2,7 @@
 //! calling thread works on the first chunk itself, so one thread means no hand-off at all.
 //! Each worker owns its workspaces; the pool never spawns a thread or allocates per batch.
 
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
-use std::sync::Arc;
+use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 
 use crate::batch_json::Op;
@@ -73,8 +72,47 @@ struct Job {
 // completion, so the borrowed buffers outlive every access, and chunks never overlap.
 unsafe impl Send for Job {}
 
+enum Message {
+    Run(Job),
+    Stop,
+}
+
+/// One worker's mailbox. Mutex and Condvar (futex-based) never touch the heap.
+#[derive(Default)]
+struct Mailbox {
+    message: Mutex<Option<Message>>,
+    ready: Condvar,
+}
+
+/// Counts chunks still running.
+#[derive(Default)]
+struct Completion {
+    remaining: Mutex<usize>,
+    finished: Condvar,
+}
+
+impl Completion {
+    fn finish_one(&self) {
+        let mut remaining = self.remaining.lock().unwrap_or_else(|e| e.into_inner());
+        *remaining -= 1;
+        if *remaining == 0 {
+            self.finished.notify_all();
+        }
+    }
+
+    fn wait_all(&self) {
+        let mut remaining = self.remaining.lock().unwrap_or_else(|e| e.into_inner());
+        while *remaining > 0 {
+            remaining = self
+                .finished
+                .wait(remaining)
+                .unwrap_or_else(|e| e.into_inner());
+        }
+    }
+}
+
 struct WorkerHandle {
-    jobs: SyncSender<Option<Job>>,
+    mailbox: Arc<Mailbox>,
     thread: Option<JoinHandle<()>>,
 }
 
@@ -83,7 +121,7 @@ pub struct Pool {
     models: Vec<Arc<Model>>,
     local: Vec<Workspace>,
     workers: Vec<WorkerHandle>,
-    done: Receiver<()>,
+    completion: Arc<Completion>,
     choice: KernelChoice,
 }
 
@@ -101,18 +139,18 @@ const MIN_CONFIGS_PER_THREAD: usize = 16;
 
 impl Pool {
     pub fn new(models: Vec<Arc<Model>>, threads: usize, choice: KernelChoice) -> Pool {
-        let (done_tx, done) = sync_channel(threads.max(1));
+        let completion = Arc::new(Completion::default());
         let workers = (1..threads.max(1))
             .map(|w| {
-                let (jobs, rx) = sync_channel::<Option<Job>>(1);
-                let models = models.clone();
-                let done_tx = done_tx.clone();
+                let mailbox = Arc::new(Mailbox::default());
+                let (models, inbox, completion) =
+                    (models.clone(), mailbox.clone(), completion.clone());
                 let thread = std::thread::Builder::new()
                     .name(format!("torqued-worker-{w}"))
-                    .spawn(move || worker_loop(models, rx, done_tx))
+                    .spawn(move || worker_loop(models, &inbox, &completion))
                     .expect("spawn worker thread");
                 WorkerHandle {
-                    jobs,
+                    mailbox,
                     thread: Some(thread),
                 }
             })
@@ -122,7 +160,7 @@ impl Pool {
             models,
             local,
             workers,
-            done,
+            completion,
             choice,
         }
     }
@@ -153,7 +191,12 @@ impl Pool {
         let kernel = self.kernel_for(count);
         let threads = self.threads().min(count / MIN_CONFIGS_PER_THREAD).max(1);
         let per_thread = count.div_ceil(threads);
-        let mut handed_out = 0;
+        let chunks = count.div_ceil(per_thread);
+        *self
+            .completion
+            .remaining
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()) = chunks - 1;
         for (w, worker) in self.workers.iter().enumerate().take(threads - 1) {
             let start = (w + 1) * per_thread;
             let end = ((w + 2) * per_thread).min(count);
@@ -173,8 +216,7 @@ impl Pool {
                 output: out.as_mut_ptr(),
                 output_len: out.len(),
             };
-            worker.jobs.send(Some(job)).expect("worker alive");
-            handed_out += 1;
+            worker.mailbox.post(Message::Run(job));
         }
         let first = per_thread.min(count);
         self.local[model].run(
@@ -184,16 +226,32 @@ impl Pool {
             &input[..first * stride],
             &mut output[..first * n],
         );
-        for _ in 0..handed_out {
-            self.done.recv().expect("worker alive");
+        self.completion.wait_all();
+    }
+}
+
+impl Mailbox {
+    fn post(&self, message: Message) {
+        *self.message.lock().unwrap_or_else(|e| e.into_inner()) = Some(message);
+        self.ready.notify_one();
+    }
+
+    fn take(&self) -> Message {
+        let mut slot = self.message.lock().unwrap_or_else(|e| e.into_inner());
+        loop {
+            if let Some(message) = slot.take() {
+                return message;
+            }
+            slot = self.ready.wait(slot).unwrap_or_else(|e| e.into_inner());
         }
     }
 }
 
-fn worker_loop(models: Vec<Arc<Model>>, jobs: Receiver<Option<Job>>, done: SyncSender<()>) {
+fn worker_loop(models: Vec<Arc<Model>>, inbox: &Mailbox, completion: &Completion) {
     let mut workspaces: Vec<Workspace> = models.iter().map(|m| Workspace::new(m)).collect();
-    while let Ok(Some(job)) = jobs.recv() {
-        // SAFETY: see `Job`: the caller keeps both buffers alive and unaliased until `done`.
+    while let Message::Run(job) = inbox.take() {
+        // SAFETY: see `Job`: the caller keeps both buffers alive and unaliased until every
+        // chunk has called `finish_one`.
         let (input, output) = unsafe {
             (
                 std::slice::from_raw_parts(job.input, job.input_len),
@@ -201,16 +259,14 @@ fn worker_loop(models: Vec<Arc<Model>>, jobs: Receiver<Option<Job>>, done: SyncS
             )
         };
         workspaces[job.model].run(&models[job.model], job.kernel, job.op, input, output);
-        if done.send(()).is_err() {
-            break;
-        }
+        completion.finish_one();
     }
 }
 
 impl Drop for Pool {
     fn drop(&mut self) {
         for worker in &self.workers {
-            let _ = worker.jobs.send(None);
+            worker.mailbox.post(Message::Stop);
         }
         for worker in &mut self.workers {
             if let Some(thread) = worker.thread.take() {
