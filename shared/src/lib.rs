@@ -1,1 +1,25 @@
-pub fn placeholder() {}
+//! The torqued wire protocol: what the server and its clients must agree on.
+//!
+//! # Transport
+//! iceoryx2 request-response, one service per served model, `[f64]` payloads both ways with a
+//! [`RequestHeader`] / [`ResponseHeader`] user header. A catalog service answers an empty
+//! request with a JSON [`Catalog`] of the served models.
+//!
+//! # Payload layout
+//! A request for `count` configurations of a `dof`-joint model carries, per configuration:
+//! - inverse dynamics: `[q (dof) | q̇ (dof) | q̈ (dof)]`, `3·dof` values;
+//! - gravity: `[q (dof)]`;
+//! - echo: anything; the reply has `count·dof` values and no computation (transport baseline).
+//!
+//! The response carries τ per configuration, `count·dof` values, configuration-major.
+
+pub mod catalog;
+pub mod protocol;
+pub mod services;
+
+pub use catalog::{Catalog, CatalogJoint, CatalogModel};
+pub use protocol::{Operation, RequestHeader, ResponseHeader, Status, PROTOCOL_VERSION};
+pub use services::{
+    catalog_service, iceoryx_config, model_service, model_service_name, validate_instance,
+    wake_event_service, CATALOG_SERVICE_NAME, DEFAULT_INSTANCE, INSTANCE_ENV, WAKE_EVENT_NAME,
+};

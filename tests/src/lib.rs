@@ -1,1 +1,196 @@
-//! End-to-end test crate.
+//! Helpers for the end-to-end tests: start the real `torqued` binary on a private instance,
+//! run `torquectl` as separate client processes, and always clean up.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use torqued_client::{Client, ClientOptions};
+
+/// How long a server may take to come up.
+pub const START_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// A binary of the workspace, next to the test executable (`target/<profile>/`).
+/// `cargo test --workspace` builds them before running any test.
+pub fn binary(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let profile_dir = exe
+        .parent()
+        .and_then(|deps| deps.parent())
+        .expect("target/<profile>/deps layout");
+    let path = profile_dir.join(name);
+    assert!(
+        path.exists(),
+        "{} is missing: run the tests with `cargo test --workspace` so the binaries are built",
+        path.display()
+    );
+    path
+}
+
+/// A fresh instance name, unique per process and call.
+pub fn unique_instance(tag: &str) -> String {
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    format!(
+        "e2e_{tag}_{}_{}",
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// A running `torqued` process; stopped (SIGTERM, then SIGKILL) when dropped.
+#[derive(Debug)]
+pub struct ServerProcess {
+    pub instance: String,
+    child: Option<Child>,
+}
+
+impl ServerProcess {
+    /// Starts `torqued --instance <unique> serve <args>` and waits until it answers.
+    pub fn start(tag: &str, args: &[&str]) -> ServerProcess {
+        let instance = unique_instance(tag);
+        let child = Command::new(binary("torqued"))
+            .arg("--instance")
+            .arg(&instance)
+            .arg("serve")
+            .args(args)
+            .env("RUST_LOG", "warn")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("spawn torqued");
+        let mut server = ServerProcess {
+            instance,
+            child: Some(child),
+        };
+        let deadline = Instant::now() + START_TIMEOUT;
+        loop {
+            if let Some(status) = server.child.as_mut().unwrap().try_wait().unwrap() {
+                panic!("torqued exited during start-up: {status}");
+            }
+            if Client::connect(&server.instance).is_ok() {
+                return server;
+            }
+            assert!(Instant::now() < deadline, "torqued did not come up in time");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().expect("running").id()
+    }
+
+    pub fn client(&self) -> Client {
+        Client::connect_with(
+            &self.instance,
+            ClientOptions {
+                timeout: Duration::from_secs(10),
+                ..ClientOptions::default()
+            },
+        )
+        .expect("connect to test server")
+    }
+
+    /// Runs `torquectl --instance <ours> <args>` as a separate process.
+    pub fn torquectl(&self, args: &[&str], stdin: Option<&str>) -> Output {
+        run_torquectl(&self.instance, args, stdin)
+    }
+
+    /// Sends a signal and waits (bounded) for the exit status.
+    pub fn stop_with(&mut self, signal: &str) -> Option<std::process::ExitStatus> {
+        let mut child = self.child.take()?;
+        let _ = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(child.id().to_string())
+            .status();
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < deadline {
+            if let Ok(Some(status)) = child.try_wait() {
+                return Some(status);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = child.kill();
+        let _ = child.wait();
+        None
+    }
+}
+
+impl Drop for ServerProcess {
+    fn drop(&mut self) {
+        self.stop_with("TERM");
+    }
+}
+
+/// Runs torquectl with a bounded wait.
+pub fn run_torquectl(instance: &str, args: &[&str], stdin: Option<&str>) -> Output {
+    use std::io::Write;
+    let mut child = Command::new(binary("torquectl"))
+        .arg("--instance")
+        .arg(instance)
+        .args(args)
+        .stdin(if stdin.is_some() {
+            Stdio::piped()
+        } else {
+            Stdio::null()
+        })
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn torquectl");
+    if let Some(text) = stdin {
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(text.as_bytes())
+            .unwrap();
+    }
+    wait_bounded(child, Duration::from_secs(60))
+}
+
+/// Waits for a child process, killing it after `limit`.
+pub fn wait_bounded(mut child: Child, limit: Duration) -> Output {
+    let deadline = Instant::now() + limit;
+    loop {
+        if child.try_wait().expect("poll child").is_some() {
+            return child.wait_with_output().expect("collect output");
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("collect output");
+            panic!(
+                "process did not finish within {limit:?}; stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Reference data shipped with the engine's tests.
+pub fn reference(file: &str) -> serde_json::Value {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../server/tests/data")
+        .join(file);
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("reference file {} is missing: {e}", path.display()));
+    serde_json::from_str(&text).expect("reference JSON")
+}
+
+/// max |a − b| / max |b|.
+pub fn relative_error(got: &[f64], want: &[f64]) -> f64 {
+    assert_eq!(got.len(), want.len(), "length");
+    let diff = got
+        .iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let scale = want.iter().map(|b| b.abs()).fold(0.0, f64::max);
+    if scale > 0.0 {
+        diff / scale
+    } else {
+        diff
+    }
+}

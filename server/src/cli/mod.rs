@@ -18,7 +18,7 @@ pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
 /// Run without a subcommand to serve every built-in model. Models are named by a built-in name
 /// (`torqued models`), a file path (.urdf, DH table .toml/.json), or NAME=PATH.
 #[derive(Debug, Parser)]
-#[command(name = "torqued", version, args_conflicts_with_subcommands = true)]
+#[command(name = "torqued", version, subcommand_negates_reqs = true)]
 pub struct Cli {
     /// Isolated iceoryx2 instance to serve on (services, shared memory and sockets are
     /// prefixed by it), so that several servers or test runs never collide.

@@ -1,7 +1,357 @@
-//! The iceoryx2 service loop.
+//! The iceoryx2 service loop: one request-response service per model plus a catalog, served
+//! from one thread that owns every port; batches are evaluated on the worker pool, reading the
+//! request's shared memory and writing the loaned response's shared memory in place.
 
+pub mod request;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context};
+use iceoryx2::prelude::*;
+use torqued_shared::catalog::{Catalog, CatalogJoint, CatalogModel};
+use torqued_shared::protocol::{Operation, ResponseHeader, Status};
+use torqued_shared::services::{
+    catalog_service, iceoryx_config, model_service, model_service_name, wake_event_service,
+};
+use tracing::{debug, info, warn};
+
+use crate::batch_json::Op;
 use crate::cli::ServeArgs;
+use crate::config::{Mode, Settings};
+use crate::engine::{KernelChoice, Pool};
+use crate::model::Model;
+use request::{check_request, Accepted};
 
-pub fn run(_instance: &str, _args: &ServeArgs) -> anyhow::Result<()> {
-    anyhow::bail!("serving is not built yet")
+/// How often the loop cleans up after crashed clients.
+const HOUSEKEEPING_PERIOD: Duration = Duration::from_millis(200);
+/// Longest sleep in wait mode between checks of the shutdown flag.
+const WAIT_PERIOD: Duration = Duration::from_millis(100);
+
+type ModelServer = iceoryx2::port::server::Server<
+    ipc::Service,
+    [f64],
+    torqued_shared::RequestHeader,
+    [f64],
+    ResponseHeader,
+>;
+type CatalogServer = iceoryx2::port::server::Server<ipc::Service, [u8], (), [u8], ()>;
+
+/// `torqued serve`: resolves the settings, then serves until SIGINT/SIGTERM.
+pub fn run(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
+    init_logging();
+    let settings = Settings::resolve(args)?;
+    let models: Vec<Arc<Model>> = settings
+        .models
+        .iter()
+        .map(|spec| {
+            settings
+                .load
+                .load(spec)
+                .map(Arc::new)
+                .with_context(|| format!("model '{spec}'"))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let shutdown = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, shutdown.clone())?;
+    }
+    let server = Server::new(instance, models, &settings)?;
+    server.serve(&shutdown)
+}
+
+fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .try_init();
+    set_log_level(LogLevel::Error);
+}
+
+/// A running server: its node, ports and worker pool.
+pub struct Server {
+    node: Node<ipc::Service>,
+    model_servers: Vec<ModelServer>,
+    catalog_server: CatalogServer,
+    catalog_json: Vec<u8>,
+    wake_listener: Option<iceoryx2::port::listener::Listener<ipc::Service>>,
+    pool: Pool,
+    mode: Mode,
+    max_batch: usize,
+    // Keep the service factories alive as long as the ports.
+    _services: Vec<torqued_shared::services::ModelServiceFactory<ipc::Service>>,
+    _catalog: torqued_shared::services::CatalogServiceFactory<ipc::Service>,
+    _wake: Option<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>>,
+}
+
+impl std::fmt::Debug for Server {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Server")
+            .field("models", &self.model_servers.len())
+            .field("mode", &self.mode)
+            .finish()
+    }
+}
+
+impl Server {
+    pub fn new(
+        instance: &str,
+        models: Vec<Arc<Model>>,
+        settings: &Settings,
+    ) -> anyhow::Result<Server> {
+        let config = iceoryx_config(instance).map_err(|e| anyhow!(e))?;
+        let node = NodeBuilder::new()
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow!("cannot create the iceoryx2 node: {e:?}"))?;
+        // Leftovers of a server or clients that crashed on this instance.
+        node.try_cleanup_dead_nodes();
+
+        let mut services = Vec::new();
+        let mut model_servers = Vec::new();
+        for model in &models {
+            let service = model_service(&node, &model.name, true).map_err(|e| {
+                anyhow!("cannot create service for '{}' ({e}); is another torqued serving instance '{instance}'?", model.name)
+            })?;
+            let stride_max = 3 * model.dof.max(1);
+            let server = service
+                .server_builder()
+                .initial_max_slice_len(model.dof.max(1))
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .map_err(|e| anyhow!("cannot create server port for '{}': {e:?}", model.name))?;
+            debug!(model = %model.name, stride_max, "server port ready");
+            services.push(service);
+            model_servers.push(server);
+        }
+        let catalog = catalog_service(&node, true)
+            .map_err(|e| anyhow!("cannot create the catalog ({e}); is another torqued serving instance '{instance}'?"))?;
+        let catalog_server = catalog
+            .server_builder()
+            .initial_max_slice_len(4096)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| anyhow!("cannot create the catalog port: {e:?}"))?;
+        let (wake, wake_listener) = match settings.mode {
+            Mode::Spin => (None, None),
+            Mode::Wait => {
+                let wake = wake_event_service(&node, true).map_err(|e| anyhow!(e))?;
+                let listener = wake
+                    .listener_builder()
+                    .create()
+                    .map_err(|e| anyhow!("cannot create the wake listener: {e:?}"))?;
+                (Some(wake), Some(listener))
+            }
+        };
+        let pool = Pool::new(models.clone(), settings.workers, KernelChoice::Auto);
+        let catalog_json = serde_json::to_vec(&Catalog {
+            protocol_version: torqued_shared::PROTOCOL_VERSION,
+            mode: settings.mode.name().to_string(),
+            max_batch: settings.max_batch,
+            workers: settings.workers,
+            models: models.iter().map(|m| catalog_entry(m)).collect(),
+        })?;
+        info!(
+            instance,
+            mode = settings.mode.name(),
+            workers = settings.workers,
+            max_batch = settings.max_batch,
+            "torqued serving"
+        );
+        for model in &models {
+            info!(
+                model = %model.name,
+                dof = model.dof,
+                service = %model_service_name(&model.name),
+                "model"
+            );
+        }
+        Ok(Server {
+            node,
+            model_servers,
+            catalog_server,
+            catalog_json,
+            wake_listener,
+            pool,
+            mode: settings.mode,
+            max_batch: settings.max_batch,
+            _services: services,
+            _catalog: catalog,
+            _wake: wake,
+        })
+    }
+
+    /// Serves until `shutdown` is set; requests already received are answered first.
+    pub fn serve(mut self, shutdown: &AtomicBool) -> anyhow::Result<()> {
+        let mut last_housekeeping = Instant::now();
+        let mut idle_spins = 0u32;
+        while !shutdown.load(Ordering::Relaxed) {
+            if let Some(listener) = &self.wake_listener {
+                // Drain wake-ups first, then serve: a request sent after the drain comes with
+                // a notification that ends the next wait.
+                let _ = listener.try_wait(|_| {});
+            }
+            let served = self.serve_pending();
+            if served > 0 {
+                idle_spins = 0;
+                continue;
+            }
+            idle_spins = idle_spins.wrapping_add(1);
+            if (idle_spins.is_multiple_of(4096) || self.mode == Mode::Wait)
+                && last_housekeeping.elapsed() >= HOUSEKEEPING_PERIOD
+            {
+                self.node.try_cleanup_dead_nodes();
+                last_housekeeping = Instant::now();
+            }
+            match &self.wake_listener {
+                Some(listener) => {
+                    let _ = listener.timed_wait(|_| {}, WAIT_PERIOD);
+                    // The events were consumed; serve whatever they announced.
+                }
+                None => std::hint::spin_loop(),
+            }
+        }
+        info!("shutting down: answering requests already received");
+        self.serve_pending();
+        info!("torqued stopped");
+        Ok(())
+    }
+
+    /// Answers every request waiting on any port; returns how many there were.
+    fn serve_pending(&mut self) -> usize {
+        let mut served = 0;
+        for index in 0..self.model_servers.len() {
+            loop {
+                let active = match self.model_servers[index].receive() {
+                    Ok(Some(active)) => active,
+                    Ok(None) => break,
+                    Err(e) => {
+                        warn!(model = %self.pool.models()[index].name, "receive failed: {e:?}");
+                        break;
+                    }
+                };
+                served += 1;
+                self.answer(index, active);
+            }
+        }
+        loop {
+            match self.catalog_server.receive() {
+                Ok(Some(active)) => {
+                    served += 1;
+                    let json = &self.catalog_json;
+                    match active.loan_slice_uninit(json.len()) {
+                        Ok(response) => {
+                            let response = response.write_from_slice(json);
+                            if let Err(e) = response.send() {
+                                debug!("catalog response not sent: {e:?}");
+                            }
+                        }
+                        Err(e) => warn!("catalog response not loaned: {e:?}"),
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    warn!("catalog receive failed: {e:?}");
+                    break;
+                }
+            }
+        }
+        served
+    }
+
+    fn answer(
+        &mut self,
+        index: usize,
+        active: iceoryx2::active_request::ActiveRequest<
+            ipc::Service,
+            [f64],
+            torqued_shared::RequestHeader,
+            [f64],
+            ResponseHeader,
+        >,
+    ) {
+        let header = *active.user_header();
+        let dof = self.pool.models()[index].dof;
+        let payload: &[f64] = active.payload();
+        let (accepted, mut response_header) =
+            match check_request(&header, payload, dof, self.max_batch) {
+                Ok(accepted) => (
+                    Some(accepted),
+                    ResponseHeader {
+                        request_id: header.request_id,
+                        count: header.count,
+                        dof: dof as u32,
+                        ..ResponseHeader::default()
+                    },
+                ),
+                Err(rejected) => (None, rejected),
+            };
+        let len = accepted.map(|a| a.response_len).unwrap_or(0);
+        let mut response = match active.loan_slice_uninit(len) {
+            Ok(response) => response,
+            Err(e) => {
+                warn!(len, "cannot loan a response: {e:?}");
+                response_header = ResponseHeader {
+                    status: Status::Internal as u32,
+                    request_id: header.request_id,
+                    ..ResponseHeader::default()
+                };
+                match active.loan_slice_uninit(0) {
+                    Ok(r) => r,
+                    Err(_) => return,
+                }
+            }
+        };
+        if let Some(Accepted { operation, .. }) =
+            accepted.filter(|_| response.payload().len() == len)
+        {
+            let out = response.payload_mut();
+            // SAFETY: f64 has no invalid bit patterns and the loaned chunk is mapped shared
+            // memory of exactly `len` values; every value is written below before assume_init.
+            let out: &mut [f64] =
+                unsafe { &mut *(out as *mut [std::mem::MaybeUninit<f64>] as *mut [f64]) };
+            let started = Instant::now();
+            match operation {
+                Operation::InverseDynamics => self.pool.evaluate(index, Op::Rnea, payload, out),
+                Operation::Gravity => self.pool.evaluate(index, Op::Gravity, payload, out),
+                Operation::Echo => {
+                    let copied = payload.len().min(out.len());
+                    out[..copied].copy_from_slice(&payload[..copied]);
+                    out[copied..].fill(0.0);
+                }
+            }
+            response_header.compute_ns = started.elapsed().as_nanos() as u64;
+        }
+        *response.user_header_mut() = response_header;
+        // SAFETY: the payload is empty or was fully written above.
+        let response = unsafe { response.assume_init() };
+        if let Err(e) = response.send() {
+            debug!("response not delivered (client gone?): {e:?}");
+        }
+    }
+}
+
+fn catalog_entry(model: &Model) -> CatalogModel {
+    CatalogModel {
+        name: model.name.clone(),
+        service: model_service_name(&model.name),
+        dof: model.dof,
+        gravity: model.gravity.to_array(),
+        total_mass: model.total_mass,
+        joints: model
+            .joints
+            .iter()
+            .map(|j| CatalogJoint {
+                name: j.name.clone(),
+                kind: j.kind.name().to_string(),
+                lower: j.limits.map(|l| l.lower),
+                upper: j.limits.map(|l| l.upper),
+            })
+            .collect(),
+    }
 }

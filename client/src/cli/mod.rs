@@ -1,0 +1,195 @@
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use torqued_client::{Client, ClientOptions, Operation};
+use torqued_server::batch_json::{format_output, parse_batch, read_input, write_output, Op};
+
+/// torquectl: talk to a running torqued server: list its models, ask for torques, evaluate
+/// JSON batches, benchmark it.
+#[derive(Debug, Parser)]
+#[command(name = "torquectl", version)]
+pub struct Cli {
+    /// The torqued instance to talk to.
+    #[arg(long, global = true, env = torqued_shared::INSTANCE_ENV, default_value = torqued_shared::DEFAULT_INSTANCE)]
+    pub instance: String,
+    /// Seconds to wait for any answer.
+    #[arg(long, global = true, default_value_t = 5.0)]
+    pub timeout: f64,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// List the models the server holds.
+    Models {
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse dynamics for one configuration.
+    Rnea(RneaArgs),
+    /// Gravity torques for one configuration.
+    Gravity(GravityArgs),
+    /// Evaluate a JSON batch on the server (same format as `torqued eval`).
+    Eval(EvalArgs),
+}
+
+/// A comma- or space-separated vector, e.g. `--q 0,0.1,0.2`.
+#[derive(Debug, Clone)]
+pub struct Vector(pub Vec<f64>);
+
+fn parse_vector(text: &str) -> Result<Vector, String> {
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse::<f64>().map_err(|e| format!("'{s}': {e}")))
+        .collect::<Result<Vec<f64>, String>>()
+        .map(Vector)
+}
+
+#[derive(Debug, Args)]
+pub struct RneaArgs {
+    #[arg(long, value_name = "M")]
+    pub model: String,
+    /// Joint positions, comma-separated, in the model's joint order.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
+    pub q: Vector,
+    /// Joint velocities (default zeros).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
+    pub qd: Option<Vector>,
+    /// Joint accelerations (default zeros).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
+    pub qdd: Option<Vector>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct GravityArgs {
+    #[arg(long, value_name = "M")]
+    pub model: String,
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
+    pub q: Vector,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    #[arg(long, value_name = "M")]
+    pub model: String,
+    /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]}; `-` reads standard input.
+    #[arg(long, value_name = "IN.json")]
+    pub input: String,
+    /// Where to write {"model", "joints", "tau"}; `-` writes standard output.
+    #[arg(long, value_name = "OUT.json", default_value = "-")]
+    pub output: String,
+    #[arg(long, value_enum, default_value = "rnea")]
+    pub op: Op,
+}
+
+pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
+    anyhow::ensure!(
+        cli.timeout > 0.0 && cli.timeout.is_finite(),
+        "--timeout must be positive"
+    );
+    let options = ClientOptions {
+        timeout: std::time::Duration::from_secs_f64(cli.timeout),
+        ..ClientOptions::default()
+    };
+    Ok(Client::connect_with(&cli.instance, options)?)
+}
+
+fn print_tau(names: Vec<&str>, tau: &[f64], json: bool) {
+    if json {
+        println!("{}", serde_json::json!({ "joints": names, "tau": tau }));
+    } else {
+        for (n, t) in names.iter().zip(tau) {
+            println!("{n:<24} {t:>+.9e}");
+        }
+    }
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match &cli.command {
+        Command::Models { json } => {
+            let client = connect(&cli)?;
+            let catalog = client.catalog();
+            if *json {
+                println!("{}", serde_json::to_string_pretty(catalog)?);
+            } else {
+                println!(
+                    "instance {} ({} mode, {} workers, max batch {})",
+                    client.instance(),
+                    catalog.mode,
+                    catalog.workers,
+                    catalog.max_batch
+                );
+                println!("{:<16} {:>4} {:>10}  service", "model", "dof", "mass [kg]");
+                for m in &catalog.models {
+                    println!(
+                        "{:<16} {:>4} {:>10.4}  {}",
+                        m.name, m.dof, m.total_mass, m.service
+                    );
+                }
+            }
+        }
+        Command::Rnea(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let n = model.dof();
+            let zeros = vec![0.0; n];
+            let qd = args
+                .qd
+                .clone()
+                .map(|v| v.0)
+                .unwrap_or_else(|| zeros.clone());
+            let qdd = args
+                .qdd
+                .clone()
+                .map(|v| v.0)
+                .unwrap_or_else(|| zeros.clone());
+            let mut tau = vec![0.0; n];
+            model.inverse_dynamics(&args.q.0, &qd, &qdd, &mut tau)?;
+            print_tau(model.joint_names().collect(), &tau, args.json);
+        }
+        Command::Gravity(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let mut tau = vec![0.0; model.dof()];
+            model.gravity(&args.q.0, &mut tau)?;
+            print_tau(model.joint_names().collect(), &tau, args.json);
+        }
+        Command::Eval(args) => {
+            let text =
+                read_input(&args.input).with_context(|| format!("cannot read {}", args.input))?;
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let n = model.dof();
+            let batch = parse_batch(&text, args.op, n).map_err(anyhow::Error::msg)?;
+            anyhow::ensure!(batch.count > 0, "the input has no configuration");
+            let operation = match args.op {
+                Op::Rnea => Operation::InverseDynamics,
+                Op::Gravity => Operation::Gravity,
+            };
+            let mut request = model.batch(operation, batch.count)?;
+            for k in 0..batch.count {
+                let row = k * n..(k + 1) * n;
+                let config = request.config_mut(k);
+                config[..n].copy_from_slice(&batch.q[row.clone()]);
+                if args.op == Op::Rnea {
+                    config[n..2 * n].copy_from_slice(&batch.qd[row.clone()]);
+                    config[2 * n..].copy_from_slice(&batch.qdd[row]);
+                }
+            }
+            let response = request.send()?;
+            let out = format_output(
+                model.name(),
+                model.joint_names().collect(),
+                response.as_slice(),
+                n,
+            );
+            write_output(&args.output, &out)
+                .with_context(|| format!("cannot write {}", args.output))?;
+        }
+    }
+    Ok(())
+}

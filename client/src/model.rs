@@ -1,0 +1,392 @@
+//! A handle on one served model: single-configuration calls and zero-copy batches.
+
+use std::cell::Cell;
+use std::mem::MaybeUninit;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use torqued_shared::catalog::CatalogModel;
+use torqued_shared::protocol::{Operation, RequestHeader, ResponseHeader, Status};
+use torqued_shared::services::{model_service, ModelServiceFactory};
+
+use crate::connection::Connection;
+use crate::error::{transport, ClientError};
+
+type Port =
+    iceoryx2::port::client::Client<ipc::Service, [f64], RequestHeader, [f64], ResponseHeader>;
+type Pending = iceoryx2::pending_response::PendingResponse<
+    ipc::Service,
+    [f64],
+    RequestHeader,
+    [f64],
+    ResponseHeader,
+>;
+type Response = iceoryx2::response::Response<ipc::Service, [f64], ResponseHeader>;
+type RequestUninit = iceoryx2::request_mut_uninit::RequestMutUninit<
+    ipc::Service,
+    [MaybeUninit<f64>],
+    RequestHeader,
+    [f64],
+    ResponseHeader,
+>;
+
+/// After this long a waiting client stops busy-polling and yields its core between polls.
+const SPIN_BEFORE_YIELD: Duration = Duration::from_micros(200);
+/// How often a waiting client checks that the server is still alive.
+const LIVENESS_PERIOD: Duration = Duration::from_millis(50);
+
+/// Requests for one model of a connected server.
+pub struct ModelHandle {
+    connection: Rc<Connection>,
+    info: CatalogModel,
+    port: Port,
+    next_id: Cell<u64>,
+    _service: ModelServiceFactory<ipc::Service>,
+}
+
+impl std::fmt::Debug for ModelHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ModelHandle")
+            .field("model", &self.info.name)
+            .field("dof", &self.info.dof)
+            .finish()
+    }
+}
+
+impl ModelHandle {
+    pub(crate) fn open(
+        connection: Rc<Connection>,
+        info: CatalogModel,
+    ) -> Result<Self, ClientError> {
+        let service = model_service(&connection.node, &info.name, false).map_err(|e| {
+            ClientError::ServerUnavailable {
+                instance: connection.instance.clone(),
+                reason: e,
+            }
+        })?;
+        let port = service
+            .client_builder()
+            .initial_max_slice_len(3 * info.dof.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| transport("client port", e))?;
+        let handle = ModelHandle {
+            connection,
+            info,
+            port,
+            next_id: Cell::new(1),
+            _service: service,
+        };
+        let q = vec![0.0; handle.dof()];
+        let mut tau = vec![0.0; handle.dof()];
+        for _ in 0..handle.connection.options.warmup_round_trips {
+            handle.echo(&q, &mut tau)?;
+        }
+        Ok(handle)
+    }
+
+    pub fn name(&self) -> &str {
+        &self.info.name
+    }
+
+    pub fn dof(&self) -> usize {
+        self.info.dof
+    }
+
+    /// Joint names in the order of every vector.
+    pub fn joint_names(&self) -> impl Iterator<Item = &str> {
+        self.info.joints.iter().map(|j| j.name.as_str())
+    }
+
+    /// Everything the server said about this model (limits, gravity, mass).
+    pub fn info(&self) -> &CatalogModel {
+        &self.info
+    }
+
+    /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q) for one configuration.
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.single(
+            Operation::InverseDynamics,
+            &[("q", q), ("qd", qd), ("qdd", qdd)],
+            tau,
+        )
+    }
+
+    /// τ = g(q) for one configuration.
+    pub fn gravity(&self, q: &[f64], tau: &mut [f64]) -> Result<(), ClientError> {
+        self.single(Operation::Gravity, &[("q", q)], tau)
+    }
+
+    /// A round trip with no computation: the transport's own cost.
+    pub fn echo(&self, q: &[f64], tau: &mut [f64]) -> Result<(), ClientError> {
+        self.single(Operation::Echo, &[("q", q)], tau)
+    }
+
+    fn single(
+        &self,
+        operation: Operation,
+        fields: &[(&'static str, &[f64])],
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        let n = self.dof();
+        for &(field, values) in fields.iter().chain(std::iter::once(&("tau", &*tau))) {
+            self.check_len(field, values.len())?;
+        }
+        let mut request = self.loan(operation, 1, fields.len() * n)?;
+        for (slot, &(_, values)) in request.payload_mut().chunks_exact_mut(n.max(1)).zip(fields) {
+            for (dst, &src) in slot.iter_mut().zip(values) {
+                dst.write(src);
+            }
+        }
+        // SAFETY: every one of the fields.len() · n values was written above.
+        let request = unsafe { request.assume_init() };
+        let pending = request.send().map_err(|e| transport("send", e))?;
+        self.wake_server();
+        let response = self.wait(&pending)?;
+        tau.copy_from_slice(&response.payload()[..n]);
+        Ok(())
+    }
+
+    fn check_len(&self, field: &'static str, got: usize) -> Result<(), ClientError> {
+        if got == self.dof() {
+            Ok(())
+        } else {
+            Err(ClientError::WrongLength {
+                model: self.info.name.clone(),
+                field,
+                expected: self.dof(),
+                got,
+            })
+        }
+    }
+
+    fn loan(
+        &self,
+        operation: Operation,
+        count: usize,
+        len: usize,
+    ) -> Result<RequestUninit, ClientError> {
+        let mut request = self
+            .port
+            .loan_slice_uninit(len)
+            .map_err(|e| transport("loan request", e))?;
+        let id = self.next_id.get();
+        self.next_id.set(id.wrapping_add(1));
+        *request.user_header_mut() = RequestHeader {
+            operation: operation as u32,
+            count: count as u32,
+            dof: self.dof() as u32,
+            request_id: id,
+            ..RequestHeader::default()
+        };
+        Ok(request)
+    }
+
+    fn wake_server(&self) {
+        if let Some(notifier) = &self.connection.wake {
+            let _ = notifier.notify();
+        }
+    }
+
+    /// Polls for the response: spins first (lowest latency), then yields the core, checks the
+    /// server is alive, and gives up after the timeout.
+    fn wait(&self, pending: &Pending) -> Result<Response, ClientError> {
+        let start = Instant::now();
+        let timeout = self.connection.options.timeout;
+        let mut last_liveness = start;
+        let mut polls = 0u32;
+        loop {
+            match pending.receive() {
+                Ok(Some(response)) => return check_status(response),
+                Ok(None) => {}
+                Err(e) => return Err(transport("receive", e)),
+            }
+            polls = polls.wrapping_add(1);
+            if !polls.is_multiple_of(64) {
+                std::hint::spin_loop();
+                continue;
+            }
+            let now = Instant::now();
+            let waited = now - start;
+            if waited > timeout {
+                return Err(ClientError::Timeout {
+                    timeout_ms: timeout.as_millis(),
+                });
+            }
+            if now - last_liveness > LIVENESS_PERIOD {
+                last_liveness = now;
+                // A killed server never answers; once its node is cleaned up the request is
+                // no longer connected to any server.
+                self.connection.node.try_cleanup_dead_nodes();
+                if !pending.is_connected() {
+                    // Answered just before the server let go of the request?
+                    if let Ok(Some(response)) = pending.receive() {
+                        return check_status(response);
+                    }
+                    return Err(ClientError::ServerGone {
+                        instance: self.connection.instance.clone(),
+                    });
+                }
+            }
+            if waited > SPIN_BEFORE_YIELD {
+                std::thread::sleep(Duration::from_micros(20));
+            }
+        }
+    }
+
+    /// Loans a request for `count` configurations in shared memory; fill it in place, then send.
+    pub fn batch(
+        &self,
+        operation: Operation,
+        count: usize,
+    ) -> Result<BatchRequest<'_>, ClientError> {
+        let max = self.connection.catalog.max_batch;
+        if count == 0 || count > max {
+            return Err(ClientError::BatchSize { got: count, max });
+        }
+        let stride = operation.input_stride(self.dof()).unwrap_or(self.dof());
+        let request = self.loan(operation, count, count * stride)?;
+        Ok(BatchRequest {
+            handle: self,
+            request,
+            stride,
+            count,
+        })
+    }
+}
+
+fn check_status(response: Response) -> Result<Response, ClientError> {
+    let header = *response.user_header();
+    match Status::from_u32(header.status) {
+        Status::Ok => Ok(response),
+        status => Err(ClientError::Rejected {
+            status,
+            header: Box::new(header),
+        }),
+    }
+}
+
+/// A batch request being written in shared memory.
+///
+/// The memory is not cleared: write every value (`values_mut`, `config_mut`) before sending.
+pub struct BatchRequest<'h> {
+    handle: &'h ModelHandle,
+    request: RequestUninit,
+    stride: usize,
+    count: usize,
+}
+
+impl std::fmt::Debug for BatchRequest<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BatchRequest")
+            .field("count", &self.count)
+            .field("stride", &self.stride)
+            .finish()
+    }
+}
+
+impl<'h> BatchRequest<'h> {
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Values per configuration: 3·dof for inverse dynamics ([q | q̇ | q̈]), dof for gravity.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The whole payload, configuration-major.
+    pub fn values_mut(&mut self) -> &mut [f64] {
+        let payload = self.request.payload_mut();
+        // SAFETY: f64 has no invalid bit patterns and the loaned chunk is mapped shared memory
+        // of exactly this many values; the caller writes them before sending.
+        unsafe { &mut *(payload as *mut [MaybeUninit<f64>] as *mut [f64]) }
+    }
+
+    /// Configuration k's values.
+    pub fn config_mut(&mut self, k: usize) -> &mut [f64] {
+        let stride = self.stride;
+        &mut self.values_mut()[k * stride..(k + 1) * stride]
+    }
+
+    /// Sends the batch; the answer is collected with [`PendingBatch::wait`].
+    pub fn submit(self) -> Result<PendingBatch<'h>, ClientError> {
+        // SAFETY: see `values_mut`: the payload is plain f64 data in mapped memory.
+        let request = unsafe { self.request.assume_init() };
+        let pending = request.send().map_err(|e| transport("send", e))?;
+        self.handle.wake_server();
+        Ok(PendingBatch {
+            handle: self.handle,
+            pending,
+        })
+    }
+
+    /// Sends the batch and waits for its answer.
+    pub fn send(self) -> Result<BatchResponse, ClientError> {
+        self.submit()?.wait()
+    }
+}
+
+/// A batch on its way.
+pub struct PendingBatch<'h> {
+    handle: &'h ModelHandle,
+    pending: Pending,
+}
+
+impl std::fmt::Debug for PendingBatch<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PendingBatch").finish()
+    }
+}
+
+impl PendingBatch<'_> {
+    pub fn wait(self) -> Result<BatchResponse, ClientError> {
+        let response = self.handle.wait(&self.pending)?;
+        Ok(BatchResponse {
+            dof: self.handle.dof(),
+            response,
+        })
+    }
+}
+
+/// τ for every configuration of a batch, read in place from shared memory.
+pub struct BatchResponse {
+    dof: usize,
+    response: Response,
+}
+
+impl std::fmt::Debug for BatchResponse {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BatchResponse")
+            .field("count", &self.count())
+            .finish()
+    }
+}
+
+impl BatchResponse {
+    pub fn count(&self) -> usize {
+        self.response.payload().len() / self.dof.max(1)
+    }
+
+    /// All torques, configuration-major.
+    pub fn as_slice(&self) -> &[f64] {
+        self.response.payload()
+    }
+
+    /// Configuration k's torques.
+    pub fn tau(&self, k: usize) -> &[f64] {
+        &self.as_slice()[k * self.dof..(k + 1) * self.dof]
+    }
+
+    /// Time the server spent computing.
+    pub fn compute_time(&self) -> Duration {
+        Duration::from_nanos(self.response.user_header().compute_ns)
+    }
+}

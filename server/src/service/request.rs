@@ -1,0 +1,156 @@
+//! Checking a request against the model before any work: everything a client can get wrong
+//! becomes a status in the response header, never a panic.
+
+use torqued_shared::protocol::{
+    Operation, RequestHeader, ResponseHeader, Status, PROTOCOL_VERSION,
+};
+
+use crate::batch_json::Op;
+use crate::dynamics::batch::find_non_finite;
+
+/// A request that passed every check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Accepted {
+    pub operation: Operation,
+    pub count: usize,
+    /// Values in the response payload: count · dof.
+    pub response_len: usize,
+}
+
+/// The response header for a rejected request.
+pub fn rejection(request: &RequestHeader, status: Status) -> ResponseHeader {
+    ResponseHeader {
+        status: status as u32,
+        request_id: request.request_id,
+        ..ResponseHeader::default()
+    }
+}
+
+/// Checks header and payload of a request for a `dof`-joint model.
+pub fn check_request(
+    header: &RequestHeader,
+    payload: &[f64],
+    dof: usize,
+    max_batch: usize,
+) -> Result<Accepted, ResponseHeader> {
+    let reject = |status: Status, expected: usize| ResponseHeader {
+        detail_expected: expected.min(u32::MAX as usize) as u32,
+        ..rejection(header, status)
+    };
+    if header.version != PROTOCOL_VERSION {
+        return Err(reject(Status::VersionMismatch, PROTOCOL_VERSION as usize));
+    }
+    let Some(operation) = Operation::from_u32(header.operation) else {
+        return Err(reject(Status::UnknownOperation, 0));
+    };
+    if header.dof as usize != dof {
+        return Err(reject(Status::DofMismatch, dof));
+    }
+    let count = header.count as usize;
+    if count == 0 {
+        return Err(reject(Status::EmptyBatch, 0));
+    }
+    if count > max_batch {
+        return Err(reject(Status::BatchTooLarge, max_batch));
+    }
+    let op = match operation {
+        Operation::InverseDynamics => Some(Op::Rnea),
+        Operation::Gravity => Some(Op::Gravity),
+        Operation::Echo => None,
+    };
+    if let Some(stride) = operation.input_stride(dof) {
+        if payload.len() != count * stride {
+            return Err(reject(Status::PayloadSizeMismatch, count * stride));
+        }
+    }
+    if let Some(op) = op {
+        if let Some(bad) = find_non_finite(payload, op, dof) {
+            let field = ["q", "qd", "qdd"]
+                .iter()
+                .position(|f| *f == bad.field)
+                .unwrap_or(0);
+            return Err(ResponseHeader {
+                detail_config: bad.config as u32,
+                detail_field: field as u32,
+                detail_index: bad.index as u32,
+                ..rejection(header, Status::NonFiniteInput)
+            });
+        }
+    }
+    Ok(Accepted {
+        operation,
+        count,
+        response_len: count * dof,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header(operation: Operation, count: u32, dof: u32) -> RequestHeader {
+        RequestHeader {
+            operation: operation as u32,
+            count,
+            dof,
+            request_id: 42,
+            ..RequestHeader::default()
+        }
+    }
+
+    fn status(result: Result<Accepted, ResponseHeader>) -> Status {
+        match result {
+            Ok(_) => Status::Ok,
+            Err(h) => {
+                assert_eq!(h.request_id, 42);
+                Status::from_u32(h.status)
+            }
+        }
+    }
+
+    #[test]
+    fn every_client_mistake_has_its_status() {
+        let ok = vec![0.1; 2 * 3 * 7];
+        let id = Operation::InverseDynamics;
+        assert_eq!(
+            status(check_request(&header(id, 2, 7), &ok, 7, 10)),
+            Status::Ok
+        );
+        assert_eq!(
+            status(check_request(&header(id, 2, 6), &ok, 7, 10)),
+            Status::DofMismatch
+        );
+        assert_eq!(
+            status(check_request(&header(id, 0, 7), &[], 7, 10)),
+            Status::EmptyBatch
+        );
+        assert_eq!(
+            status(check_request(&header(id, 11, 7), &ok, 7, 10)),
+            Status::BatchTooLarge
+        );
+        assert_eq!(
+            status(check_request(&header(id, 3, 7), &ok, 7, 10)),
+            Status::PayloadSizeMismatch
+        );
+        let mut unknown = header(id, 2, 7);
+        unknown.operation = 99;
+        assert_eq!(
+            status(check_request(&unknown, &ok, 7, 10)),
+            Status::UnknownOperation
+        );
+        let mut old = header(id, 2, 7);
+        old.version = 0;
+        assert_eq!(
+            status(check_request(&old, &ok, 7, 10)),
+            Status::VersionMismatch
+        );
+        let mut nan = ok.clone();
+        nan[21 + 7 + 3] = f64::NAN; // configuration 1, qd[3]
+        let h = check_request(&header(id, 2, 7), &nan, 7, 10).unwrap_err();
+        assert_eq!(Status::from_u32(h.status), Status::NonFiniteInput);
+        assert_eq!((h.detail_config, h.detail_field, h.detail_index), (1, 1, 3));
+        // Echo takes any payload and answers count · dof values.
+        let echo = check_request(&header(Operation::Echo, 4, 7), &[1.0], 7, 10).unwrap();
+        assert_eq!(echo.response_len, 28);
+    }
+}

@@ -1,0 +1,156 @@
+//! Headers, operations and status codes.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Bumped whenever a header or payload layout changes.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// What a request asks for.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Operation {
+    /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q); payload [q | q̇ | q̈] per configuration.
+    InverseDynamics = 1,
+    /// τ = g(q); payload [q] per configuration.
+    Gravity = 2,
+    /// No computation: the reply has `count·dof` values copied from the request.
+    Echo = 3,
+}
+
+impl Operation {
+    pub fn from_u32(value: u32) -> Option<Operation> {
+        match value {
+            1 => Some(Operation::InverseDynamics),
+            2 => Some(Operation::Gravity),
+            3 => Some(Operation::Echo),
+            _ => None,
+        }
+    }
+
+    /// Request values per configuration (`None` for echo, which takes any length).
+    pub fn input_stride(self, dof: usize) -> Option<usize> {
+        match self {
+            Operation::InverseDynamics => Some(3 * dof),
+            Operation::Gravity => Some(dof),
+            Operation::Echo => None,
+        }
+    }
+}
+
+/// Outcome of a request.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok = 0,
+    /// `dof` in the header is not the model's; `detail_expected` holds the model's dof.
+    DofMismatch = 1,
+    /// A value is NaN or infinite: configuration `detail_config`, field `detail_field`
+    /// (0 q, 1 q̇, 2 q̈), dof `detail_index`.
+    NonFiniteInput = 2,
+    UnknownOperation = 3,
+    /// More configurations than the server accepts (`detail_expected` holds its limit).
+    BatchTooLarge = 4,
+    /// The client speaks another protocol version (`detail_expected` holds the server's).
+    VersionMismatch = 5,
+    /// The payload length is not `count · stride` (`detail_expected` holds the length due).
+    PayloadSizeMismatch = 6,
+    /// `count` is zero.
+    EmptyBatch = 7,
+    /// The server could not produce a response (e.g. out of shared memory).
+    Internal = 8,
+}
+
+impl Status {
+    pub fn from_u32(value: u32) -> Status {
+        match value {
+            0 => Status::Ok,
+            1 => Status::DofMismatch,
+            2 => Status::NonFiniteInput,
+            3 => Status::UnknownOperation,
+            4 => Status::BatchTooLarge,
+            5 => Status::VersionMismatch,
+            6 => Status::PayloadSizeMismatch,
+            7 => Status::EmptyBatch,
+            _ => Status::Internal,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::DofMismatch => "dof mismatch",
+            Status::NonFiniteInput => "non-finite input",
+            Status::UnknownOperation => "unknown operation",
+            Status::BatchTooLarge => "batch too large",
+            Status::VersionMismatch => "protocol version mismatch",
+            Status::PayloadSizeMismatch => "payload size mismatch",
+            Status::EmptyBatch => "empty batch",
+            Status::Internal => "internal server error",
+        }
+    }
+}
+
+/// Names of the request fields, indexed by `detail_field`.
+pub const FIELD_NAMES: [&str; 3] = ["q", "qd", "qdd"];
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+pub struct RequestHeader {
+    pub version: u32,
+    /// An [`Operation`] as u32.
+    pub operation: u32,
+    /// Configurations in the payload.
+    pub count: u32,
+    /// The client's idea of the model's dof.
+    pub dof: u32,
+    /// Echoed in the response.
+    pub request_id: u64,
+}
+
+impl Default for RequestHeader {
+    fn default() -> Self {
+        RequestHeader {
+            version: PROTOCOL_VERSION,
+            operation: 0,
+            count: 0,
+            dof: 0,
+            request_id: 0,
+        }
+    }
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+pub struct ResponseHeader {
+    pub version: u32,
+    /// A [`Status`] as u32.
+    pub status: u32,
+    pub request_id: u64,
+    /// Configurations in the payload (0 on error).
+    pub count: u32,
+    pub dof: u32,
+    /// Where an error was found, see [`Status`].
+    pub detail_config: u32,
+    pub detail_field: u32,
+    pub detail_index: u32,
+    pub detail_expected: u32,
+    /// Time the server spent computing, in nanoseconds.
+    pub compute_ns: u64,
+}
+
+impl Default for ResponseHeader {
+    fn default() -> Self {
+        ResponseHeader {
+            version: PROTOCOL_VERSION,
+            status: Status::Ok as u32,
+            request_id: 0,
+            count: 0,
+            dof: 0,
+            detail_config: 0,
+            detail_field: 0,
+            detail_index: 0,
+            detail_expected: 0,
+            compute_ns: 0,
+        }
+    }
+}

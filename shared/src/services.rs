@@ -1,0 +1,143 @@
+//! Service names, the per-instance iceoryx2 configuration, and the one place that sets the
+//! services' quality of service, so server and clients never disagree.
+
+use iceoryx2::config::Config;
+use iceoryx2::node::Node;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, request_response};
+
+use crate::protocol::{RequestHeader, ResponseHeader};
+
+pub const DEFAULT_INSTANCE: &str = "torqued";
+pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
+pub const CATALOG_SERVICE_NAME: &str = "torqued/catalog";
+/// Event a client notifies after sending a request to a server in wait mode.
+pub const WAKE_EVENT_NAME: &str = "torqued/wake";
+
+/// Clients, nodes and in-flight requests a service is set up for.
+pub const MAX_CLIENTS: usize = 64;
+pub const MAX_NODES: usize = 128;
+pub const MAX_ACTIVE_REQUESTS_PER_CLIENT: usize = 16;
+
+/// `torqued/model/<name>`.
+pub fn model_service_name(model: &str) -> String {
+    format!("torqued/model/{model}")
+}
+
+/// Instance names become file-name prefixes: letters, digits, `-` and `_`, 1 to 48 characters.
+pub fn validate_instance(instance: &str) -> Result<(), String> {
+    let ok = !instance.is_empty()
+        && instance.len() <= 48
+        && instance
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "instance '{instance}' must be 1-48 characters of letters, digits, '-' or '_'"
+        ))
+    }
+}
+
+/// The iceoryx2 configuration of an instance: its own file prefix and root directory, so
+/// instances never see each other. Always passed explicitly, so no config file is read.
+pub fn iceoryx_config(instance: &str) -> Result<Config, String> {
+    validate_instance(instance)?;
+    let mut config = Config::default();
+    config.global.prefix = FileName::new(format!("tqd_{instance}_").as_bytes())
+        .map_err(|e| format!("instance '{instance}': {e:?}"))?;
+    let root = format!("/tmp/torqued/{instance}/");
+    config
+        .global
+        .set_root_path(&Path::new(root.as_bytes()).map_err(|e| format!("{root}: {e:?}"))?);
+    Ok(config)
+}
+
+pub type ModelServiceFactory<S> =
+    request_response::PortFactory<S, [f64], RequestHeader, [f64], ResponseHeader>;
+pub type CatalogServiceFactory<S> = request_response::PortFactory<S, [u8], (), [u8], ()>;
+
+/// Creates (server) or opens (client) a model's service with the protocol's QoS.
+pub fn model_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    model: &str,
+    create: bool,
+) -> Result<ModelServiceFactory<S>, String> {
+    let name = model_service_name(model);
+    let service_name: ServiceName = name
+        .as_str()
+        .try_into()
+        .map_err(|e| format!("{name}: {e:?}"))?;
+    let builder = node
+        .service_builder(&service_name)
+        .request_response::<[f64], [f64]>()
+        .request_user_header::<RequestHeader>()
+        .response_user_header::<ResponseHeader>()
+        .max_clients(MAX_CLIENTS)
+        .max_servers(1)
+        .max_nodes(MAX_NODES)
+        .max_active_requests_per_client(MAX_ACTIVE_REQUESTS_PER_CLIENT)
+        .max_loaned_requests(MAX_ACTIVE_REQUESTS_PER_CLIENT)
+        .max_response_buffer_size(2)
+        .enable_fire_and_forget_requests(false);
+    if create {
+        builder.create().map_err(|e| format!("{name}: {e:?}"))
+    } else {
+        builder.open().map_err(|e| format!("{name}: {e:?}"))
+    }
+}
+
+/// Creates or opens the catalog service.
+pub fn catalog_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    create: bool,
+) -> Result<CatalogServiceFactory<S>, String> {
+    let service_name: ServiceName = CATALOG_SERVICE_NAME
+        .try_into()
+        .map_err(|e| format!("{CATALOG_SERVICE_NAME}: {e:?}"))?;
+    let builder = node
+        .service_builder(&service_name)
+        .request_response::<[u8], [u8]>()
+        .max_clients(MAX_CLIENTS)
+        .max_servers(1)
+        .max_nodes(MAX_NODES)
+        .max_active_requests_per_client(2)
+        .max_loaned_requests(2)
+        .max_response_buffer_size(2)
+        .enable_fire_and_forget_requests(false);
+    if create {
+        builder
+            .create()
+            .map_err(|e| format!("{CATALOG_SERVICE_NAME}: {e:?}"))
+    } else {
+        builder
+            .open()
+            .map_err(|e| format!("{CATALOG_SERVICE_NAME}: {e:?}"))
+    }
+}
+
+/// Creates or opens the wake event of an instance.
+pub fn wake_event_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    create: bool,
+) -> Result<event::PortFactory<S>, String> {
+    let service_name: ServiceName = WAKE_EVENT_NAME
+        .try_into()
+        .map_err(|e| format!("{WAKE_EVENT_NAME}: {e:?}"))?;
+    let builder = node
+        .service_builder(&service_name)
+        .event()
+        .max_notifiers(MAX_CLIENTS)
+        .max_listeners(2)
+        .max_nodes(MAX_NODES);
+    if create {
+        builder
+            .create()
+            .map_err(|e| format!("{WAKE_EVENT_NAME}: {e:?}"))
+    } else {
+        builder
+            .open()
+            .map_err(|e| format!("{WAKE_EVENT_NAME}: {e:?}"))
+    }
+}

@@ -1,0 +1,413 @@
+//! The real torqued server, queried from other processes: reference results, every bad input,
+//! concurrency, crashes and shutdown.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use serde_json::{json, Value};
+use torqued_client::{ClientError, Operation, Status};
+use torqued_shared::protocol::{RequestHeader, ResponseHeader, PROTOCOL_VERSION};
+use torqued_shared::services::{iceoryx_config, model_service};
+use torqued_tests::{reference, relative_error, run_torquectl, wait_bounded, ServerProcess};
+
+fn rows(value: &Value, key: &str) -> Vec<Vec<f64>> {
+    serde_json::from_value(value["samples"][key].clone()).expect("rows of numbers")
+}
+
+fn tau_rows(output: &std::process::Output) -> Vec<Vec<f64>> {
+    assert!(
+        output.status.success(),
+        "torquectl failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let value: Value = serde_json::from_slice(&output.stdout).expect("JSON output");
+    serde_json::from_value(value["tau"].clone()).expect("tau rows")
+}
+
+#[test]
+fn client_processes_get_reference_torques() {
+    let server = ServerProcess::start("reference", &[]);
+    for (model, file, q_key, tau_key) in [
+        ("panda", "panda_arm.json", "q_angle", "tau"),
+        ("ur5", "ur5.json", "q_angle", "tau"),
+        ("solo12", "solo12_fixed.json", "q_angle", "tau"),
+        ("double_pendulum", "double_pendulum.json", "q_angle", "tau"),
+        ("puma560", "dh_puma560_mdh.json", "q", "tau_rigid"),
+    ] {
+        let data = reference(file);
+        let input = json!({"q": data["samples"][q_key], "qd": data["samples"]["v"], "qdd": data["samples"]["a"]});
+        // Inverse dynamics and gravity, each from its own torquectl process.
+        let out = server.torquectl(
+            &["eval", "--model", model, "--input", "-"],
+            Some(&input.to_string()),
+        );
+        let got = tau_rows(&out);
+        let want = rows(&data, tau_key);
+        assert_eq!(got.len(), want.len());
+        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            let e = relative_error(g, w);
+            assert!(e <= 1e-9, "{model} sample {k}: relative error {e:e}");
+        }
+        let out = server.torquectl(
+            &["eval", "--model", model, "--op", "gravity", "--input", "-"],
+            Some(&json!({"q": data["samples"][q_key]}).to_string()),
+        );
+        for (g, w) in tau_rows(&out).iter().zip(&rows(&data, "g")) {
+            assert!(relative_error(g, w) <= 1e-9, "{model} gravity");
+        }
+    }
+    // The library from this (separate) process: single calls.
+    let client = server.client();
+    let panda = client.model("panda").unwrap();
+    let data = reference("panda_arm.json");
+    let (qs, vs, accs, taus) = (
+        rows(&data, "q_angle"),
+        rows(&data, "v"),
+        rows(&data, "a"),
+        rows(&data, "tau"),
+    );
+    let mut tau = [0.0; 7];
+    for k in 0..qs.len() {
+        panda
+            .inverse_dynamics(&qs[k], &vs[k], &accs[k], &mut tau)
+            .unwrap();
+        assert!(relative_error(&tau, &taus[k]) <= 1e-9);
+    }
+}
+
+#[test]
+fn batches_are_written_and_read_in_shared_memory() {
+    let server = ServerProcess::start("batch", &["--model", "panda", "--workers", "2"]);
+    let client = server.client();
+    let panda = client.model("panda").unwrap();
+    let data = reference("panda_arm.json");
+    let (qs, vs, accs, taus) = (
+        rows(&data, "q_angle"),
+        rows(&data, "v"),
+        rows(&data, "a"),
+        rows(&data, "tau"),
+    );
+    // 50 reference samples repeated to 1000 configurations, split over the workers.
+    let count = 1000;
+    let mut request = panda.batch(Operation::InverseDynamics, count).unwrap();
+    for k in 0..count {
+        let s = k % qs.len();
+        let config = request.config_mut(k);
+        config[..7].copy_from_slice(&qs[s]);
+        config[7..14].copy_from_slice(&vs[s]);
+        config[14..].copy_from_slice(&accs[s]);
+    }
+    let response = request.send().unwrap();
+    assert_eq!(response.count(), count);
+    for k in 0..count {
+        assert!(
+            relative_error(response.tau(k), &taus[k % qs.len()]) <= 1e-9,
+            "config {k}"
+        );
+    }
+}
+
+/// A client that writes headers by hand, to send what the library would refuse to.
+struct RawClient {
+    node: Node<ipc::Service>,
+    port: iceoryx2::port::client::Client<ipc::Service, [f64], RequestHeader, [f64], ResponseHeader>,
+    _service: torqued_shared::services::ModelServiceFactory<ipc::Service>,
+}
+
+impl RawClient {
+    fn open(instance: &str, model: &str) -> RawClient {
+        let config = iceoryx_config(instance).unwrap();
+        let node = NodeBuilder::new()
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .unwrap();
+        let service = model_service(&node, model, false).unwrap();
+        let port = service
+            .client_builder()
+            .initial_max_slice_len(64)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .unwrap();
+        RawClient {
+            node,
+            port,
+            _service: service,
+        }
+    }
+
+    fn send(&self, header: RequestHeader, payload: &[f64]) -> (ResponseHeader, Vec<f64>) {
+        let mut request = self.port.loan_slice_uninit(payload.len()).unwrap();
+        *request.user_header_mut() = header;
+        let request = request.write_from_slice(payload);
+        let pending = request.send().unwrap();
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            if let Some(response) = pending.receive().unwrap() {
+                return (*response.user_header(), response.payload().to_vec());
+            }
+            assert!(Instant::now() < deadline, "no response");
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    }
+}
+
+fn header(operation: u32, count: u32, dof: u32) -> RequestHeader {
+    RequestHeader {
+        version: PROTOCOL_VERSION,
+        operation,
+        count,
+        dof,
+        request_id: 77,
+    }
+}
+
+#[test]
+fn bad_requests_get_their_status_and_the_server_keeps_serving() {
+    let server = ServerProcess::start("bad", &["--model", "panda", "--max-batch", "8"]);
+    let raw = RawClient::open(&server.instance, "panda");
+    let good = vec![0.1; 21];
+    let rnea = Operation::InverseDynamics as u32;
+    let status = |h: &ResponseHeader| Status::from_u32(h.status);
+
+    let (h, _) = raw.send(header(rnea, 1, 6), &good[..18]);
+    assert_eq!(
+        (status(&h), h.detail_expected, h.request_id),
+        (Status::DofMismatch, 7, 77)
+    );
+    let mut nan = good.clone();
+    nan[7 + 2] = f64::NAN;
+    let (h, _) = raw.send(header(rnea, 1, 7), &nan);
+    assert_eq!(status(&h), Status::NonFiniteInput);
+    assert_eq!((h.detail_config, h.detail_field, h.detail_index), (0, 1, 2));
+    let (h, _) = raw.send(header(rnea, 0, 7), &[]);
+    assert_eq!(status(&h), Status::EmptyBatch);
+    let (h, _) = raw.send(header(99, 1, 7), &good);
+    assert_eq!(status(&h), Status::UnknownOperation);
+    let (h, _) = raw.send(header(rnea, 9, 7), &vec![0.0; 9 * 21]);
+    assert_eq!((status(&h), h.detail_expected), (Status::BatchTooLarge, 8));
+    let (h, _) = raw.send(header(rnea, 2, 7), &good);
+    assert_eq!(status(&h), Status::PayloadSizeMismatch);
+    let mut old = header(rnea, 1, 7);
+    old.version = PROTOCOL_VERSION + 1;
+    let (h, _) = raw.send(old, &good);
+    assert_eq!(status(&h), Status::VersionMismatch);
+
+    // Still serving, and right.
+    let (h, tau) = raw.send(header(rnea, 1, 7), &good);
+    assert_eq!(status(&h), Status::Ok);
+    assert_eq!(tau.len(), 7);
+    // Echo answers count · dof values without computing.
+    let (h, echoed) = raw.send(header(Operation::Echo as u32, 2, 7), &[1.0, 2.0, 3.0]);
+    assert_eq!(status(&h), Status::Ok);
+    assert_eq!(echoed.len(), 14);
+
+    // The library reports the same statuses as typed errors.
+    let client = server.client();
+    let panda = client.model("panda").unwrap();
+    let mut out = [0.0; 7];
+    let mut q = [0.0; 7];
+    q[4] = f64::INFINITY;
+    let err = panda.gravity(&q, &mut out).unwrap_err();
+    assert_eq!(err.status(), Some(Status::NonFiniteInput), "{err}");
+    assert!(matches!(
+        panda.gravity(&[0.0; 6], &mut out),
+        Err(ClientError::WrongLength {
+            field: "q",
+            expected: 7,
+            got: 6,
+            ..
+        })
+    ));
+    assert!(matches!(
+        panda.batch(Operation::Gravity, 0),
+        Err(ClientError::BatchSize { .. })
+    ));
+    assert!(matches!(
+        client.model("atlas"),
+        Err(ClientError::ModelNotFound { .. })
+    ));
+    panda.gravity(&[0.0; 7], &mut out).unwrap();
+    drop(raw.node);
+}
+
+#[test]
+fn torquectl_reports_errors_in_one_line_with_nonzero_exit() {
+    let server = ServerProcess::start("cli", &["--model", "panda"]);
+    for args in [
+        vec!["rnea", "--model", "atlas", "--q", "0"],
+        vec!["gravity", "--model", "panda", "--q", "0,0,0"],
+        vec!["gravity", "--model", "panda", "--q", "0,0,0,0,0,0,nan"],
+    ] {
+        let out = server.torquectl(&args, None);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.starts_with("torquectl: "), "{stderr}");
+    }
+    let out = server.torquectl(
+        &["eval", "--model", "panda", "--input", "-"],
+        Some(r#"{"q": [[0,0,0,0,0,0,0]], "qd": [[0,0,0,0,0,0,0]], "qdd": [[0,0,0]]}"#),
+    );
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("qdd[0]"),
+        "names row and field"
+    );
+    let out = run_torquectl("e2e_nobody_here", &["models"], None);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no torqued server"));
+}
+
+#[test]
+fn eight_concurrent_client_processes_get_correct_answers() {
+    let server = ServerProcess::start("concurrent", &[]);
+    let models = [
+        "panda",
+        "ur5",
+        "solo12",
+        "puma560",
+        "panda",
+        "ur5",
+        "solo12",
+        "double_pendulum",
+    ];
+    let files = [
+        "panda_arm.json",
+        "ur5.json",
+        "solo12_fixed.json",
+        "dh_puma560_mdh.json",
+        "panda_arm.json",
+        "ur5.json",
+        "solo12_fixed.json",
+        "double_pendulum.json",
+    ];
+    let children: Vec<_> = models
+        .iter()
+        .zip(files)
+        .map(|(model, file)| {
+            let data = reference(file);
+            let q_key = if file.starts_with("dh_") {
+                "q"
+            } else {
+                "q_angle"
+            };
+            let input = json!({"q": data["samples"][q_key]}).to_string();
+            let path = std::env::temp_dir().join(format!(
+                "{}_{model}_{}.json",
+                server.instance,
+                rand_suffix()
+            ));
+            std::fs::write(&path, input).unwrap();
+            let child = std::process::Command::new(torqued_tests::binary("torquectl"))
+                .args([
+                    "--instance",
+                    &server.instance,
+                    "eval",
+                    "--model",
+                    model,
+                    "--op",
+                    "gravity",
+                    "--input",
+                ])
+                .arg(&path)
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+            (child, data, path)
+        })
+        .collect();
+    for (child, data, path) in children {
+        let out = wait_bounded(child, Duration::from_secs(60));
+        for (g, w) in tau_rows(&out).iter().zip(&rows(&data, "g")) {
+            assert!(relative_error(g, w) <= 1e-9);
+        }
+        let _ = std::fs::remove_file(path);
+    }
+}
+
+fn rand_suffix() -> u128 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos()
+}
+
+#[test]
+fn a_crashing_client_does_not_take_the_server_down() {
+    let server = ServerProcess::start("crash", &["--model", "panda"]);
+    for _ in 0..3 {
+        // A client killed while its big batch is in flight.
+        let big = json!({"q": vec![vec![0.3; 7]; 20000]}).to_string();
+        let path = std::env::temp_dir().join(format!("{}_big.json", server.instance));
+        std::fs::write(&path, big).unwrap();
+        let mut child = std::process::Command::new(torqued_tests::binary("torquectl"))
+            .args([
+                "--instance",
+                &server.instance,
+                "eval",
+                "--model",
+                "panda",
+                "--op",
+                "gravity",
+                "--input",
+            ])
+            .arg(&path)
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(150));
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let client = server.client();
+    let panda = client.model("panda").unwrap();
+    let mut tau = [0.0; 7];
+    panda.gravity(&[0.0; 7], &mut tau).unwrap();
+}
+
+#[test]
+fn sigterm_stops_the_server_cleanly_and_removes_its_services() {
+    let mut server = ServerProcess::start("sigterm", &["--model", "panda", "--mode", "wait"]);
+    {
+        let client = server.client();
+        let panda = client.model("panda").unwrap();
+        let mut tau = [0.0; 7];
+        panda.gravity(&[0.0; 7], &mut tau).unwrap();
+    }
+    let status = server.stop_with("TERM").expect("exited");
+    assert!(status.success(), "exit status {status}");
+    let err = torqued_client::Client::connect(&server.instance).unwrap_err();
+    assert!(
+        matches!(err, ClientError::ServerUnavailable { .. }),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_killed_server_is_reported_not_waited_for_forever() {
+    let mut server = ServerProcess::start("killed", &["--model", "panda"]);
+    let client = torqued_client::Client::connect_with(
+        &server.instance,
+        torqued_client::ClientOptions {
+            timeout: Duration::from_secs(20),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let panda = client.model("panda").unwrap();
+    server.stop_with("KILL");
+    let started = Instant::now();
+    let mut tau = [0.0; 7];
+    let err = panda.gravity(&[0.0; 7], &mut tau).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ClientError::ServerGone { .. } | ClientError::Transport(_)
+        ),
+        "{err}"
+    );
+    // Reported before the 20 s timeout would have fired.
+    assert!(started.elapsed() < Duration::from_secs(20));
+}
