@@ -11,9 +11,20 @@ use torqued_shared::PROTOCOL_VERSION;
 use crate::error::{transport, ClientError};
 use crate::model::ModelHandle;
 
+/// How a client waits for its answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Polling {
+    /// Busy-poll for up to 200 µs, then sleep between polls: lowest latency.
+    #[default]
+    Spin,
+    /// Sleep between polls from the start: frees the core, costs latency.
+    Sleep,
+}
+
 /// Options of a connection.
 #[derive(Debug, Clone, Copy)]
 pub struct ClientOptions {
+    pub polling: Polling,
     /// How long to wait for any answer.
     pub timeout: Duration,
     /// Round trips made when a model handle is opened, so that the first real request does
@@ -24,6 +35,7 @@ pub struct ClientOptions {
 impl Default for ClientOptions {
     fn default() -> Self {
         ClientOptions {
+            polling: Polling::Spin,
             timeout: Duration::from_secs(5),
             warmup_round_trips: 8,
         }

@@ -16,7 +16,7 @@ pub mod connection;
 pub mod error;
 pub mod model;
 
-pub use connection::{Client, ClientOptions};
+pub use connection::{Client, ClientOptions, Polling};
 pub use error::ClientError;
 pub use model::{BatchRequest, BatchResponse, ModelHandle, PendingBatch};
 pub use torqued_shared::protocol::{Operation, Status};

@@ -10,7 +10,7 @@ use torqued_shared::catalog::CatalogModel;
 use torqued_shared::protocol::{Operation, RequestHeader, ResponseHeader, Status};
 use torqued_shared::services::{model_service, ModelServiceFactory};
 
-use crate::connection::Connection;
+use crate::connection::{Connection, Polling};
 use crate::error::{transport, ClientError};
 
 type Port =
@@ -235,7 +235,7 @@ impl ModelHandle {
                     });
                 }
             }
-            if waited > SPIN_BEFORE_YIELD {
+            if waited > SPIN_BEFORE_YIELD || self.connection.options.polling == Polling::Sleep {
                 std::thread::sleep(Duration::from_micros(20));
             }
         }

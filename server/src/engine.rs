@@ -9,6 +9,7 @@ use crate::batch_json::Op;
 use crate::dynamics::batch::{evaluate_scalar, input_stride};
 use crate::dynamics::Data;
 use crate::model::Model;
+use crate::simd::{detected_isa, evaluate_simd, Isa, SimdData, W as SIMD_W};
 
 /// Which kernel evaluates a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -26,12 +27,18 @@ pub enum KernelChoice {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
     Scalar,
+    Simd,
 }
 
 impl Kernel {
     pub fn name(self) -> &'static str {
         match self {
             Kernel::Scalar => "scalar",
+            Kernel::Simd => match detected_isa() {
+                Isa::Avx512 => "simd-avx512",
+                Isa::Avx2 => "simd-avx2",
+                Isa::Portable => "simd-portable",
+            },
         }
     }
 }
@@ -40,18 +47,21 @@ impl Kernel {
 #[derive(Debug)]
 struct Workspace {
     data: Data,
+    lanes: SimdData,
 }
 
 impl Workspace {
     fn new(model: &Model) -> Self {
         Workspace {
             data: Data::new(model),
+            lanes: SimdData::new(model),
         }
     }
 
     fn run(&mut self, model: &Model, kernel: Kernel, op: Op, input: &[f64], output: &mut [f64]) {
         match kernel {
             Kernel::Scalar => evaluate_scalar(model, &mut self.data, op, input, output),
+            Kernel::Simd => evaluate_simd(model, &mut self.lanes, op, input, output),
         }
     }
 }
@@ -135,7 +145,7 @@ impl std::fmt::Debug for Pool {
 }
 
 /// Below this many configurations per thread a batch is not split.
-const MIN_CONFIGS_PER_THREAD: usize = 16;
+const MIN_CONFIGS_PER_THREAD: usize = 64;
 
 impl Pool {
     pub fn new(models: Vec<Arc<Model>>, threads: usize, choice: KernelChoice) -> Pool {
@@ -174,9 +184,12 @@ impl Pool {
     }
 
     /// The kernel a batch of `count` configurations will run on.
-    pub fn kernel_for(&self, _count: usize) -> Kernel {
+    pub fn kernel_for(&self, count: usize) -> Kernel {
         match self.choice {
-            KernelChoice::Scalar | KernelChoice::Simd | KernelChoice::Auto => Kernel::Scalar,
+            KernelChoice::Scalar => Kernel::Scalar,
+            KernelChoice::Simd => Kernel::Simd,
+            KernelChoice::Auto if count >= SIMD_W => Kernel::Simd,
+            KernelChoice::Auto => Kernel::Scalar,
         }
     }
 
@@ -190,7 +203,8 @@ impl Pool {
         let count = input.len() / stride;
         let kernel = self.kernel_for(count);
         let threads = self.threads().min(count / MIN_CONFIGS_PER_THREAD).max(1);
-        let per_thread = count.div_ceil(threads);
+        // Chunks are whole lane blocks, so only the last chunk has a partial block.
+        let per_thread = count.div_ceil(threads).next_multiple_of(SIMD_W);
         let chunks = count.div_ceil(per_thread);
         *self
             .completion

@@ -14,3 +14,4 @@ pub mod config;
 pub mod engine;
 pub mod inputs;
 pub mod service;
+pub mod simd;

@@ -103,3 +103,50 @@ fn craig_planar_two_link_arm() {
         close(tau[1], m2 * l2 * G * c12);
     }
 }
+
+#[test]
+fn polar_arm_with_a_prismatic_joint() {
+    // A point mass m on a radial slider (prismatic along x) turning about the vertical z axis:
+    // τ1 = m r² θ̈ + 2 m r ṙ θ̇,  f2 = m (r̈ − r θ̇²); gravity along −z does no work on either.
+    let m = 1.3;
+    let urdf = format!(
+        r#"<robot name="polar">
+          <link name="base"/>
+          <link name="turret"/>
+          <link name="slider"><inertial><mass value="{m}"/>
+            <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+          <joint name="turn" type="continuous"><parent link="base"/><child link="turret"/>
+            <axis xyz="0 0 1"/></joint>
+          <joint name="reach" type="prismatic"><parent link="turret"/><child link="slider"/>
+            <axis xyz="1 0 0"/><limit lower="0" upper="2" effort="1" velocity="1"/></joint>
+        </robot>"#
+    );
+    let model = Model::build(&parse_urdf(&urdf, UrdfOptions::default()).unwrap()).unwrap();
+    let mut data = Data::new(&model);
+    let mut tau = [0.0; 2];
+    for (q, qd, qdd) in [
+        ([0.4, 0.7], [1.5, -0.3], [0.2, 0.9]),
+        ([-2.0, 1.2], [-0.5, 0.8], [-1.0, 0.0]),
+    ] {
+        let (r, rd, rdd) = (q[1], qd[1], qdd[1]);
+        rnea(&model, &mut data, &q, &qd, &qdd, &mut tau).unwrap();
+        close(tau[0], m * r * r * qdd[0] + 2.0 * m * r * rd * qd[0]);
+        close(tau[1], m * (rdd - r * qd[0] * qd[0]));
+    }
+    // Along a vertical slider the force carries the weight.
+    let vertical = urdf.replace(r#"<axis xyz="1 0 0"/>"#, r#"<axis xyz="0 0 1"/>"#);
+    let model = Model::build(&parse_urdf(&vertical, UrdfOptions::default()).unwrap()).unwrap();
+    let mut data = Data::new(&model);
+    rnea(
+        &model,
+        &mut data,
+        &[0.3, 0.5],
+        &[2.0, 0.1],
+        &[0.0, 1.5],
+        &mut tau,
+    )
+    .unwrap();
+    close(tau[1], m * (1.5 + G));
+    gravity(&model, &mut data, &[0.3, 0.5], &mut tau).unwrap();
+    close(tau[1], m * G);
+}

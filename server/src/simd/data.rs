@@ -1,0 +1,43 @@
+use super::lanes::{Lanes, M3, V3};
+use crate::model::Model;
+
+/// Per-worker workspace of the lane kernels: one block of configurations, structure of arrays.
+/// Slot 0 of the body arrays is the fixed world body, as in the scalar `Data`.
+#[derive(Debug, Clone)]
+pub struct SimdData {
+    pub(crate) q: Vec<Lanes>,
+    pub(crate) qd: Vec<Lanes>,
+    pub(crate) qdd: Vec<Lanes>,
+    pub(crate) tau: Vec<Lanes>,
+    pub(crate) rotation: Vec<M3>,
+    pub(crate) translation: Vec<V3>,
+    pub(crate) omega: Vec<V3>,
+    pub(crate) omega_dot: Vec<V3>,
+    pub(crate) accel: Vec<V3>,
+    pub(crate) force: Vec<V3>,
+    pub(crate) moment: Vec<V3>,
+}
+
+impl SimdData {
+    pub fn new(model: &Model) -> SimdData {
+        let n = model.dof;
+        let slots = n + 1;
+        SimdData {
+            q: vec![Lanes::ZERO; n],
+            qd: vec![Lanes::ZERO; n],
+            qdd: vec![Lanes::ZERO; n],
+            tau: vec![Lanes::ZERO; n],
+            rotation: vec![M3::IDENTITY; slots],
+            translation: vec![V3::ZERO; slots],
+            omega: vec![V3::ZERO; slots],
+            omega_dot: vec![V3::ZERO; slots],
+            accel: vec![V3::ZERO; slots],
+            force: vec![V3::ZERO; slots],
+            moment: vec![V3::ZERO; slots],
+        }
+    }
+
+    pub fn fits(&self, model: &Model) -> bool {
+        self.q.len() == model.dof
+    }
+}

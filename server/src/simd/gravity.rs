@@ -1,0 +1,34 @@
+//! Gravity torques on a block of configurations (see `dynamics::gravity` for the method).
+
+use super::data::SimdData;
+use super::lanes::V3;
+use super::rnea::joint_transform;
+use crate::model::{Model, Motion};
+
+#[inline(always)]
+pub(crate) fn gravity_block(model: &Model, data: &mut SimdData) {
+    let n = model.dof;
+    data.accel[0] = V3::splat(-model.gravity);
+    for i in 0..n {
+        let slot = i + 1;
+        let parent = model.parent_slot[i] as usize;
+        let (rotation, translation) = joint_transform(model, i, data.q[i]);
+        data.accel[slot] = rotation.tr_mul_vec(data.accel[parent]);
+        data.rotation[slot] = rotation;
+        data.translation[slot] = translation;
+        data.moment[slot] = V3::splat(model.mass_com[i]);
+    }
+    data.moment[0] = V3::ZERO;
+    for i in (0..n).rev() {
+        let slot = i + 1;
+        let accel = data.accel[slot];
+        let first_moment = data.moment[slot];
+        data.tau[i] = match model.motion[i] {
+            Motion::Revolute => first_moment.x * accel.y - first_moment.y * accel.x,
+            Motion::Prismatic => accel.z.scale(model.subtree_mass[i]),
+        };
+        let parent = model.parent_slot[i] as usize;
+        data.moment[parent] += data.rotation[slot].mul_vec(first_moment)
+            + data.translation[slot].scale(model.subtree_mass[i]);
+    }
+}

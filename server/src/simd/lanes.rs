@@ -1,0 +1,267 @@
+//! Lane types: `W` f64 values, one per configuration, with element-wise arithmetic written as
+//! plain loops over fixed-size arrays. Inlined into a function compiled for AVX-512 each
+//! operation is one instruction on a zmm register; for AVX2 two on ymm; otherwise scalar.
+
+use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+/// Configurations per block.
+pub const W: usize = 8;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub struct Lanes(pub [f64; W]);
+
+impl Lanes {
+    pub const ZERO: Lanes = Lanes([0.0; W]);
+
+    #[inline(always)]
+    pub fn splat(v: f64) -> Lanes {
+        Lanes([v; W])
+    }
+
+    #[inline(always)]
+    pub fn map(self, f: impl Fn(f64) -> f64) -> Lanes {
+        let mut out = self.0;
+        for v in &mut out {
+            *v = f(*v);
+        }
+        Lanes(out)
+    }
+
+    #[inline(always)]
+    pub fn zip(self, other: Lanes, f: impl Fn(f64, f64) -> f64) -> Lanes {
+        let mut out = self.0;
+        for (o, b) in out.iter_mut().zip(other.0) {
+            *o = f(*o, b);
+        }
+        Lanes(out)
+    }
+
+    /// self · b + c (fused where the target has FMA).
+    #[inline(always)]
+    pub fn mul_add(self, b: Lanes, c: Lanes) -> Lanes {
+        let mut out = [0.0; W];
+        for i in 0..W {
+            out[i] = self.0[i].mul_add(b.0[i], c.0[i]);
+        }
+        Lanes(out)
+    }
+
+    #[inline(always)]
+    pub fn scale(self, s: f64) -> Lanes {
+        self.map(|v| v * s)
+    }
+}
+
+impl Add for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn add(self, b: Lanes) -> Lanes {
+        self.zip(b, |x, y| x + y)
+    }
+}
+
+impl AddAssign for Lanes {
+    #[inline(always)]
+    fn add_assign(&mut self, b: Lanes) {
+        *self = *self + b;
+    }
+}
+
+impl Sub for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn sub(self, b: Lanes) -> Lanes {
+        self.zip(b, |x, y| x - y)
+    }
+}
+
+impl Mul for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn mul(self, b: Lanes) -> Lanes {
+        self.zip(b, |x, y| x * y)
+    }
+}
+
+impl Neg for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn neg(self) -> Lanes {
+        self.map(|x| -x)
+    }
+}
+
+/// A 3-vector per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct V3 {
+    pub x: Lanes,
+    pub y: Lanes,
+    pub z: Lanes,
+}
+
+impl V3 {
+    pub const ZERO: V3 = V3 {
+        x: Lanes::ZERO,
+        y: Lanes::ZERO,
+        z: Lanes::ZERO,
+    };
+
+    #[inline(always)]
+    pub fn splat(v: glam::DVec3) -> V3 {
+        V3 {
+            x: Lanes::splat(v.x),
+            y: Lanes::splat(v.y),
+            z: Lanes::splat(v.z),
+        }
+    }
+
+    #[inline(always)]
+    pub fn cross(self, b: V3) -> V3 {
+        V3 {
+            x: self.y * b.z - self.z * b.y,
+            y: self.z * b.x - self.x * b.z,
+            z: self.x * b.y - self.y * b.x,
+        }
+    }
+
+    /// self × c for a constant c.
+    #[inline(always)]
+    pub fn cross_const(self, c: glam::DVec3) -> V3 {
+        V3 {
+            x: self.y.scale(c.z) - self.z.scale(c.y),
+            y: self.z.scale(c.x) - self.x.scale(c.z),
+            z: self.x.scale(c.y) - self.y.scale(c.x),
+        }
+    }
+
+    /// c × self for a constant c.
+    #[inline(always)]
+    pub fn const_cross(c: glam::DVec3, v: V3) -> V3 {
+        -(v.cross_const(c))
+    }
+
+    #[inline(always)]
+    pub fn scale(self, s: f64) -> V3 {
+        V3 {
+            x: self.x.scale(s),
+            y: self.y.scale(s),
+            z: self.z.scale(s),
+        }
+    }
+
+    #[inline(always)]
+    pub fn dot(self, b: V3) -> Lanes {
+        self.x.mul_add(b.x, self.y.mul_add(b.y, self.z * b.z))
+    }
+}
+
+impl Add for V3 {
+    type Output = V3;
+    #[inline(always)]
+    fn add(self, b: V3) -> V3 {
+        V3 {
+            x: self.x + b.x,
+            y: self.y + b.y,
+            z: self.z + b.z,
+        }
+    }
+}
+
+impl AddAssign for V3 {
+    #[inline(always)]
+    fn add_assign(&mut self, b: V3) {
+        *self = *self + b;
+    }
+}
+
+impl Sub for V3 {
+    type Output = V3;
+    #[inline(always)]
+    fn sub(self, b: V3) -> V3 {
+        V3 {
+            x: self.x - b.x,
+            y: self.y - b.y,
+            z: self.z - b.z,
+        }
+    }
+}
+
+impl Neg for V3 {
+    type Output = V3;
+    #[inline(always)]
+    fn neg(self) -> V3 {
+        V3 {
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
+        }
+    }
+}
+
+/// A rotation per lane, by columns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct M3 {
+    pub c0: V3,
+    pub c1: V3,
+    pub c2: V3,
+}
+
+impl M3 {
+    pub const IDENTITY: M3 = M3 {
+        c0: V3 {
+            x: Lanes([1.0; W]),
+            y: Lanes::ZERO,
+            z: Lanes::ZERO,
+        },
+        c1: V3 {
+            x: Lanes::ZERO,
+            y: Lanes([1.0; W]),
+            z: Lanes::ZERO,
+        },
+        c2: V3 {
+            x: Lanes::ZERO,
+            y: Lanes::ZERO,
+            z: Lanes([1.0; W]),
+        },
+    };
+
+    /// R v.
+    #[inline(always)]
+    pub fn mul_vec(&self, v: V3) -> V3 {
+        V3 {
+            x: self
+                .c0
+                .x
+                .mul_add(v.x, self.c1.x.mul_add(v.y, self.c2.x * v.z)),
+            y: self
+                .c0
+                .y
+                .mul_add(v.x, self.c1.y.mul_add(v.y, self.c2.y * v.z)),
+            z: self
+                .c0
+                .z
+                .mul_add(v.x, self.c1.z.mul_add(v.y, self.c2.z * v.z)),
+        }
+    }
+
+    /// Rᵀ v.
+    #[inline(always)]
+    pub fn tr_mul_vec(&self, v: V3) -> V3 {
+        V3 {
+            x: self.c0.dot(v),
+            y: self.c1.dot(v),
+            z: self.c2.dot(v),
+        }
+    }
+}
+
+/// I v for a constant symmetric-or-not matrix I.
+#[inline(always)]
+pub fn const_mat_mul(m: &glam::DMat3, v: V3) -> V3 {
+    V3 {
+        x: v.x.scale(m.x_axis.x) + v.y.scale(m.y_axis.x) + v.z.scale(m.z_axis.x),
+        y: v.x.scale(m.x_axis.y) + v.y.scale(m.y_axis.y) + v.z.scale(m.z_axis.y),
+        z: v.x.scale(m.x_axis.z) + v.y.scale(m.y_axis.z) + v.z.scale(m.z_axis.z),
+    }
+}

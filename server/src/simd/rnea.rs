@@ -1,0 +1,123 @@
+//! The recursive Newton–Euler algorithm on a block of configurations, one per lane: the same
+//! recursion as `dynamics::rnea`, every multiply a SIMD multiply.
+
+use super::data::SimdData;
+use super::lanes::{const_mat_mul, Lanes, M3, V3};
+use super::sincos::sin_cos;
+use crate::model::{Model, Motion};
+
+/// parent_from_joint at the lanes' q (see `dynamics::joint::joint_transform`).
+#[inline(always)]
+pub(crate) fn joint_transform(model: &Model, i: usize, q: Lanes) -> (M3, V3) {
+    let r0 = model.parent_from_joint_rotation[i];
+    let t0 = model.parent_from_joint_translation[i];
+    match model.motion[i] {
+        Motion::Revolute => {
+            let (s, c) = sin_cos(q);
+            let col = |a: glam::DVec3, b: glam::DVec3| V3 {
+                x: c.scale(a.x) + s.scale(b.x),
+                y: c.scale(a.y) + s.scale(b.y),
+                z: c.scale(a.z) + s.scale(b.z),
+            };
+            (
+                M3 {
+                    c0: col(r0.x_axis, r0.y_axis),
+                    c1: col(r0.y_axis, -r0.x_axis),
+                    c2: V3::splat(r0.z_axis),
+                },
+                V3::splat(t0),
+            )
+        }
+        Motion::Prismatic => {
+            let axis = r0.z_axis;
+            (
+                M3 {
+                    c0: V3::splat(r0.x_axis),
+                    c1: V3::splat(r0.y_axis),
+                    c2: V3::splat(axis),
+                },
+                V3 {
+                    x: q.mul_add(Lanes::splat(axis.x), Lanes::splat(t0.x)),
+                    y: q.mul_add(Lanes::splat(axis.y), Lanes::splat(t0.y)),
+                    z: q.mul_add(Lanes::splat(axis.z), Lanes::splat(t0.z)),
+                },
+            )
+        }
+    }
+}
+
+/// τ for the block held in `data.q`, `data.qd`, `data.qdd`, into `data.tau`.
+#[inline(always)]
+pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
+    let n = model.dof;
+    data.omega[0] = V3::ZERO;
+    data.omega_dot[0] = V3::ZERO;
+    data.accel[0] = V3::splat(-model.gravity);
+    data.force[0] = V3::ZERO;
+    data.moment[0] = V3::ZERO;
+    for i in 0..n {
+        let slot = i + 1;
+        let parent = model.parent_slot[i] as usize;
+        let (rotation, translation) = joint_transform(model, i, data.q[i]);
+        let omega_parent = data.omega[parent];
+        let omega_dot_parent = data.omega_dot[parent];
+        let accel_parent = data.accel[parent]
+            + omega_dot_parent.cross(translation)
+            + omega_parent.cross(omega_parent.cross(translation));
+        let omega_in = rotation.tr_mul_vec(omega_parent);
+        let omega_dot_in = rotation.tr_mul_vec(omega_dot_parent);
+        let mut accel = rotation.tr_mul_vec(accel_parent);
+        let (qd, qdd) = (data.qd[i], data.qdd[i]);
+        let (omega, omega_dot) = match model.motion[i] {
+            Motion::Revolute => (
+                V3 {
+                    z: omega_in.z + qd,
+                    ..omega_in
+                },
+                V3 {
+                    x: omega_in.y.mul_add(qd, omega_dot_in.x),
+                    y: omega_dot_in.y - omega_in.x * qd,
+                    z: omega_dot_in.z + qdd,
+                },
+            ),
+            Motion::Prismatic => {
+                let twice_qd = qd + qd;
+                accel += V3 {
+                    x: omega_in.y * twice_qd,
+                    y: -(omega_in.x * twice_qd),
+                    z: qdd,
+                };
+                (omega_in, omega_dot_in)
+            }
+        };
+        data.rotation[slot] = rotation;
+        data.translation[slot] = translation;
+        data.omega[slot] = omega;
+        data.omega_dot[slot] = omega_dot;
+        data.accel[slot] = accel;
+
+        let com = model.com[i];
+        let accel_com = accel + omega_dot.cross_const(com) + omega.cross(omega.cross_const(com));
+        let force = accel_com.scale(model.mass[i]);
+        let inertia = &model.inertia_about_com[i];
+        let moment_com =
+            const_mat_mul(inertia, omega_dot) + omega.cross(const_mat_mul(inertia, omega));
+        data.force[slot] = force;
+        data.moment[slot] = moment_com + V3::const_cross(com, force);
+    }
+    for i in (0..n).rev() {
+        let slot = i + 1;
+        let force = data.force[slot];
+        let moment = data.moment[slot];
+        data.tau[i] = match model.motion[i] {
+            Motion::Revolute => moment.z,
+            Motion::Prismatic => force.z,
+        };
+        let parent = model.parent_slot[i] as usize;
+        let rotation = data.rotation[slot];
+        let force_in_parent = rotation.mul_vec(force);
+        data.force[parent] += force_in_parent;
+        data.moment[parent] +=
+            rotation.mul_vec(moment) + data.translation[slot].cross(force_in_parent);
+    }
+}

@@ -1,0 +1,110 @@
+//! sin and cos of every lane at once, branch-free (so it vectorises): Cody–Waite reduction
+//! by π/2 in three parts, then the classic minimax polynomials (as in fdlibm's kernels) on
+//! [−π/4, π/4] and a quadrant swap. Accurate to a few ulp for |x| ≤ 1e5; larger lanes fall
+//! back to the standard library.
+
+use super::lanes::{Lanes, W};
+
+const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
+// π/2 split so that k · PIO2_HI is exact for |k| < 2^20.
+const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
+const PIO2_MID: f64 = 6.077_100_506_303_965_976_60e-11;
+const PIO2_LO: f64 = 2.022_266_248_795_950_631_54e-21;
+
+const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+
+const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// Largest |x| the reduction handles to full accuracy.
+const REDUCTION_LIMIT: f64 = 1e5;
+
+/// (sin x, cos x) of one value, by the same polynomials.
+#[inline(always)]
+pub fn sin_cos_one(x: f64) -> (f64, f64) {
+    if x.abs() > REDUCTION_LIMIT {
+        return x.sin_cos();
+    }
+    let k = (x * TWO_OVER_PI).round();
+    let r = ((x - k * PIO2_HI) - k * PIO2_MID) - k * PIO2_LO;
+    let z = r * r;
+    let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    let cos_r = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let quadrant = (k as i64) & 3;
+    let (s, c) = if quadrant & 1 == 0 {
+        (sin_r, cos_r)
+    } else {
+        (cos_r, sin_r)
+    };
+    // Quadrants 0..3: (s, c), (c, −s), (−s, −c), (−c, s).
+    let sin_sign = if quadrant & 2 == 0 { 1.0 } else { -1.0 };
+    let cos_sign = if (quadrant + 1) & 2 == 0 { 1.0 } else { -1.0 };
+    (sin_sign * s, cos_sign * c)
+}
+
+/// (sin x, cos x) per lane.
+#[inline(always)]
+pub fn sin_cos(x: Lanes) -> (Lanes, Lanes) {
+    let mut s = [0.0; W];
+    let mut c = [0.0; W];
+    let mut wide = false;
+    for i in 0..W {
+        let xi = x.0[i];
+        wide |= xi.abs() > REDUCTION_LIMIT;
+        let k = (xi * TWO_OVER_PI).round();
+        let r = ((xi - k * PIO2_HI) - k * PIO2_MID) - k * PIO2_LO;
+        let z = r * r;
+        let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+        let cos_r =
+            1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        let quadrant = (k as i64) & 3;
+        let swap = quadrant & 1 != 0;
+        let (si, ci) = if swap { (cos_r, sin_r) } else { (sin_r, cos_r) };
+        let sin_negative = quadrant & 2 != 0;
+        let cos_negative = (quadrant + 1) & 2 != 0;
+        s[i] = if sin_negative { -si } else { si };
+        c[i] = if cos_negative { -ci } else { ci };
+    }
+    if wide {
+        for i in 0..W {
+            if x.0[i].abs() > REDUCTION_LIMIT {
+                (s[i], c[i]) = x.0[i].sin_cos();
+            }
+        }
+    }
+    (Lanes(s), Lanes(c))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_the_standard_library() {
+        let mut worst: f64 = 0.0;
+        let mut x = -1000.0;
+        while x < 1000.0 {
+            let lanes = Lanes(std::array::from_fn(|i| x + i as f64 * 0.0137));
+            let (s, c) = sin_cos(lanes);
+            for i in 0..W {
+                let (es, ec) = lanes.0[i].sin_cos();
+                worst = worst.max((s.0[i] - es).abs()).max((c.0[i] - ec).abs());
+                let (s1, c1) = sin_cos_one(lanes.0[i]);
+                assert_eq!((s1, c1), (s.0[i], c.0[i]));
+            }
+            x += 0.0991;
+        }
+        assert!(worst < 4e-16, "worst abs error {worst:e}");
+        let (s, c) = sin_cos(Lanes::splat(3.0e7));
+        assert_eq!((s.0[0], c.0[0]), 3.0e7f64.sin_cos());
+    }
+}

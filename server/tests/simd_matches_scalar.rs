@@ -1,0 +1,137 @@
+//! The lane kernels give the scalar kernel's results to 1e-12 relative, for every joint type,
+//! trees and chains, URDF and DH models, and any batch size (partial last blocks included),
+//! also when the batch is split over worker threads.
+
+use std::sync::Arc;
+
+use proptest::prelude::*;
+use torqued_server::batch_json::Op;
+use torqued_server::dynamics::batch::evaluate_scalar;
+use torqued_server::engine::{BatchEngine, KernelChoice};
+use torqued_server::inputs::random_wire_batch;
+use torqued_server::model::source::{load_model, LoadOptions};
+use torqued_server::model::urdf::{parse_urdf, UrdfOptions};
+use torqued_server::simd::{evaluate_simd, SimdData};
+use torqued_server::{Data, Model};
+
+/// A tree with revolute, continuous, prismatic and fixed joints on skewed axes.
+const MIXED_URDF: &str = r#"<robot name="mixed">
+  <link name="base"/>
+  <link name="slider"><inertial><origin xyz="0.01 0.02 0.03" rpy="0.3 -0.2 0.1"/><mass value="2.0"/>
+    <inertia ixx="0.02" ixy="0.001" ixz="-0.002" iyy="0.03" iyz="0.0005" izz="0.015"/></inertial></link>
+  <link name="arm"><inertial><origin xyz="0.2 0 0.05" rpy="0 0.4 0"/><mass value="1.5"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.04" iyz="0" izz="0.035"/></inertial></link>
+  <link name="tool"><inertial><origin xyz="0 0.03 0"/><mass value="0.4"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.002"/></inertial></link>
+  <link name="wheel"><inertial><mass value="0.7"/>
+    <inertia ixx="0.003" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.005"/></inertial></link>
+  <link name="telescope"><inertial><origin xyz="0 0 0.1"/><mass value="0.9"/>
+    <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="lift" type="prismatic"><parent link="base"/><child link="slider"/>
+    <origin xyz="0.1 0 0.2" rpy="0.1 0.2 0.3"/><axis xyz="0.3 -0.5 0.8"/>
+    <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+  <joint name="shoulder" type="revolute"><parent link="slider"/><child link="arm"/>
+    <origin xyz="0 0.1 0.05" rpy="-0.4 0 0.7"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="weld" type="fixed"><parent link="arm"/><child link="tool"/>
+    <origin xyz="0.4 0 0" rpy="0 0 1.2"/></joint>
+  <joint name="spin" type="continuous"><parent link="tool"/><child link="wheel"/>
+    <origin xyz="0 0 0.1"/><axis xyz="1 1 0"/></joint>
+  <joint name="extend" type="prismatic"><parent link="slider"/><child link="telescope"/>
+    <origin xyz="0 -0.1 0" rpy="0 0.5 0"/><axis xyz="0 0 -1"/>
+    <limit lower="0" upper="0.3" effort="1" velocity="1"/></joint>
+</robot>"#;
+
+fn models() -> Vec<Arc<Model>> {
+    let mut models: Vec<Arc<Model>> = [
+        "panda",
+        "ur5",
+        "solo12",
+        "puma560",
+        "double_pendulum",
+        "chain17",
+    ]
+    .iter()
+    .map(|name| Arc::new(load_model(name, LoadOptions::default()).unwrap()))
+    .collect();
+    let mixed = parse_urdf(MIXED_URDF, UrdfOptions::default()).unwrap();
+    models.push(Arc::new(Model::build(&mixed).unwrap()));
+    models
+}
+
+fn check(model: &Model, op: Op, count: usize, seed: u64) -> Result<(), TestCaseError> {
+    let n = model.dof;
+    let input = random_wire_batch(model, op, count, seed);
+    let mut scalar = vec![0.0; count * n];
+    let mut lanes = vec![f64::NAN; count * n];
+    evaluate_scalar(model, &mut Data::new(model), op, &input, &mut scalar);
+    evaluate_simd(model, &mut SimdData::new(model), op, &input, &mut lanes);
+    let scale = scalar.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (k, (a, b)) in scalar.chunks(n).zip(lanes.chunks(n)).enumerate() {
+        for j in 0..n {
+            prop_assert!(
+                (a[j] - b[j]).abs() <= 1e-12 * scale,
+                "{} {:?} count {} config {} dof {}: scalar {} simd {}",
+                model.name,
+                op,
+                count,
+                k,
+                j,
+                a[j],
+                b[j]
+            );
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn lanes_match_scalar(which in 0usize..7, count in 1usize..41, seed in 0u64..1000, gravity_only in any::<bool>()) {
+        let models = models();
+        let op = if gravity_only { Op::Gravity } else { Op::Rnea };
+        check(&models[which], op, count, seed)?;
+    }
+}
+
+#[test]
+fn mixed_model_has_every_joint_type() {
+    let model = &models()[6];
+    assert_eq!(model.dof, 4, "the fixed joint is merged");
+    for count in [1, 7, 8, 9, 100] {
+        check(model, Op::Rnea, count, 3).unwrap();
+        check(model, Op::Gravity, count, 4).unwrap();
+    }
+}
+
+#[test]
+fn split_over_workers_matches_one_thread() {
+    for model in models() {
+        let n = model.dof;
+        for count in [1, 63, 64, 129, 1000, 4099] {
+            let input = random_wire_batch(&model, Op::Rnea, count, 11);
+            let mut one = vec![0.0; count * n];
+            let mut two = vec![f64::NAN; count * n];
+            BatchEngine::new(model.clone(), 1, KernelChoice::Scalar).evaluate(
+                Op::Rnea,
+                &input,
+                &mut one,
+            );
+            BatchEngine::new(model.clone(), 2, KernelChoice::Auto).evaluate(
+                Op::Rnea,
+                &input,
+                &mut two,
+            );
+            let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (a, b) in one.iter().zip(&two) {
+                assert!(
+                    (a - b).abs() <= 1e-12 * scale,
+                    "{} count {count}",
+                    model.name
+                );
+            }
+        }
+    }
+}
