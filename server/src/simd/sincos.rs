@@ -51,30 +51,36 @@ pub fn sin_cos_one(x: f64) -> (f64, f64) {
     (sin_sign * s, cos_sign * c)
 }
 
-/// (sin x, cos x) per lane.
+/// 1.5 · 2^52: adding it rounds to an integer that then sits in the low mantissa bits.
+const ROUNDING_MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// (sin x, cos x) per lane. The quadrant is read from the mantissa bits of a rounded value and
+/// applied with bit masks, so the loop vectorises with no branch and no float→int conversion.
 #[inline(always)]
 pub fn sin_cos(x: Lanes) -> (Lanes, Lanes) {
     let mut s = [0.0; W];
     let mut c = [0.0; W];
-    let mut wide = false;
+    let mut over = [0u64; W];
     for i in 0..W {
         let xi = x.0[i];
-        wide |= xi.abs() > REDUCTION_LIMIT;
-        let k = (xi * TWO_OVER_PI).round();
+        over[i] = u64::from(xi.abs() > REDUCTION_LIMIT);
+        let shifted = xi.mul_add(TWO_OVER_PI, ROUNDING_MAGIC);
+        let k = shifted - ROUNDING_MAGIC;
+        let quadrant = shifted.to_bits();
         let r = ((xi - k * PIO2_HI) - k * PIO2_MID) - k * PIO2_LO;
         let z = r * r;
         let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
         let cos_r =
             1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-        let quadrant = (k as i64) & 3;
-        let swap = quadrant & 1 != 0;
-        let (si, ci) = if swap { (cos_r, sin_r) } else { (sin_r, cos_r) };
-        let sin_negative = quadrant & 2 != 0;
-        let cos_negative = (quadrant + 1) & 2 != 0;
-        s[i] = if sin_negative { -si } else { si };
-        c[i] = if cos_negative { -ci } else { ci };
+        // Odd quadrants swap sin and cos; quadrants 2, 3 negate sin, 1, 2 negate cos.
+        let swap = 0u64.wrapping_sub(quadrant & 1);
+        let (sin_bits, cos_bits) = (sin_r.to_bits(), cos_r.to_bits());
+        let si = (sin_bits & !swap) | (cos_bits & swap);
+        let ci = (cos_bits & !swap) | (sin_bits & swap);
+        s[i] = f64::from_bits(si ^ ((quadrant & 2) << 62));
+        c[i] = f64::from_bits(ci ^ ((quadrant.wrapping_add(1) & 2) << 62));
     }
-    if wide {
+    if over.iter().fold(0, |a, b| a | b) != 0 {
         for i in 0..W {
             if x.0[i].abs() > REDUCTION_LIMIT {
                 (s[i], c[i]) = x.0[i].sin_cos();
