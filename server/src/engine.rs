@@ -150,14 +150,24 @@ const MIN_CONFIGS_PER_THREAD: usize = 64;
 impl Pool {
     pub fn new(models: Vec<Arc<Model>>, threads: usize, choice: KernelChoice) -> Pool {
         let completion = Arc::new(Completion::default());
+        // Workers are up (their start-up allocations done) before `new` returns.
+        let started = Arc::new(std::sync::Barrier::new(threads.max(1)));
         let workers = (1..threads.max(1))
             .map(|w| {
                 let mailbox = Arc::new(Mailbox::default());
-                let (models, inbox, completion) =
-                    (models.clone(), mailbox.clone(), completion.clone());
+                let workspaces: Vec<Workspace> = models.iter().map(|m| Workspace::new(m)).collect();
+                let (models, inbox, completion, started) = (
+                    models.clone(),
+                    mailbox.clone(),
+                    completion.clone(),
+                    started.clone(),
+                );
                 let thread = std::thread::Builder::new()
                     .name(format!("torqued-worker-{w}"))
-                    .spawn(move || worker_loop(models, &inbox, &completion))
+                    .spawn(move || {
+                        started.wait();
+                        worker_loop(models, workspaces, &inbox, &completion)
+                    })
                     .expect("spawn worker thread");
                 WorkerHandle {
                     mailbox,
@@ -165,6 +175,7 @@ impl Pool {
                 }
             })
             .collect();
+        started.wait();
         let local = models.iter().map(|m| Workspace::new(m)).collect();
         Pool {
             models,
@@ -261,8 +272,12 @@ impl Mailbox {
     }
 }
 
-fn worker_loop(models: Vec<Arc<Model>>, inbox: &Mailbox, completion: &Completion) {
-    let mut workspaces: Vec<Workspace> = models.iter().map(|m| Workspace::new(m)).collect();
+fn worker_loop(
+    models: Vec<Arc<Model>>,
+    mut workspaces: Vec<Workspace>,
+    inbox: &Mailbox,
+    completion: &Completion,
+) {
     while let Message::Run(job) = inbox.take() {
         // SAFETY: see `Job`: the caller keeps both buffers alive and unaliased until every
         // chunk has called `finish_one`.

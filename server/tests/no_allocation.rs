@@ -47,11 +47,11 @@ fn kernels_and_pool_do_not_allocate() {
     for name in ["panda", "solo12", "puma560"] {
         let model = Arc::new(load_model(name, LoadOptions::default()).unwrap());
         let n = model.dof;
-        let wire = random_wire_batch(&model, Op::Rnea, 64, 7);
-        let gravity_wire = random_wire_batch(&model, Op::Gravity, 64, 8);
+        let wire = random_wire_batch(&model, Op::Rnea, 256, 7);
+        let gravity_wire = random_wire_batch(&model, Op::Gravity, 256, 8);
         let mut data = Data::new(&model);
         let mut tau = vec![0.0; n];
-        let mut out = vec![0.0; 64 * n];
+        let mut out = vec![0.0; 256 * n];
         let mut engines: Vec<BatchEngine> = [1, 2]
             .iter()
             .flat_map(|&t| {

@@ -46,14 +46,20 @@ pub struct ServerProcess {
 }
 
 impl ServerProcess {
-    /// Starts `torqued --instance <unique> serve <args>` and waits until it answers.
+    /// Starts `torqued --instance <unique> serve <args>` and waits until it answers. Unless
+    /// `args` choose a mode the server runs in wait mode, so that tests running side by side
+    /// on a small machine do not each keep a core busy.
     pub fn start(tag: &str, args: &[&str]) -> ServerProcess {
+        let mut args: Vec<&str> = args.to_vec();
+        if !args.contains(&"--mode") {
+            args.extend(["--mode", "wait"]);
+        }
         let instance = unique_instance(tag);
         let child = Command::new(binary("torqued"))
             .arg("--instance")
             .arg(&instance)
             .arg("serve")
-            .args(args)
+            .args(&args)
             .env("RUST_LOG", "warn")
             .stdin(Stdio::null())
             .stdout(Stdio::null())
@@ -85,7 +91,7 @@ impl ServerProcess {
         Client::connect_with(
             &self.instance,
             ClientOptions {
-                timeout: Duration::from_secs(10),
+                timeout: Duration::from_secs(60),
                 ..ClientOptions::default()
             },
         )
@@ -129,6 +135,7 @@ pub fn run_torquectl(instance: &str, args: &[&str], stdin: Option<&str>) -> Outp
     let mut child = Command::new(binary("torquectl"))
         .arg("--instance")
         .arg(instance)
+        .args(["--timeout", "60"])
         .args(args)
         .stdin(if stdin.is_some() {
             Stdio::piped()

@@ -77,7 +77,10 @@ fn client_processes_get_reference_torques() {
 
 #[test]
 fn batches_are_written_and_read_in_shared_memory() {
-    let server = ServerProcess::start("batch", &["--model", "panda", "--workers", "2"]);
+    let server = ServerProcess::start(
+        "batch",
+        &["--model", "panda", "--workers", "2", "--mode", "spin"],
+    );
     let client = server.client();
     let panda = client.model("panda").unwrap();
     let data = reference("panda_arm.json");

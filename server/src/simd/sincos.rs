@@ -3,6 +3,9 @@
 //! [−π/4, π/4] and a quadrant swap. Accurate to a few ulp for |x| ≤ 1e5; larger lanes fall
 //! back to the standard library.
 
+// The coefficients are written with all the digits they were published with.
+#![allow(clippy::excessive_precision)]
+
 use super::lanes::{Lanes, W};
 
 const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
