@@ -1,3 +1,5 @@
+pub mod bench;
+
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use torqued_client::{Client, ClientOptions, Operation};
@@ -31,6 +33,9 @@ pub enum Command {
     Gravity(GravityArgs),
     /// Evaluate a JSON batch on the server (same format as `torqued eval`).
     Eval(EvalArgs),
+    /// Benchmark the server against same-run baselines.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 /// A comma- or space-separated vector, e.g. `--q 0,0.1,0.2`.
@@ -110,6 +115,13 @@ fn print_tau(names: Vec<&str>, tau: &[f64], json: bool) {
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match &cli.command {
+        Command::Bench(command) => {
+            bench::run(
+                &cli.instance,
+                std::time::Duration::from_secs_f64(cli.timeout.max(0.001)),
+                command,
+            )?;
+        }
         Command::Models { json } => {
             let client = connect(&cli)?;
             let catalog = client.catalog();

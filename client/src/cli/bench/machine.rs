@@ -29,7 +29,9 @@ impl Machine {
             .unwrap_or_else(|_| "unknown".into());
         Machine {
             cpu,
-            cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+            cores: std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1),
             kernel,
             os: std::env::consts::OS.into(),
             arch: std::env::consts::ARCH.into(),

@@ -37,14 +37,20 @@ pub fn latency_stats(ns: &mut [u64]) -> LatencyStats {
         let v = us(v);
         while v > edge(k) {
             if count > 0 {
-                histogram.push(Bin { upper_us: edge(k), count });
+                histogram.push(Bin {
+                    upper_us: edge(k),
+                    count,
+                });
             }
             count = 0;
             k += 1;
         }
         count += 1;
     }
-    histogram.push(Bin { upper_us: edge(k), count });
+    histogram.push(Bin {
+        upper_us: edge(k),
+        count,
+    });
     LatencyStats {
         samples: ns.len(),
         min_us: us(ns[0]),

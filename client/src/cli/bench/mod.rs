@@ -1,0 +1,42 @@
+//! `torquectl bench`: latency, throughput and sweeps against a running server, each with its
+//! baselines measured in the same run.
+
+pub mod latency;
+pub mod machine;
+pub mod plot;
+pub mod stats;
+pub mod throughput;
+pub mod uds;
+
+use clap::Subcommand;
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Single-configuration round trips: torqued vs echo vs Unix socket vs in-process.
+    Latency(latency::LatencyArgs),
+    /// Batches in flight: configurations per second and bytes per second.
+    Throughput(throughput::ThroughputArgs),
+    /// Throughput over batch sizes × in-flight counts × models.
+    Sweep(throughput::SweepArgs),
+    /// (internal) the Unix-socket peer of `bench latency`.
+    #[command(hide = true)]
+    UdsServer {
+        #[arg(long)]
+        socket: std::path::PathBuf,
+        #[arg(long)]
+        model: String,
+    },
+}
+
+pub fn run(
+    instance: &str,
+    timeout: std::time::Duration,
+    command: &BenchCommand,
+) -> anyhow::Result<()> {
+    match command {
+        BenchCommand::Latency(args) => latency::run(instance, timeout, args),
+        BenchCommand::Throughput(args) => throughput::run_throughput(instance, timeout, args),
+        BenchCommand::Sweep(args) => throughput::run_sweep(instance, timeout, args),
+        BenchCommand::UdsServer { socket, model } => uds::serve(socket, model),
+    }
+}

@@ -1,0 +1,352 @@
+//! `torquectl bench throughput` and `torquectl bench sweep`: batches kept in flight against the
+//! server, with the in-process batch engine on as many threads as the server has workers as the
+//! same-run baseline.
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use clap::Args;
+use indicatif::ProgressBar;
+use serde::Serialize;
+use torqued_client::{Client, ClientOptions, ModelHandle, Operation};
+use torqued_server::batch_json::Op;
+use torqued_server::dynamics::batch::input_stride;
+use torqued_server::engine::{BatchEngine, KernelChoice};
+use torqued_server::inputs::random_wire_batch;
+use torqued_server::model::source::{load_model, LoadOptions};
+
+use super::machine::Machine;
+
+#[derive(Debug, Args)]
+pub struct ThroughputArgs {
+    #[arg(long, value_name = "M", default_value = "panda")]
+    pub model: String,
+    /// Configurations per request.
+    #[arg(long, default_value_t = 4096)]
+    pub batch: usize,
+    /// Requests kept in flight (at most 16).
+    #[arg(long, default_value_t = 2)]
+    pub in_flight: usize,
+    /// Measuring time (after a warm-up of a quarter of it).
+    #[arg(long, default_value_t = 3.0)]
+    pub seconds: f64,
+    #[arg(long, value_enum, default_value = "rnea")]
+    pub op: Op,
+    /// Skip the in-process baseline.
+    #[arg(long)]
+    pub no_baseline: bool,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Comma-separated models.
+    #[arg(long, value_delimiter = ',', default_value = "panda")]
+    pub models: Vec<String>,
+    /// Comma-separated batch sizes.
+    #[arg(long, value_delimiter = ',', default_value = "1,16,256,4096,65536")]
+    pub batches: Vec<usize>,
+    /// Comma-separated in-flight counts.
+    #[arg(long, value_delimiter = ',', default_value = "1,4")]
+    pub in_flight: Vec<usize>,
+    /// Seconds per point.
+    #[arg(long, default_value_t = 1.0)]
+    pub seconds: f64,
+    #[arg(long, value_enum, default_value = "rnea")]
+    pub op: Op,
+    /// Write throughput against batch size as an SVG plot.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Point {
+    pub model: String,
+    pub op: String,
+    pub dof: usize,
+    pub batch: usize,
+    pub in_flight: usize,
+    pub requests: usize,
+    pub configs_per_s: f64,
+    pub ns_per_config: f64,
+    /// Request plus response payload bytes moved per second.
+    pub bytes_per_s: f64,
+    pub server_compute_fraction: f64,
+}
+
+fn operation(op: Op) -> Operation {
+    match op {
+        Op::Rnea => Operation::InverseDynamics,
+        Op::Gravity => Operation::Gravity,
+    }
+}
+
+/// Keeps `in_flight` batches going for `seconds` (after a quarter as warm-up).
+pub fn measure_server(
+    handle: &ModelHandle,
+    op: Op,
+    batch: usize,
+    in_flight: usize,
+    seconds: f64,
+    inputs: &[f64],
+    bar: Option<&ProgressBar>,
+) -> anyhow::Result<Point> {
+    anyhow::ensure!((1..=16).contains(&in_flight), "--in-flight must be 1..16");
+    let n = handle.dof();
+    let stride = input_stride(op, n);
+    anyhow::ensure!(
+        inputs.len() == batch * stride,
+        "inputs do not fit the batch"
+    );
+    let submit = || -> anyhow::Result<_> {
+        let mut request = handle.batch(operation(op), batch)?;
+        request.values_mut().copy_from_slice(inputs);
+        Ok(request.submit()?)
+    };
+    let mut pending = VecDeque::with_capacity(in_flight);
+    let run = |pending: &mut VecDeque<_>,
+               budget: Duration|
+     -> anyhow::Result<(usize, Duration, Duration)> {
+        let start = Instant::now();
+        let (mut done, mut compute) = (0usize, Duration::ZERO);
+        while pending.len() < in_flight {
+            pending.push_back(submit()?);
+        }
+        while start.elapsed() < budget || done == 0 {
+            let response = pending.pop_front().expect("in flight").wait()?;
+            compute += response.compute_time();
+            done += 1;
+            pending.push_back(submit()?);
+            if let Some(bar) = bar {
+                bar.set_position(
+                    (start.elapsed().as_secs_f64() * 100.0 / budget.as_secs_f64()) as u64,
+                );
+            }
+        }
+        Ok((done, start.elapsed(), compute))
+    };
+    run(&mut pending, Duration::from_secs_f64(seconds / 4.0))?;
+    let (done, elapsed, compute) = run(&mut pending, Duration::from_secs_f64(seconds))?;
+    while let Some(p) = pending.pop_front() {
+        p.wait()?;
+    }
+    let configs = (done * batch) as f64;
+    let secs = elapsed.as_secs_f64();
+    Ok(Point {
+        model: handle.name().to_string(),
+        op: op.name().to_string(),
+        dof: n,
+        batch,
+        in_flight,
+        requests: done,
+        configs_per_s: configs / secs,
+        ns_per_config: secs * 1e9 / configs,
+        bytes_per_s: configs * ((stride + n) * 8) as f64 / secs,
+        server_compute_fraction: compute.as_secs_f64() / secs,
+    })
+}
+
+/// The in-process batch engine on `threads` threads, same batch and inputs.
+pub fn measure_in_process(
+    model: &str,
+    op: Op,
+    batch: usize,
+    threads: usize,
+    seconds: f64,
+    inputs: &[f64],
+) -> anyhow::Result<f64> {
+    let model = Arc::new(load_model(model, LoadOptions::default())?);
+    let mut output = vec![0.0; batch * model.dof];
+    let mut engine = BatchEngine::new(model, threads, KernelChoice::Auto);
+    let run = |engine: &mut BatchEngine, output: &mut [f64], budget: Duration| {
+        let start = Instant::now();
+        let mut done = 0usize;
+        while start.elapsed() < budget || done == 0 {
+            engine.evaluate(op, inputs, output);
+            done += 1;
+        }
+        (done * batch) as f64 / start.elapsed().as_secs_f64()
+    };
+    run(
+        &mut engine,
+        &mut output,
+        Duration::from_secs_f64(seconds / 4.0),
+    );
+    Ok(run(
+        &mut engine,
+        &mut output,
+        Duration::from_secs_f64(seconds),
+    ))
+}
+
+fn connect(instance: &str, timeout: Duration) -> anyhow::Result<Client> {
+    Ok(Client::connect_with(
+        instance,
+        ClientOptions {
+            timeout,
+            ..ClientOptions::default()
+        },
+    )?)
+}
+
+pub fn run_throughput(
+    instance: &str,
+    timeout: Duration,
+    args: &ThroughputArgs,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(args.batch >= 1, "--batch must be at least 1");
+    anyhow::ensure!(
+        args.seconds > 0.0 && args.seconds.is_finite(),
+        "--seconds must be positive"
+    );
+    let client = connect(instance, timeout)?;
+    let handle = client.model(&args.model)?;
+    let model = load_model(&args.model, LoadOptions::default())?;
+    let inputs = random_wire_batch(&model, args.op, args.batch, 7);
+    let bar = ProgressBar::new(100);
+    let point = measure_server(
+        &handle,
+        args.op,
+        args.batch,
+        args.in_flight,
+        args.seconds,
+        &inputs,
+        Some(&bar),
+    )?;
+    bar.finish_and_clear();
+    let workers = client.catalog().workers;
+    let baseline = if args.no_baseline {
+        None
+    } else {
+        Some(measure_in_process(
+            &args.model,
+            args.op,
+            args.batch,
+            workers,
+            args.seconds,
+            &inputs,
+        )?)
+    };
+    let report = serde_json::json!({
+        "model": point.model,
+        "op": point.op,
+        "dof": point.dof,
+        "batch": point.batch,
+        "in_flight": point.in_flight,
+        "seconds": args.seconds,
+        "requests": point.requests,
+        "configs_per_s": point.configs_per_s,
+        "ns_per_config": point.ns_per_config,
+        "bytes_per_s": point.bytes_per_s,
+        "server_compute_fraction": point.server_compute_fraction,
+        "server_workers": workers,
+        "server_mode": client.catalog().mode,
+        "in_process_configs_per_s": baseline,
+        "fraction_of_in_process": baseline.map(|b| point.configs_per_s / b),
+        "machine": Machine::detect(),
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "{} {} batch {} × {} in flight: {:.3e} configs/s ({:.1} ns/config, {:.1} MB/s)",
+            point.model,
+            point.op,
+            point.batch,
+            point.in_flight,
+            point.configs_per_s,
+            point.ns_per_config,
+            point.bytes_per_s / 1e6
+        );
+        if let Some(b) = baseline {
+            println!(
+                "in-process on {workers} thread(s): {b:.3e} configs/s; through the server: {:.0}% of it",
+                100.0 * point.configs_per_s / b
+            );
+        }
+    }
+    Ok(())
+}
+
+pub fn run_sweep(instance: &str, timeout: Duration, args: &SweepArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.seconds > 0.0 && args.seconds.is_finite(),
+        "--seconds must be positive"
+    );
+    let client = connect(instance, timeout)?;
+    let total = args.models.len() * args.batches.len() * args.in_flight.len();
+    let bar = ProgressBar::new(total as u64);
+    let mut points = Vec::with_capacity(total);
+    for name in &args.models {
+        let handle = client.model(name)?;
+        let model = load_model(name, LoadOptions::default())?;
+        for &batch in &args.batches {
+            anyhow::ensure!(batch >= 1, "batch sizes must be at least 1");
+            let inputs = random_wire_batch(&model, args.op, batch, 7);
+            for &in_flight in &args.in_flight {
+                points.push(measure_server(
+                    &handle,
+                    args.op,
+                    batch,
+                    in_flight,
+                    args.seconds,
+                    &inputs,
+                    None,
+                )?);
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    if let Some(path) = &args.plot {
+        let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+        for p in &points {
+            let key = format!("{} ({} in flight)", p.model, p.in_flight);
+            match series.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, v)) => v.push((p.batch as f64, p.configs_per_s)),
+                None => series.push((key, vec![(p.batch as f64, p.configs_per_s)])),
+            }
+        }
+        super::plot::throughput(
+            path,
+            &format!("torqued {} throughput", args.op.name()),
+            &series,
+        )?;
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "points": points,
+                "server_mode": client.catalog().mode,
+                "server_workers": client.catalog().workers,
+                "machine": Machine::detect(),
+            }))?
+        );
+    } else {
+        println!(
+            "{:<16} {:>8} {:>9} {:>14} {:>12} {:>10}",
+            "model", "batch", "in-flight", "configs/s", "ns/config", "MB/s"
+        );
+        for p in &points {
+            println!(
+                "{:<16} {:>8} {:>9} {:>14.4e} {:>12.1} {:>10.1}",
+                p.model,
+                p.batch,
+                p.in_flight,
+                p.configs_per_s,
+                p.ns_per_config,
+                p.bytes_per_s / 1e6
+            );
+        }
+        if let Some(path) = &args.plot {
+            println!("plot written to {}", path.display());
+        }
+    }
+    Ok(())
+}
