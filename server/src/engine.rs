@@ -1,9 +1,16 @@
-//! Batch evaluation: picks the kernel and splits a batch over a persistent worker pool. The
-//! calling thread works on the first chunk itself, so one thread means no hand-off at all.
-//! Each worker owns its workspaces; the pool never spawns a thread or allocates per batch.
+//! Batch evaluation on a persistent worker pool.
+//!
+//! A batch is published in one of a few fixed slots; every thread — the pool's workers and the
+//! owner of the pool, which helps — claims ranges of configurations from the slot with one
+//! compare-and-swap and writes its own part of the output in place. The owner can also leave a
+//! batch running ([`Pool::submit`]) and keep doing other work (the server answers small
+//! requests meanwhile), checking back with [`Pool::is_done`]. No thread is spawned and nothing
+//! is allocated per batch.
 
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicU8, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use crate::batch_json::Op;
 use crate::dynamics::batch::{evaluate_scalar, input_stride};
@@ -66,122 +73,204 @@ impl Workspace {
     }
 }
 
-/// A chunk of a batch handed to a worker. The slices are raw because they borrow the caller's
-/// buffers across threads; `evaluate` waits for every chunk before it returns.
-struct Job {
-    model: usize,
-    kernel: Kernel,
-    op: Op,
-    input: *const f64,
-    input_len: usize,
-    output: *mut f64,
-    output_len: usize,
+/// Batches that can run at once.
+pub const MAX_RUNNING: usize = 8;
+/// Batches below this size run on the calling thread alone.
+const MIN_SHARED_BATCH: usize = 256;
+/// `next` value of a slot that takes no claims (also the largest batch a slot accepts + 1).
+const CLOSED: u64 = u32::MAX as u64;
+/// How long an idle worker polls before it sleeps.
+const WORKER_SPIN: Duration = Duration::from_micros(50);
+
+/// One published batch. `cursor` packs (generation << 32 | next configuration to claim).
+struct Slot {
+    cursor: AtomicU64,
+    count: AtomicUsize,
+    chunk: AtomicUsize,
+    done: AtomicUsize,
+    model: AtomicUsize,
+    op: AtomicU8,
+    kernel: AtomicU8,
+    input: AtomicPtr<f64>,
+    output: AtomicPtr<f64>,
 }
 
-// SAFETY: a Job's pointers are only dereferenced while `Pool::evaluate` blocks on the job's
-// completion, so the borrowed buffers outlive every access, and chunks never overlap.
-unsafe impl Send for Job {}
-
-enum Message {
-    Run(Job),
-    Stop,
-}
-
-/// One worker's mailbox. Mutex and Condvar (futex-based) never touch the heap.
-#[derive(Default)]
-struct Mailbox {
-    message: Mutex<Option<Message>>,
-    ready: Condvar,
-}
-
-/// Counts chunks still running.
-#[derive(Default)]
-struct Completion {
-    remaining: Mutex<usize>,
-    finished: Condvar,
-}
-
-impl Completion {
-    fn finish_one(&self) {
-        let mut remaining = self.remaining.lock().unwrap_or_else(|e| e.into_inner());
-        *remaining -= 1;
-        if *remaining == 0 {
-            self.finished.notify_all();
-        }
-    }
-
-    fn wait_all(&self) {
-        let mut remaining = self.remaining.lock().unwrap_or_else(|e| e.into_inner());
-        while *remaining > 0 {
-            remaining = self
-                .finished
-                .wait(remaining)
-                .unwrap_or_else(|e| e.into_inner());
+impl Slot {
+    fn new() -> Slot {
+        Slot {
+            cursor: AtomicU64::new(CLOSED),
+            count: AtomicUsize::new(0),
+            chunk: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            model: AtomicUsize::new(0),
+            op: AtomicU8::new(0),
+            kernel: AtomicU8::new(0),
+            input: AtomicPtr::new(std::ptr::null_mut()),
+            output: AtomicPtr::new(std::ptr::null_mut()),
         }
     }
 }
 
-struct WorkerHandle {
-    mailbox: Arc<Mailbox>,
-    thread: Option<JoinHandle<()>>,
+/// A claimed range of a published batch.
+struct Claim {
+    slot: usize,
+    start: usize,
+    len: usize,
 }
 
-/// Evaluates batches for a fixed set of models on `threads` threads (the caller included).
-pub struct Pool {
+struct Shared {
     models: Vec<Arc<Model>>,
+    slots: Vec<Slot>,
+    /// Bumped on every publication; idle workers sleep until it changes.
+    publications: Mutex<u64>,
+    published: Condvar,
+    stop: AtomicBool,
+}
+
+fn encode_op(op: Op) -> u8 {
+    match op {
+        Op::Rnea => 0,
+        Op::Gravity => 1,
+    }
+}
+
+fn decode_op(v: u8) -> Op {
+    if v == 0 {
+        Op::Rnea
+    } else {
+        Op::Gravity
+    }
+}
+
+impl Shared {
+    /// Claims up to `limit` configurations of some running batch.
+    fn claim(&self, limit: usize) -> Option<Claim> {
+        for (index, slot) in self.slots.iter().enumerate() {
+            let mut cursor = slot.cursor.load(Ordering::Acquire);
+            loop {
+                let next = (cursor & CLOSED) as usize;
+                // Read after `cursor`: the count of the same generation (see `Pool::publish`).
+                let count = slot.count.load(Ordering::Acquire);
+                if cursor & CLOSED == CLOSED || next >= count {
+                    break;
+                }
+                let len = slot
+                    .chunk
+                    .load(Ordering::Relaxed)
+                    .min(limit)
+                    .min(count - next)
+                    .max(1);
+                let claimed = cursor + len as u64;
+                match slot.cursor.compare_exchange_weak(
+                    cursor,
+                    claimed,
+                    Ordering::AcqRel,
+                    Ordering::Acquire,
+                ) {
+                    Ok(_) => {
+                        return Some(Claim {
+                            slot: index,
+                            start: next,
+                            len,
+                        })
+                    }
+                    Err(now) => cursor = now,
+                }
+            }
+        }
+        None
+    }
+
+    /// Evaluates a claimed range with `workspaces` and reports it done.
+    fn work(&self, claim: &Claim, workspaces: &mut [Workspace]) {
+        let slot = &self.slots[claim.slot];
+        let model_index = slot.model.load(Ordering::Relaxed);
+        let model = &self.models[model_index];
+        let op = decode_op(slot.op.load(Ordering::Relaxed));
+        let kernel = if slot.kernel.load(Ordering::Relaxed) == 0 {
+            Kernel::Scalar
+        } else {
+            Kernel::Simd
+        };
+        let (n, stride) = (model.dof, input_stride(op, model.dof));
+        // SAFETY: the publisher keeps both buffers alive and untouched until `done` reaches
+        // `count`, which cannot happen before this range is reported below; claimed ranges
+        // never overlap, so this is the only reference to this part of the output.
+        let (input, output) = unsafe {
+            (
+                std::slice::from_raw_parts(
+                    slot.input.load(Ordering::Relaxed).add(claim.start * stride),
+                    claim.len * stride,
+                ),
+                std::slice::from_raw_parts_mut(
+                    slot.output.load(Ordering::Relaxed).add(claim.start * n),
+                    claim.len * n,
+                ),
+            )
+        };
+        workspaces[model_index].run(model, kernel, op, input, output);
+        slot.done.fetch_add(claim.len, Ordering::AcqRel);
+    }
+}
+
+/// A running batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Ticket {
+    slot: usize,
+}
+
+/// Evaluates batches for a fixed set of models on `threads` threads, the owner included.
+pub struct Pool {
+    shared: Arc<Shared>,
     local: Vec<Workspace>,
-    workers: Vec<WorkerHandle>,
-    completion: Arc<Completion>,
+    running: [bool; MAX_RUNNING],
+    generation: u64,
+    workers: Vec<JoinHandle<()>>,
     choice: KernelChoice,
 }
 
 impl std::fmt::Debug for Pool {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Pool")
-            .field("models", &self.models.len())
-            .field("threads", &(self.workers.len() + 1))
+            .field("models", &self.shared.models.len())
+            .field("threads", &self.threads())
             .finish()
     }
 }
 
-/// Below this many configurations per thread a batch is not split.
-const MIN_CONFIGS_PER_THREAD: usize = 64;
-
 impl Pool {
     pub fn new(models: Vec<Arc<Model>>, threads: usize, choice: KernelChoice) -> Pool {
-        let completion = Arc::new(Completion::default());
+        let shared = Arc::new(Shared {
+            slots: (0..MAX_RUNNING).map(|_| Slot::new()).collect(),
+            models,
+            publications: Mutex::new(0),
+            published: Condvar::new(),
+            stop: AtomicBool::new(false),
+        });
         // Workers are up (their start-up allocations done) before `new` returns.
         let started = Arc::new(std::sync::Barrier::new(threads.max(1)));
         let workers = (1..threads.max(1))
             .map(|w| {
-                let mailbox = Arc::new(Mailbox::default());
-                let workspaces: Vec<Workspace> = models.iter().map(|m| Workspace::new(m)).collect();
-                let (models, inbox, completion, started) = (
-                    models.clone(),
-                    mailbox.clone(),
-                    completion.clone(),
-                    started.clone(),
-                );
-                let thread = std::thread::Builder::new()
+                let workspaces: Vec<Workspace> =
+                    shared.models.iter().map(|m| Workspace::new(m)).collect();
+                let (shared, started) = (shared.clone(), started.clone());
+                std::thread::Builder::new()
                     .name(format!("torqued-worker-{w}"))
                     .spawn(move || {
                         started.wait();
-                        worker_loop(models, workspaces, &inbox, &completion)
+                        worker_loop(&shared, workspaces)
                     })
-                    .expect("spawn worker thread");
-                WorkerHandle {
-                    mailbox,
-                    thread: Some(thread),
-                }
+                    .expect("spawn worker thread")
             })
             .collect();
         started.wait();
-        let local = models.iter().map(|m| Workspace::new(m)).collect();
+        let local = shared.models.iter().map(|m| Workspace::new(m)).collect();
         Pool {
-            models,
+            shared,
             local,
+            running: [false; MAX_RUNNING],
+            generation: 0,
             workers,
-            completion,
             choice,
         }
     }
@@ -191,7 +280,7 @@ impl Pool {
     }
 
     pub fn models(&self) -> &[Arc<Model>] {
-        &self.models
+        &self.shared.models
     }
 
     /// The kernel a batch of `count` configurations will run on.
@@ -204,103 +293,179 @@ impl Pool {
         }
     }
 
-    /// Evaluates a checked wire-layout batch of model `model` into `output`.
+    /// Whether a batch of `count` configurations is worth sharing with the workers.
+    pub fn shares(&self, count: usize) -> bool {
+        !self.workers.is_empty() && count >= MIN_SHARED_BATCH
+    }
+
+    /// Evaluates a checked wire-layout batch of model `model` into `output`, helping the
+    /// workers until it is done.
     pub fn evaluate(&mut self, model: usize, op: Op, input: &[f64], output: &mut [f64]) {
-        let n = self.models[model].dof;
-        if n == 0 {
+        let n = self.shared.models[model].dof;
+        if n == 0 || input.is_empty() {
             return;
         }
-        let stride = input_stride(op, n);
-        let count = input.len() / stride;
+        let count = input.len() / input_stride(op, n);
+        if !self.shares(count) {
+            let kernel = self.kernel_for(count);
+            self.local[model].run(&self.shared.models[model], kernel, op, input, output);
+            return;
+        }
+        // SAFETY: both buffers outlive the batch: this function returns only once it is done.
+        let ticket = unsafe { self.submit(model, op, input.as_ptr(), count, output.as_mut_ptr()) };
+        match ticket {
+            Some(ticket) => {
+                while !self.is_done(ticket) {
+                    if !self.help(usize::MAX) {
+                        std::hint::spin_loop();
+                    }
+                }
+            }
+            None => {
+                let kernel = self.kernel_for(count);
+                self.local[model].run(&self.shared.models[model], kernel, op, input, output);
+            }
+        }
+    }
+
+    /// Publishes a batch for the workers and returns at once; `None` when `MAX_RUNNING`
+    /// batches are already running.
+    ///
+    /// # Safety
+    /// `input` must point to `count · stride` readable values and `output` to `count · dof`
+    /// writable ones, both valid and not otherwise accessed until [`Pool::is_done`] returns true
+    /// for the ticket.
+    pub unsafe fn submit(
+        &mut self,
+        model: usize,
+        op: Op,
+        input: *const f64,
+        count: usize,
+        output: *mut f64,
+    ) -> Option<Ticket> {
+        let index = self.running.iter().position(|r| !r)?;
+        if count as u64 >= CLOSED {
+            return None;
+        }
+        let threads = self.threads();
+        let chunk = (count / (4 * threads))
+            .clamp(64, 4096)
+            .next_multiple_of(SIMD_W);
         let kernel = self.kernel_for(count);
-        let threads = self.threads().min(count / MIN_CONFIGS_PER_THREAD).max(1);
-        // Chunks are whole lane blocks, so only the last chunk has a partial block.
-        let per_thread = count.div_ceil(threads).next_multiple_of(SIMD_W);
-        let chunks = count.div_ceil(per_thread);
-        *self
-            .completion
-            .remaining
+        let slot = &self.shared.slots[index];
+        self.generation += 1;
+        // Closed first, so that no claim can race with the fields of the new batch.
+        slot.cursor
+            .store((self.generation << 32) | CLOSED, Ordering::Release);
+        slot.count.store(count, Ordering::Relaxed);
+        slot.chunk.store(chunk, Ordering::Relaxed);
+        slot.done.store(0, Ordering::Relaxed);
+        slot.model.store(model, Ordering::Relaxed);
+        slot.op.store(encode_op(op), Ordering::Relaxed);
+        slot.kernel
+            .store(u8::from(kernel == Kernel::Simd), Ordering::Relaxed);
+        slot.input.store(input as *mut f64, Ordering::Relaxed);
+        slot.output.store(output, Ordering::Relaxed);
+        slot.cursor.store(self.generation << 32, Ordering::Release);
+        self.running[index] = true;
+        {
+            let mut publications = self
+                .shared
+                .publications
+                .lock()
+                .unwrap_or_else(|e| e.into_inner());
+            *publications = publications.wrapping_add(1);
+        }
+        self.shared.published.notify_all();
+        Some(Ticket { slot: index })
+    }
+
+    /// Whether the batch is complete (its output fully written); frees its slot when it is.
+    pub fn is_done(&mut self, ticket: Ticket) -> bool {
+        let slot = &self.shared.slots[ticket.slot];
+        if !self.running[ticket.slot] {
+            return true;
+        }
+        if slot.done.load(Ordering::Acquire) < slot.count.load(Ordering::Relaxed) {
+            return false;
+        }
+        slot.cursor
+            .store((self.generation << 32) | CLOSED, Ordering::Release);
+        self.running[ticket.slot] = false;
+        true
+    }
+
+    /// Whether any submitted batch is still running.
+    pub fn busy(&self) -> bool {
+        self.running.iter().any(|r| *r)
+    }
+
+    /// Works on running batches, at most `limit` configurations at a time; returns whether
+    /// there was anything to do.
+    pub fn help(&mut self, limit: usize) -> bool {
+        match self.shared.claim(limit) {
+            Some(claim) => {
+                self.shared.work(&claim, &mut self.local);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+fn worker_loop(shared: &Shared, mut workspaces: Vec<Workspace>) {
+    loop {
+        let seen = *shared
+            .publications
             .lock()
-            .unwrap_or_else(|e| e.into_inner()) = chunks - 1;
-        for (w, worker) in self.workers.iter().enumerate().take(threads - 1) {
-            let start = (w + 1) * per_thread;
-            let end = ((w + 2) * per_thread).min(count);
-            if start >= end {
+            .unwrap_or_else(|e| e.into_inner());
+        let idle_since = Instant::now();
+        loop {
+            if shared.stop.load(Ordering::Relaxed) {
+                return;
+            }
+            if let Some(claim) = shared.claim(usize::MAX) {
+                shared.work(&claim, &mut workspaces);
+                continue;
+            }
+            if idle_since.elapsed() > WORKER_SPIN {
                 break;
             }
-            let (inp, out) = (
-                &input[start * stride..end * stride],
-                &mut output[start * n..end * n],
-            );
-            let job = Job {
-                model,
-                kernel,
-                op,
-                input: inp.as_ptr(),
-                input_len: inp.len(),
-                output: out.as_mut_ptr(),
-                output_len: out.len(),
-            };
-            worker.mailbox.post(Message::Run(job));
+            std::hint::spin_loop();
         }
-        let first = per_thread.min(count);
-        self.local[model].run(
-            &self.models[model],
-            kernel,
-            op,
-            &input[..first * stride],
-            &mut output[..first * n],
-        );
-        self.completion.wait_all();
-    }
-}
-
-impl Mailbox {
-    fn post(&self, message: Message) {
-        *self.message.lock().unwrap_or_else(|e| e.into_inner()) = Some(message);
-        self.ready.notify_one();
-    }
-
-    fn take(&self) -> Message {
-        let mut slot = self.message.lock().unwrap_or_else(|e| e.into_inner());
-        loop {
-            if let Some(message) = slot.take() {
-                return message;
-            }
-            slot = self.ready.wait(slot).unwrap_or_else(|e| e.into_inner());
+        let mut publications = shared
+            .publications
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        while *publications == seen && !shared.stop.load(Ordering::Relaxed) {
+            publications = shared
+                .published
+                .wait(publications)
+                .unwrap_or_else(|e| e.into_inner());
         }
-    }
-}
-
-fn worker_loop(
-    models: Vec<Arc<Model>>,
-    mut workspaces: Vec<Workspace>,
-    inbox: &Mailbox,
-    completion: &Completion,
-) {
-    while let Message::Run(job) = inbox.take() {
-        // SAFETY: see `Job`: the caller keeps both buffers alive and unaliased until every
-        // chunk has called `finish_one`.
-        let (input, output) = unsafe {
-            (
-                std::slice::from_raw_parts(job.input, job.input_len),
-                std::slice::from_raw_parts_mut(job.output, job.output_len),
-            )
-        };
-        workspaces[job.model].run(&models[job.model], job.kernel, job.op, input, output);
-        completion.finish_one();
     }
 }
 
 impl Drop for Pool {
     fn drop(&mut self) {
-        for worker in &self.workers {
-            worker.mailbox.post(Message::Stop);
-        }
-        for worker in &mut self.workers {
-            if let Some(thread) = worker.thread.take() {
-                let _ = thread.join();
+        // Running batches borrow memory of our owner: finish them first.
+        for index in 0..MAX_RUNNING {
+            while self.running[index] && !self.is_done(Ticket { slot: index }) {
+                self.help(usize::MAX);
             }
+        }
+        self.shared.stop.store(true, Ordering::Relaxed);
+        {
+            let mut publications = self
+                .shared
+                .publications
+                .lock()
+                .unwrap_or_else(|e| e.into_inner());
+            *publications = publications.wrapping_add(1);
+        }
+        self.shared.published.notify_all();
+        for worker in self.workers.drain(..) {
+            let _ = worker.join();
         }
     }
 }

@@ -20,7 +20,7 @@ use tracing::{debug, info, warn};
 use crate::batch_json::Op;
 use crate::cli::ServeArgs;
 use crate::config::{Mode, Settings};
-use crate::engine::{KernelChoice, Pool};
+use crate::engine::{KernelChoice, Pool, Ticket, MAX_RUNNING};
 use crate::model::Model;
 use request::{check_request, Accepted};
 
@@ -37,6 +37,32 @@ type ModelServer = iceoryx2::port::server::Server<
     ResponseHeader,
 >;
 type CatalogServer = iceoryx2::port::server::Server<ipc::Service, [u8], (), [u8], ()>;
+type ActiveRequest = iceoryx2::active_request::ActiveRequest<
+    ipc::Service,
+    [f64],
+    torqued_shared::RequestHeader,
+    [f64],
+    ResponseHeader,
+>;
+type LoanedResponse = iceoryx2::response_mut_uninit::ResponseMutUninit<
+    ipc::Service,
+    [std::mem::MaybeUninit<f64>],
+    ResponseHeader,
+>;
+
+/// Configurations the service thread evaluates at a time while it helps with a large batch,
+/// so that a control loop's request waits at most that long.
+const HELP_CHUNK: usize = 64;
+
+/// A large batch running on the pool while the service thread keeps answering.
+struct InFlight {
+    ticket: Ticket,
+    header: ResponseHeader,
+    response: LoanedResponse,
+    started: Instant,
+    // Owns the request's shared memory, which the workers are reading.
+    _request: ActiveRequest,
+}
 
 /// `torqued serve`: resolves the settings, then serves until SIGINT/SIGTERM.
 pub fn run(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
@@ -80,6 +106,7 @@ pub struct Server {
     catalog_json: Vec<u8>,
     wake_listener: Option<iceoryx2::port::listener::Listener<ipc::Service>>,
     pool: Pool,
+    in_flight: Vec<InFlight>,
     mode: Mode,
     max_batch: usize,
     // Keep the service factories alive as long as the ports.
@@ -178,6 +205,7 @@ impl Server {
             catalog_json,
             wake_listener,
             pool,
+            in_flight: Vec::with_capacity(MAX_RUNNING),
             mode: settings.mode,
             max_batch: settings.max_batch,
             _services: services,
@@ -197,6 +225,12 @@ impl Server {
                 let _ = listener.try_wait(|_| {});
             }
             let served = self.serve_pending();
+            if !self.in_flight.is_empty() {
+                // Help with the large batches a little at a time, answering between bites.
+                self.pool.help(HELP_CHUNK);
+                self.finish_batches();
+                continue;
+            }
             if served > 0 {
                 idle_spins = 0;
                 continue;
@@ -218,6 +252,10 @@ impl Server {
         }
         info!("shutting down: answering requests already received");
         self.serve_pending();
+        while !self.in_flight.is_empty() {
+            self.pool.help(usize::MAX);
+            self.finish_batches();
+        }
         info!("torqued stopped");
         Ok(())
     }
@@ -264,17 +302,7 @@ impl Server {
         served
     }
 
-    fn answer(
-        &mut self,
-        index: usize,
-        active: iceoryx2::active_request::ActiveRequest<
-            ipc::Service,
-            [f64],
-            torqued_shared::RequestHeader,
-            [f64],
-            ResponseHeader,
-        >,
-    ) {
+    fn answer(&mut self, index: usize, active: ActiveRequest) {
         let header = *active.user_header();
         let dof = self.pool.models()[index].dof;
         let payload: &[f64] = active.payload();
@@ -307,32 +335,77 @@ impl Server {
                 }
             }
         };
-        if let Some(Accepted { operation, .. }) =
-            accepted.filter(|_| response.payload().len() == len)
+        if let Some(Accepted {
+            operation, count, ..
+        }) = accepted.filter(|_| response.payload().len() == len)
         {
             let out = response.payload_mut();
             // SAFETY: f64 has no invalid bit patterns and the loaned chunk is mapped shared
-            // memory of exactly `len` values; every value is written below before assume_init.
+            // memory of exactly `len` values; every value is written before assume_init.
             let out: &mut [f64] =
                 unsafe { &mut *(out as *mut [std::mem::MaybeUninit<f64>] as *mut [f64]) };
             let started = Instant::now();
-            match operation {
-                Operation::InverseDynamics => self.pool.evaluate(index, Op::Rnea, payload, out),
-                Operation::Gravity => self.pool.evaluate(index, Op::Gravity, payload, out),
+            let op = match operation {
+                Operation::InverseDynamics => Some(Op::Rnea),
+                Operation::Gravity => Some(Op::Gravity),
                 Operation::Echo => {
                     let copied = payload.len().min(out.len());
                     out[..copied].copy_from_slice(&payload[..copied]);
                     out[copied..].fill(0.0);
+                    None
                 }
+            };
+            if let Some(op) = op {
+                if self.pool.shares(count) {
+                    // SAFETY: the request and the loaned response, which own both buffers,
+                    // are kept in `in_flight` until the pool reports the batch done.
+                    let ticket = unsafe {
+                        self.pool
+                            .submit(index, op, payload.as_ptr(), count, out.as_mut_ptr())
+                    };
+                    if let Some(ticket) = ticket {
+                        self.in_flight.push(InFlight {
+                            ticket,
+                            header: response_header,
+                            response,
+                            started,
+                            _request: active,
+                        });
+                        return;
+                    }
+                }
+                self.pool.evaluate(index, op, payload, out);
             }
             response_header.compute_ns = started.elapsed().as_nanos() as u64;
         }
-        *response.user_header_mut() = response_header;
-        // SAFETY: the payload is empty or was fully written above.
-        let response = unsafe { response.assume_init() };
-        if let Err(e) = response.send() {
-            debug!("response not delivered (client gone?): {e:?}");
+        send(response, response_header);
+    }
+
+    /// Sends the responses of the large batches that are complete.
+    fn finish_batches(&mut self) {
+        let mut k = 0;
+        while k < self.in_flight.len() {
+            if self.pool.is_done(self.in_flight[k].ticket) {
+                let done = self.in_flight.swap_remove(k);
+                let header = ResponseHeader {
+                    compute_ns: done.started.elapsed().as_nanos() as u64,
+                    ..done.header
+                };
+                send(done.response, header);
+            } else {
+                k += 1;
+            }
         }
+    }
+}
+
+/// Stamps the header and sends; the payload must be empty or fully written.
+fn send(mut response: LoanedResponse, header: ResponseHeader) {
+    *response.user_header_mut() = header;
+    // SAFETY: callers write every payload value before handing the response over.
+    let response = unsafe { response.assume_init() };
+    if let Err(e) = response.send() {
+        debug!("response not delivered (client gone?): {e:?}");
     }
 }
 
