@@ -40,6 +40,8 @@ pub struct ConfigFile {
     pub workers: Option<usize>,
     pub max_batch: Option<usize>,
     pub mimic_independent: Option<bool>,
+    /// How often the server cleans up after crashed clients, in milliseconds.
+    pub housekeeping_ms: Option<u64>,
 }
 
 impl ConfigFile {
@@ -58,7 +60,12 @@ pub struct Settings {
     pub workers: usize,
     pub max_batch: usize,
     pub load: ModelLoadArgs,
+    /// How often the idle server cleans up resources of crashed clients.
+    pub housekeeping_period: std::time::Duration,
 }
+
+/// Default of [`Settings::housekeeping_period`].
+pub const DEFAULT_HOUSEKEEPING: std::time::Duration = std::time::Duration::from_millis(200);
 
 impl Settings {
     pub fn resolve(args: &ServeArgs) -> anyhow::Result<Settings> {
@@ -101,6 +108,10 @@ impl Settings {
                 mimic_independent: args.load.mimic_independent
                     || file.mimic_independent.unwrap_or(false),
             },
+            housekeeping_period: file
+                .housekeeping_ms
+                .map(std::time::Duration::from_millis)
+                .unwrap_or(DEFAULT_HOUSEKEEPING),
         })
     }
 }

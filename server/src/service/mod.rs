@@ -24,8 +24,6 @@ use crate::engine::{KernelChoice, Pool, Ticket, MAX_RUNNING};
 use crate::model::Model;
 use request::{check_request, Accepted};
 
-/// How often the loop cleans up after crashed clients.
-const HOUSEKEEPING_PERIOD: Duration = Duration::from_millis(200);
 /// Longest sleep in wait mode between checks of the shutdown flag.
 const WAIT_PERIOD: Duration = Duration::from_millis(100);
 
@@ -109,6 +107,7 @@ pub struct Server {
     in_flight: Vec<InFlight>,
     mode: Mode,
     max_batch: usize,
+    housekeeping_period: Duration,
     // Keep the service factories alive as long as the ports.
     _services: Vec<torqued_shared::services::ModelServiceFactory<ipc::Service>>,
     _catalog: torqued_shared::services::CatalogServiceFactory<ipc::Service>,
@@ -208,6 +207,7 @@ impl Server {
             in_flight: Vec::with_capacity(MAX_RUNNING),
             mode: settings.mode,
             max_batch: settings.max_batch,
+            housekeeping_period: settings.housekeeping_period,
             _services: services,
             _catalog: catalog,
             _wake: wake,
@@ -237,7 +237,7 @@ impl Server {
             }
             idle_spins = idle_spins.wrapping_add(1);
             if (idle_spins.is_multiple_of(4096) || self.mode == Mode::Wait)
-                && last_housekeeping.elapsed() >= HOUSEKEEPING_PERIOD
+                && last_housekeeping.elapsed() >= self.housekeeping_period
             {
                 self.node.try_cleanup_dead_nodes();
                 last_housekeeping = Instant::now();

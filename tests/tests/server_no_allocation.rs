@@ -1,0 +1,142 @@
+//! The server's request path adds no allocation in steady state. A counting allocator, armed
+//! only on the service thread after a warm-up, counts while a client sends requests. iceoryx2
+//! 0.10 itself allocates a little per request (a reference-counted state for every loaned
+//! response), so each kind of request is compared with the same number of `echo` requests of
+//! the same size, which take the same receive/loan/send path with no computation: validation,
+//! the kernels and the hand-off to the worker pool must add nothing. (The pool's threads are
+//! covered by the engine's allocation test.)
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use torqued_client::{Client, ModelHandle, Operation};
+use torqued_server::cli::ModelLoadArgs;
+use torqued_server::config::{Mode, Settings};
+use torqued_server::model::source::{load_model, LoadOptions};
+use torqued_server::service::Server;
+
+struct Counting;
+
+static MEASURING: AtomicBool = AtomicBool::new(false);
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static SERVICE_THREAD: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if MEASURING.load(Ordering::Relaxed) && SERVICE_THREAD.with(|s| s.get()) {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations on the service thread while `f` runs.
+fn counted(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    MEASURING.store(true, Ordering::SeqCst);
+    f();
+    MEASURING.store(false, Ordering::SeqCst);
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+fn batches(panda: &ModelHandle, operation: Operation, count: usize, times: usize) {
+    for _ in 0..times {
+        let mut request = panda.batch(operation, count).unwrap();
+        request.values_mut().fill(0.25);
+        let response = request.send().unwrap();
+        assert_eq!(response.count(), count);
+    }
+}
+
+#[test]
+fn answering_requests_does_not_allocate_on_the_service_thread() {
+    let instance = torqued_tests::unique_instance("noalloc");
+    let settings = Settings {
+        models: vec!["panda".into()],
+        mode: Mode::Spin,
+        workers: 2,
+        max_batch: 1 << 16,
+        load: ModelLoadArgs::default(),
+        // Dead-client clean-up (which allocates) must not run during the measurement.
+        housekeeping_period: Duration::from_secs(3600),
+    };
+    let shutdown = Arc::new(AtomicBool::new(false));
+    let stop = shutdown.clone();
+    let server_instance = instance.clone();
+    // iceoryx2 ports are not Send: the server is built on its own thread.
+    let thread = std::thread::spawn(move || {
+        let model = Arc::new(load_model("panda", LoadOptions::default()).unwrap());
+        let server = Server::new(&server_instance, vec![model], &settings).unwrap();
+        SERVICE_THREAD.with(|s| s.set(true));
+        server.serve(&stop).unwrap();
+    });
+
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let client = loop {
+        match Client::connect(&instance) {
+            Ok(client) => break client,
+            Err(e) => {
+                assert!(Instant::now() < deadline, "server did not come up: {e}");
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+    };
+    let panda = client.model("panda").unwrap();
+    let (q, qd, qdd) = ([0.2; 7], [0.1; 7], [-0.3; 7]);
+    let mut tau = [0.0; 7];
+    // Warm-up: every path once, so that pools and buffers have their final size.
+    for _ in 0..200 {
+        panda.echo(&q, &mut tau).unwrap();
+        panda.inverse_dynamics(&q, &qd, &qdd, &mut tau).unwrap();
+        panda.gravity(&q, &mut tau).unwrap();
+    }
+    for count in [64, 2048] {
+        batches(&panda, Operation::Echo, count, 10);
+        batches(&panda, Operation::InverseDynamics, count, 10);
+    }
+    const SINGLES: usize = 2000;
+    let echo = counted(|| (0..SINGLES).for_each(|_| panda.echo(&q, &mut tau).unwrap()));
+    let rnea = counted(|| {
+        (0..SINGLES).for_each(|_| panda.inverse_dynamics(&q, &qd, &qdd, &mut tau).unwrap())
+    });
+    let gravity = counted(|| (0..SINGLES).for_each(|_| panda.gravity(&q, &mut tau).unwrap()));
+    // 64 configurations run on the service thread, 2048 are shared with the pool.
+    let echo_small = counted(|| batches(&panda, Operation::Echo, 64, 50));
+    let rnea_small = counted(|| batches(&panda, Operation::InverseDynamics, 64, 50));
+    let echo_large = counted(|| batches(&panda, Operation::Echo, 2048, 50));
+    let rnea_large = counted(|| batches(&panda, Operation::InverseDynamics, 2048, 50));
+    eprintln!(
+        "service-thread allocations: echo {echo}, rnea {rnea}, gravity {gravity} per {SINGLES} singles; \
+         batches of 64: echo {echo_small}, rnea {rnea_small}; of 2048: echo {echo_large}, rnea {rnea_large} per 50"
+    );
+    // Everything beyond iceoryx2's own share would be ours, and must be zero.
+    assert_eq!(rnea, echo, "inverse dynamics allocates");
+    assert_eq!(gravity, echo, "gravity allocates");
+    assert_eq!(rnea_small, echo_small, "small batches allocate");
+    assert_eq!(rnea_large, echo_large, "pool-shared batches allocate");
+    shutdown.store(true, Ordering::SeqCst);
+    thread.join().unwrap();
+}
