@@ -5,21 +5,15 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use torqued_server::dynamics::gravity::gravity_unchecked;
 use torqued_server::dynamics::rnea::rnea_unchecked;
 use torqued_server::model::source::{load_model, LoadOptions};
+use torqued_server::batch_json::Op;
+use torqued_server::engine::{BatchEngine, KernelChoice};
+use torqued_server::inputs::random_wire_batch;
 use torqued_server::Data;
 
-/// Deterministic pseudo-random inputs in [-1, 1) (splitmix64).
+/// Deterministic pseudo-random inputs in [-1, 1).
 fn inputs(count: usize, seed: u64) -> Vec<f64> {
-    let mut state = seed;
-    (0..count)
-        .map(|_| {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        })
-        .collect()
+    let mut rng = torqued_server::inputs::SplitMix::new(seed);
+    (0..count).map(|_| rng.uniform(-1.0, 1.0)).collect()
 }
 
 fn single_configuration(c: &mut Criterion) {
@@ -58,5 +52,33 @@ fn single_configuration(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, single_configuration);
+/// Batches of 4096 Panda configurations in the wire layout: scalar vs lanes, 1 vs 2 threads.
+/// Throughput is reported per configuration.
+fn batches(c: &mut Criterion) {
+    const COUNT: usize = 4096;
+    let model = std::sync::Arc::new(load_model("panda", LoadOptions::default()).unwrap());
+    let mut group = c.benchmark_group("batch4096/panda");
+    group.throughput(criterion::Throughput::Elements(COUNT as u64));
+    for op in [Op::Rnea, Op::Gravity] {
+        let input = random_wire_batch(&model, op, COUNT, 5);
+        let mut output = vec![0.0; COUNT * model.dof];
+        for (kernel, threads) in [
+            (KernelChoice::Scalar, 1),
+            (KernelChoice::Simd, 1),
+            (KernelChoice::Simd, 2),
+        ] {
+            let mut engine = BatchEngine::new(model.clone(), threads, kernel);
+            let name = format!("{}/{:?}/{}t", op.name(), kernel, threads).to_lowercase();
+            group.bench_function(name, |b| {
+                b.iter(|| {
+                    engine.evaluate(op, &input, &mut output);
+                    black_box(&output);
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, single_configuration, batches);
 criterion_main!(benches);

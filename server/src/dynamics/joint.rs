@@ -4,6 +4,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::model::{Model, Motion};
+use crate::simd::sincos::sin_cos_one;
 
 /// `parent_from_joint` at position `q` of dof `i`: for a revolute joint the constant rotation
 /// times Rz(q) (only the first two columns change), for a prismatic one the constant rotation
@@ -14,7 +15,7 @@ pub(crate) fn joint_transform(model: &Model, i: usize, q: f64) -> (DMat3, DVec3)
     let translation0 = model.parent_from_joint_translation[i];
     match model.motion[i] {
         Motion::Revolute => {
-            let (s, c) = q.sin_cos();
+            let (s, c) = sin_cos_one(q);
             (
                 DMat3::from_cols(
                     rotation0.x_axis * c + rotation0.y_axis * s,

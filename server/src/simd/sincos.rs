@@ -31,27 +31,23 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// Largest |x| the reduction handles to full accuracy.
 const REDUCTION_LIMIT: f64 = 1e5;
 
-/// (sin x, cos x) of one value, by the same polynomials.
+/// (sin x, cos x) of one value, by the same arithmetic as the lane version.
 #[inline(always)]
 pub fn sin_cos_one(x: f64) -> (f64, f64) {
     if x.abs() > REDUCTION_LIMIT {
         return x.sin_cos();
     }
-    let k = (x * TWO_OVER_PI).round();
+    let shifted = x.mul_add(TWO_OVER_PI, ROUNDING_MAGIC);
+    let k = shifted - ROUNDING_MAGIC;
+    let quadrant = shifted.to_bits();
     let r = ((x - k * PIO2_HI) - k * PIO2_MID) - k * PIO2_LO;
     let z = r * r;
     let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
     let cos_r = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-    let quadrant = (k as i64) & 3;
-    let (s, c) = if quadrant & 1 == 0 {
-        (sin_r, cos_r)
-    } else {
-        (cos_r, sin_r)
-    };
-    // Quadrants 0..3: (s, c), (c, −s), (−s, −c), (−c, s).
-    let sin_sign = if quadrant & 2 == 0 { 1.0 } else { -1.0 };
-    let cos_sign = if (quadrant + 1) & 2 == 0 { 1.0 } else { -1.0 };
-    (sin_sign * s, cos_sign * c)
+    let (s, c) = if quadrant & 1 == 0 { (sin_r, cos_r) } else { (cos_r, sin_r) };
+    let s = if quadrant & 2 == 0 { s } else { -s };
+    let c = if quadrant.wrapping_add(1) & 2 == 0 { c } else { -c };
+    (s, c)
 }
 
 /// 1.5 · 2^52: adding it rounds to an integer that then sits in the low mantissa bits.
