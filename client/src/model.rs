@@ -67,7 +67,7 @@ impl ModelHandle {
         })?;
         let port = service
             .client_builder()
-            .initial_max_slice_len(3 * info.dof.max(1))
+            .initial_max_slice_len(3 * info.dof.max(1) * 1024)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| transport("client port", e))?;
@@ -242,6 +242,7 @@ impl ModelHandle {
     }
 
     /// Loans a request for `count` configurations in shared memory; fill it in place, then send.
+    /// (`Operation::Echo` batches carry 3·dof values per configuration, like inverse dynamics.)
     pub fn batch(
         &self,
         operation: Operation,
@@ -251,7 +252,8 @@ impl ModelHandle {
         if count == 0 || count > max {
             return Err(ClientError::BatchSize { got: count, max });
         }
-        let stride = operation.input_stride(self.dof()).unwrap_or(self.dof());
+        // An echo carries an inverse-dynamics-sized payload: the same bytes, no computation.
+        let stride = operation.input_stride(self.dof()).unwrap_or(3 * self.dof());
         let request = self.loan(operation, count, count * stride)?;
         Ok(BatchRequest {
             handle: self,

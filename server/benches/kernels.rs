@@ -2,12 +2,12 @@
 //! `cargo bench -p torqued-server --bench kernels`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use torqued_server::batch_json::Op;
 use torqued_server::dynamics::gravity::gravity_unchecked;
 use torqued_server::dynamics::rnea::rnea_unchecked;
-use torqued_server::model::source::{load_model, LoadOptions};
-use torqued_server::batch_json::Op;
 use torqued_server::engine::{BatchEngine, KernelChoice};
 use torqued_server::inputs::random_wire_batch;
+use torqued_server::model::source::{load_model, LoadOptions};
 use torqued_server::Data;
 
 /// Deterministic pseudo-random inputs in [-1, 1).

@@ -147,7 +147,7 @@ impl Server {
             let stride_max = 3 * model.dof.max(1);
             let server = service
                 .server_builder()
-                .initial_max_slice_len(model.dof.max(1))
+                .initial_max_slice_len(model.dof.max(1) * 1024)
                 .allocation_strategy(AllocationStrategy::PowerOfTwo)
                 .create()
                 .map_err(|e| anyhow!("cannot create server port for '{}': {e:?}", model.name))?;

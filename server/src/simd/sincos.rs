@@ -44,9 +44,17 @@ pub fn sin_cos_one(x: f64) -> (f64, f64) {
     let z = r * r;
     let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
     let cos_r = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-    let (s, c) = if quadrant & 1 == 0 { (sin_r, cos_r) } else { (cos_r, sin_r) };
+    let (s, c) = if quadrant & 1 == 0 {
+        (sin_r, cos_r)
+    } else {
+        (cos_r, sin_r)
+    };
     let s = if quadrant & 2 == 0 { s } else { -s };
-    let c = if quadrant.wrapping_add(1) & 2 == 0 { c } else { -c };
+    let c = if quadrant.wrapping_add(1) & 2 == 0 {
+        c
+    } else {
+        -c
+    };
     (s, c)
 }
 

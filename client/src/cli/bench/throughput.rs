@@ -90,6 +90,7 @@ fn operation(op: Op) -> Operation {
 pub fn measure_server(
     handle: &ModelHandle,
     op: Op,
+    echo: bool,
     batch: usize,
     in_flight: usize,
     seconds: f64,
@@ -139,7 +140,11 @@ pub fn measure_server(
     let secs = elapsed.as_secs_f64();
     Ok(Point {
         model: handle.name().to_string(),
-        op: op.name().to_string(),
+        op: if echo {
+            "echo".into()
+        } else {
+            op.name().to_string()
+        },
         dof: n,
         batch,
         in_flight,
@@ -209,15 +214,25 @@ pub fn run_throughput(
     let model = load_model(&args.model, LoadOptions::default())?;
     let inputs = random_wire_batch(&model, args.op, args.batch, 7);
     let bar = ProgressBar::new(100);
-    let point = measure_server(
-        &handle,
-        args.op,
-        args.batch,
-        args.in_flight,
-        args.seconds,
-        &inputs,
-        Some(&bar),
-    )?;
+    let measure = |echo: bool| {
+        measure_server(
+            &handle,
+            args.op,
+            echo,
+            args.batch,
+            args.in_flight,
+            args.seconds,
+            &inputs,
+            Some(&bar),
+        )
+    };
+    let point = measure(false)?;
+    // The transport floor: the same request bytes, count·dof values back, no computation.
+    let echo = if args.op == Op::Rnea {
+        Some(measure(true)?)
+    } else {
+        None
+    };
     bar.finish_and_clear();
     let workers = client.catalog().workers;
     let baseline = if args.no_baseline {
@@ -248,6 +263,18 @@ pub fn run_throughput(
         "server_mode": client.catalog().mode,
         "in_process_configs_per_s": baseline,
         "fraction_of_in_process": baseline.map(|b| point.configs_per_s / b),
+        "echo_configs_per_s": echo.as_ref().map(|e| e.configs_per_s),
+        // With one request in flight: round trip vs (echo round trip + in-process compute).
+        "round_trip_us": (args.in_flight == 1).then(|| point.ns_per_config * args.batch as f64 / 1e3),
+        "echo_round_trip_us": echo.as_ref().filter(|_| args.in_flight == 1).map(|e| e.ns_per_config * args.batch as f64 / 1e3),
+        "in_process_batch_us": baseline.map(|b| args.batch as f64 / b * 1e6),
+        "round_trip_over_echo_plus_compute": match (&echo, baseline) {
+            (Some(e), Some(b)) if args.in_flight == 1 => {
+                let compute_ns = 1e9 / b;
+                Some(point.ns_per_config / (e.ns_per_config + compute_ns))
+            }
+            _ => None,
+        },
         "machine": Machine::detect(),
     });
     if args.json {
@@ -268,6 +295,17 @@ pub fn run_throughput(
                 "in-process on {workers} thread(s): {b:.3e} configs/s; through the server: {:.0}% of it",
                 100.0 * point.configs_per_s / b
             );
+        }
+        if let Some(e) = &echo {
+            println!("echo of the same bytes: {:.3e} configs/s", e.configs_per_s);
+            if let (Some(b), 1) = (baseline, args.in_flight) {
+                let rt = point.ns_per_config * args.batch as f64 / 1e3;
+                let floor = (e.ns_per_config + 1e9 / b) * args.batch as f64 / 1e3;
+                println!(
+                    "round trip {rt:.1} µs vs echo + in-process compute {floor:.1} µs: {:.2}×",
+                    rt / floor
+                );
+            }
         }
     }
     Ok(())
@@ -292,6 +330,7 @@ pub fn run_sweep(instance: &str, timeout: Duration, args: &SweepArgs) -> anyhow:
                 points.push(measure_server(
                     &handle,
                     args.op,
+                    false,
                     batch,
                     in_flight,
                     args.seconds,
