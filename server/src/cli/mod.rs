@@ -57,7 +57,8 @@ pub struct ServeArgs {
     /// spin: busy-poll a core for the lowest latency; wait: sleep on iceoryx2 events (~0% CPU idle).
     #[arg(long, value_enum)]
     pub mode: Option<crate::config::Mode>,
-    /// Worker threads for large batches (default: available cores).
+    /// Threads that evaluate large batches, the service thread included (default: available
+    /// cores). The service thread works on large batches in small bites between requests.
     #[arg(long)]
     pub workers: Option<usize>,
     /// Largest batch (configurations per request) the server accepts.
