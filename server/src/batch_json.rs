@@ -34,6 +34,46 @@ pub struct BatchInput {
     pub qdd: Vec<f64>,
 }
 
+impl BatchInput {
+    /// Writes the batch in the wire layout ([q | q̇ | q̈] or [q] per configuration) into `wire`,
+    /// which must hold `count · stride` values.
+    pub fn write_wire(&self, op: Op, dof: usize, wire: &mut [f64]) {
+        let stride = match op {
+            Op::Rnea => 3 * dof,
+            Op::Gravity => dof,
+        };
+        for (k, config) in wire
+            .chunks_exact_mut(stride.max(1))
+            .take(self.count)
+            .enumerate()
+        {
+            let row = k * dof..(k + 1) * dof;
+            config[..dof].copy_from_slice(&self.q[row.clone()]);
+            if op == Op::Rnea {
+                config[dof..2 * dof].copy_from_slice(&self.qd[row.clone()]);
+                config[2 * dof..].copy_from_slice(&self.qdd[row]);
+            }
+        }
+    }
+}
+
+/// The command-line arguments of `torqued eval` and `torquectl eval`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct EvalFiles {
+    /// Built-in name, path (.urdf, .toml, .json) or NAME=PATH (for torquectl: a served model).
+    #[arg(long, value_name = "M")]
+    pub model: String,
+    /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]}; `-` reads standard input.
+    #[arg(long, value_name = "IN.json")]
+    pub input: String,
+    /// Where to write {"model", "joints", "tau"}; `-` writes standard output.
+    #[arg(long, value_name = "OUT.json", default_value = "-")]
+    pub output: String,
+    /// What to compute.
+    #[arg(long, value_enum, default_value = "rnea")]
+    pub op: Op,
+}
+
 #[derive(Debug, Serialize)]
 pub struct BatchOutput<'a> {
     pub model: &'a str,

@@ -3,7 +3,9 @@ pub mod bench;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use torqued_client::{Client, ClientOptions, Operation};
-use torqued_server::batch_json::{format_output, parse_batch, read_input, write_output, Op};
+use torqued_server::batch_json::{
+    format_output, parse_batch, read_input, write_output, EvalFiles, Op,
+};
 
 /// torquectl: talk to a running torqued server: list its models, ask for torques, evaluate
 /// JSON batches, benchmark it.
@@ -32,7 +34,7 @@ pub enum Command {
     /// Gravity torques for one configuration.
     Gravity(GravityArgs),
     /// Evaluate a JSON batch on the server (same format as `torqued eval`).
-    Eval(EvalArgs),
+    Eval(EvalFiles),
     /// Benchmark the server against same-run baselines.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -75,20 +77,6 @@ pub struct GravityArgs {
     pub q: Vector,
     #[arg(long)]
     pub json: bool,
-}
-
-#[derive(Debug, Args)]
-pub struct EvalArgs {
-    #[arg(long, value_name = "M")]
-    pub model: String,
-    /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]}; `-` reads standard input.
-    #[arg(long, value_name = "IN.json")]
-    pub input: String,
-    /// Where to write {"model", "joints", "tau"}; `-` writes standard output.
-    #[arg(long, value_name = "OUT.json", default_value = "-")]
-    pub output: String,
-    #[arg(long, value_enum, default_value = "rnea")]
-    pub op: Op,
 }
 
 pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
@@ -183,15 +171,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 Op::Gravity => Operation::Gravity,
             };
             let mut request = model.batch(operation, batch.count)?;
-            for k in 0..batch.count {
-                let row = k * n..(k + 1) * n;
-                let config = request.config_mut(k);
-                config[..n].copy_from_slice(&batch.q[row.clone()]);
-                if args.op == Op::Rnea {
-                    config[n..2 * n].copy_from_slice(&batch.qd[row.clone()]);
-                    config[2 * n..].copy_from_slice(&batch.qdd[row]);
-                }
-            }
+            batch.write_wire(args.op, n, request.values_mut());
             let response = request.send()?;
             let out = format_output(
                 model.name(),
