@@ -77,6 +77,16 @@ fn batches(c: &mut Criterion) {
             });
         }
     }
+    // The layout work alone: wire layout into lanes and back, no dynamics.
+    let input = random_wire_batch(&model, Op::Rnea, COUNT, 5);
+    let mut output = vec![0.0; COUNT * model.dof];
+    let mut lanes = torqued_server::simd::SimdData::new(&model);
+    group.bench_function("rnea/transpose-only/1t", |b| {
+        b.iter(|| {
+            torqued_server::simd::transpose_only(&model, &mut lanes, Op::Rnea, &input, &mut output);
+            black_box(&output);
+        })
+    });
     group.finish();
 }
 

@@ -11,7 +11,7 @@ use torqued_server::engine::{BatchEngine, KernelChoice};
 use torqued_server::inputs::random_wire_batch;
 use torqued_server::model::source::{load_model, LoadOptions};
 use torqued_server::model::urdf::{parse_urdf, UrdfOptions};
-use torqued_server::simd::{evaluate_simd, SimdData};
+use torqued_server::simd::{evaluate_simd_on, Isa, SimdData};
 use torqued_server::{Data, Model};
 
 /// A tree with revolute, continuous, prismatic and fixed joints on skewed axes.
@@ -63,23 +63,38 @@ fn check(model: &Model, op: Op, count: usize, seed: u64) -> Result<(), TestCaseE
     let n = model.dof;
     let input = random_wire_batch(model, op, count, seed);
     let mut scalar = vec![0.0; count * n];
-    let mut lanes = vec![f64::NAN; count * n];
     evaluate_scalar(model, &mut Data::new(model), op, &input, &mut scalar);
-    evaluate_simd(model, &mut SimdData::new(model), op, &input, &mut lanes);
     let scale = scalar.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    for (k, (a, b)) in scalar.chunks(n).zip(lanes.chunks(n)).enumerate() {
-        for j in 0..n {
-            prop_assert!(
-                (a[j] - b[j]).abs() <= 1e-12 * scale,
-                "{} {:?} count {} config {} dof {}: scalar {} simd {}",
-                model.name,
-                op,
-                count,
-                k,
-                j,
-                a[j],
-                b[j]
-            );
+    // Every variant this processor can run: the one dispatch picks and the narrower ones a
+    // binary may pick on another machine.
+    for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable]
+        .into_iter()
+        .filter(|i| i.supported())
+    {
+        let mut lanes = vec![f64::NAN; count * n];
+        evaluate_simd_on(
+            isa,
+            model,
+            &mut SimdData::new(model),
+            op,
+            &input,
+            &mut lanes,
+        );
+        for (k, (a, b)) in scalar.chunks(n).zip(lanes.chunks(n)).enumerate() {
+            for j in 0..n {
+                prop_assert!(
+                    (a[j] - b[j]).abs() <= 1e-12 * scale,
+                    "{} {:?} {:?} count {} config {} dof {}: scalar {} simd {}",
+                    model.name,
+                    isa,
+                    op,
+                    count,
+                    k,
+                    j,
+                    a[j],
+                    b[j]
+                );
+            }
         }
     }
     Ok(())

@@ -1,14 +1,13 @@
 //! Lane-per-configuration kernels: blocks of `W` configurations run through the recursion at
-//! once. The instruction set is picked at run time (AVX-512, AVX2+FMA, or portable code), so a
-//! binary built on one x86-64 machine runs correctly on another.
+//! once. The block loop is compiled three times — for AVX-512, for AVX2+FMA and as portable
+//! code — and the variant is picked at run time from what the processor reports, so a binary
+//! built on one x86-64 machine runs correctly on another.
 
 pub mod data;
 mod gravity;
 pub mod lanes;
 mod rnea;
 pub mod sincos;
-
-use multiversion::multiversion;
 
 pub use data::SimdData;
 pub use lanes::W;
@@ -35,7 +34,18 @@ impl Isa {
     }
 }
 
-/// What this processor offers (the same test multiversion's dispatch makes).
+impl Isa {
+    /// Whether this processor can run code built for `self`.
+    pub fn supported(self) -> bool {
+        match self {
+            Isa::Portable => true,
+            Isa::Avx2 => matches!(detected_isa(), Isa::Avx2 | Isa::Avx512),
+            Isa::Avx512 => detected_isa() == Isa::Avx512,
+        }
+    }
+}
+
+/// The widest instruction set this processor offers.
 pub fn detected_isa() -> Isa {
     #[cfg(target_arch = "x86_64")]
     {
@@ -54,10 +64,23 @@ pub fn detected_isa() -> Isa {
     Isa::Portable
 }
 
-/// Evaluates a checked wire-layout batch (see `dynamics::batch`) block by block. A last block
-/// with fewer than `W` configurations repeats its last configuration in the spare lanes and
-/// writes back only the real ones.
+/// Evaluates a checked wire-layout batch (see `dynamics::batch`) block by block, with the
+/// widest instruction set this processor has. A last block with fewer than `W` configurations
+/// repeats its last configuration in the spare lanes and writes back only the real ones.
 pub fn evaluate_simd(
+    model: &Model,
+    data: &mut SimdData,
+    op: Op,
+    input: &[f64],
+    output: &mut [f64],
+) {
+    evaluate_simd_on(detected_isa(), model, data, op, input, output);
+}
+
+/// [`evaluate_simd`] compiled for a chosen instruction set (one this processor supports; an
+/// unsupported choice falls back to portable code).
+pub fn evaluate_simd_on(
+    isa: Isa,
     model: &Model,
     data: &mut SimdData,
     op: Op,
@@ -68,41 +91,138 @@ pub fn evaluate_simd(
         return;
     }
     assert!(data.fits(model), "SimdData made for another model");
-    run_blocks(model, data, op, input, output);
+    dispatch::<false>(isa, model, data, op, input, output);
 }
 
-#[multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+fma+avx2+avx", "x86_64+avx2+fma+avx",))]
-fn run_blocks(model: &Model, data: &mut SimdData, op: Op, input: &[f64], output: &mut [f64]) {
-    let n = model.dof;
-    let stride = input_stride(op, n);
+/// Only the layout work of [`evaluate_simd`]: wire layout into lanes and lanes back out, no
+/// dynamics (τ = q + q̇ lane-wise). For measuring what the transposition costs.
+pub fn transpose_only(
+    model: &Model,
+    data: &mut SimdData,
+    op: Op,
+    input: &[f64],
+    output: &mut [f64],
+) {
+    if model.dof == 0 || input.is_empty() {
+        return;
+    }
+    assert!(data.fits(model), "SimdData made for another model");
+    dispatch::<true>(detected_isa(), model, data, op, input, output);
+}
+
+fn dispatch<const LAYOUT_ONLY: bool>(
+    isa: Isa,
+    model: &Model,
+    data: &mut SimdData,
+    op: Op,
+    input: &[f64],
+    output: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if isa == Isa::Avx512 && isa.supported() {
+            // SAFETY: the processor has every feature the function is compiled for.
+            return unsafe { blocks_avx512::<LAYOUT_ONLY>(model, data, op, input, output) };
+        }
+        if isa != Isa::Portable && Isa::Avx2.supported() {
+            // SAFETY: as above.
+            return unsafe { blocks_avx2::<LAYOUT_ONLY>(model, data, op, input, output) };
+        }
+    }
+    let _ = isa;
+    blocks::<LAYOUT_ONLY>(model, data, op, input, output)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,fma,avx2,avx")]
+fn blocks_avx512<const LAYOUT_ONLY: bool>(
+    model: &Model,
+    data: &mut SimdData,
+    op: Op,
+    input: &[f64],
+    output: &mut [f64],
+) {
+    blocks::<LAYOUT_ONLY>(model, data, op, input, output)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx")]
+fn blocks_avx2<const LAYOUT_ONLY: bool>(
+    model: &Model,
+    data: &mut SimdData,
+    op: Op,
+    input: &[f64],
+    output: &mut [f64],
+) {
+    blocks::<LAYOUT_ONLY>(model, data, op, input, output)
+}
+
+/// The block loop; inlined into each instruction-set variant above.
+#[inline(always)]
+fn blocks<const LAYOUT_ONLY: bool>(
+    model: &Model,
+    data: &mut SimdData,
+    op: Op,
+    input: &[f64],
+    output: &mut [f64],
+) {
+    let stride = input_stride(op, model.dof);
     let count = input.len() / stride;
     let mut base = 0;
     while base < count {
-        let valid = (count - base).min(W);
-        // Wire layout → lanes.
-        for l in 0..W {
-            let config = &input[(base + l.min(valid - 1)) * stride..][..stride];
-            for j in 0..n {
-                data.q[j].0[l] = config[j];
+        let valid = load_block(model, data, op, input, base, count);
+        if LAYOUT_ONLY {
+            for j in 0..model.dof {
+                data.tau[j] = data.q[j] + data.qd[j];
             }
-            if op == Op::Rnea {
-                for j in 0..n {
-                    data.qd[j].0[l] = config[n + j];
-                    data.qdd[j].0[l] = config[2 * n + j];
-                }
+        } else {
+            match op {
+                Op::Rnea => rnea::rnea_block(model, data),
+                Op::Gravity => gravity::gravity_block(model, data),
             }
         }
-        match op {
-            Op::Rnea => rnea::rnea_block(model, data),
-            Op::Gravity => gravity::gravity_block(model, data),
-        }
-        // Lanes → wire layout.
-        for l in 0..valid {
-            let tau = &mut output[(base + l) * n..][..n];
-            for j in 0..n {
-                tau[j] = data.tau[j].0[l];
-            }
-        }
+        store_block(model, data, output, base, valid);
         base += W;
+    }
+}
+
+/// Wire layout → lanes for the block starting at configuration `base`; returns how many lanes
+/// hold real configurations (the rest repeat the last one).
+#[inline(always)]
+fn load_block(
+    model: &Model,
+    data: &mut SimdData,
+    op: Op,
+    input: &[f64],
+    base: usize,
+    count: usize,
+) -> usize {
+    let n = model.dof;
+    let stride = input_stride(op, n);
+    let valid = (count - base).min(W);
+    for l in 0..W {
+        let config = &input[(base + l.min(valid - 1)) * stride..][..stride];
+        for j in 0..n {
+            data.q[j].0[l] = config[j];
+        }
+        if op == Op::Rnea {
+            for j in 0..n {
+                data.qd[j].0[l] = config[n + j];
+                data.qdd[j].0[l] = config[2 * n + j];
+            }
+        }
+    }
+    valid
+}
+
+/// Lanes → wire layout for the `valid` real configurations of the block at `base`.
+#[inline(always)]
+fn store_block(model: &Model, data: &SimdData, output: &mut [f64], base: usize, valid: usize) {
+    let n = model.dof;
+    for l in 0..valid {
+        let tau = &mut output[(base + l) * n..][..n];
+        for j in 0..n {
+            tau[j] = data.tau[j].0[l];
+        }
     }
 }

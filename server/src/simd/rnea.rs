@@ -14,15 +14,10 @@ pub(crate) fn joint_transform(model: &Model, i: usize, q: Lanes) -> (M3, V3) {
     match model.motion[i] {
         Motion::Revolute => {
             let (s, c) = sin_cos(q);
-            let col = |a: glam::DVec3, b: glam::DVec3| V3 {
-                x: c.scale(a.x) + s.scale(b.x),
-                y: c.scale(a.y) + s.scale(b.y),
-                z: c.scale(a.z) + s.scale(b.z),
-            };
             (
                 M3 {
-                    c0: col(r0.x_axis, r0.y_axis),
-                    c1: col(r0.y_axis, -r0.x_axis),
+                    c0: rotated_column(c, s, r0.x_axis, r0.y_axis),
+                    c1: rotated_column(c, s, r0.y_axis, -r0.x_axis),
                     c2: V3::splat(r0.z_axis),
                 },
                 V3::splat(t0),
@@ -43,6 +38,17 @@ pub(crate) fn joint_transform(model: &Model, i: usize, q: Lanes) -> (M3, V3) {
                 },
             )
         }
+    }
+}
+
+/// c·a + s·b for constant columns a, b. (A function, not a closure: closures are not inlined
+/// into the target-specific clones reliably.)
+#[inline(always)]
+fn rotated_column(c: Lanes, s: Lanes, a: glam::DVec3, b: glam::DVec3) -> V3 {
+    V3 {
+        x: c.scale(a.x) + s.scale(b.x),
+        y: c.scale(a.y) + s.scale(b.y),
+        z: c.scale(a.z) + s.scale(b.z),
     }
 }
 
