@@ -42,6 +42,7 @@ pub struct ConfigFile {
     pub mimic_independent: Option<bool>,
     /// How often the server cleans up after crashed clients, in milliseconds.
     pub housekeeping_ms: Option<u64>,
+    pub pin_cores: Option<bool>,
 }
 
 impl ConfigFile {
@@ -62,6 +63,8 @@ pub struct Settings {
     pub load: ModelLoadArgs,
     /// How often the idle server cleans up resources of crashed clients.
     pub housekeeping_period: std::time::Duration,
+    /// Pin the service thread and the workers to cores.
+    pub pin_cores: bool,
 }
 
 /// Default of [`Settings::housekeeping_period`].
@@ -112,6 +115,7 @@ impl Settings {
                 .housekeeping_ms
                 .map(std::time::Duration::from_millis)
                 .unwrap_or(DEFAULT_HOUSEKEEPING),
+            pin_cores: args.pin_cores || file.pin_cores.unwrap_or(false),
         })
     }
 }

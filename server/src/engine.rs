@@ -238,8 +238,29 @@ impl std::fmt::Debug for Pool {
     }
 }
 
+/// Pins the calling thread to core `index` (modulo the cores there are); false if it could not.
+pub fn pin_current_thread(index: usize) -> bool {
+    match core_affinity::get_core_ids() {
+        Some(cores) if !cores.is_empty() => {
+            core_affinity::set_for_current(cores[index % cores.len()])
+        }
+        _ => false,
+    }
+}
+
 impl Pool {
     pub fn new(models: Vec<Arc<Model>>, threads: usize, choice: KernelChoice) -> Pool {
+        Pool::with_pinning(models, threads, choice, false)
+    }
+
+    /// Like [`Pool::new`]; with `pin`, worker w runs on core w only (the owner is expected to
+    /// pin itself to core 0).
+    pub fn with_pinning(
+        models: Vec<Arc<Model>>,
+        threads: usize,
+        choice: KernelChoice,
+        pin: bool,
+    ) -> Pool {
         let shared = Arc::new(Shared {
             slots: (0..MAX_RUNNING).map(|_| Slot::new()).collect(),
             models,
@@ -257,6 +278,9 @@ impl Pool {
                 std::thread::Builder::new()
                     .name(format!("torqued-worker-{w}"))
                     .spawn(move || {
+                        if pin && !pin_current_thread(w) {
+                            tracing::warn!(worker = w, "could not pin the worker to a core");
+                        }
                         started.wait();
                         worker_loop(&shared, workspaces)
                     })

@@ -64,6 +64,9 @@ pub struct ServeArgs {
     /// Largest batch (configurations per request) the server accepts.
     #[arg(long)]
     pub max_batch: Option<usize>,
+    /// Pin the service thread to core 0 and worker w to core w.
+    #[arg(long)]
+    pub pin_cores: bool,
     #[command(flatten)]
     pub load: ModelLoadArgs,
 }

@@ -174,7 +174,15 @@ impl Server {
                 (Some(wake), Some(listener))
             }
         };
-        let pool = Pool::new(models.clone(), settings.workers, KernelChoice::Auto);
+        let pool = Pool::with_pinning(
+            models.clone(),
+            settings.workers,
+            KernelChoice::Auto,
+            settings.pin_cores,
+        );
+        if settings.pin_cores && !crate::engine::pin_current_thread(0) {
+            warn!("could not pin the service thread to core 0");
+        }
         let catalog_json = serde_json::to_vec(&Catalog {
             protocol_version: torqued_shared::PROTOCOL_VERSION,
             mode: settings.mode.name().to_string(),
