@@ -144,14 +144,13 @@ impl Server {
             let service = model_service(&node, &model.name, true).map_err(|e| {
                 anyhow!("cannot create service for '{}' ({e}); is another torqued serving instance '{instance}'?", model.name)
             })?;
-            let stride_max = 3 * model.dof.max(1);
             let server = service
                 .server_builder()
                 .initial_max_slice_len(model.dof.max(1) * 1024)
                 .allocation_strategy(AllocationStrategy::PowerOfTwo)
                 .create()
                 .map_err(|e| anyhow!("cannot create server port for '{}': {e:?}", model.name))?;
-            debug!(model = %model.name, stride_max, "server port ready");
+            debug!(model = %model.name, "server port ready");
             services.push(service);
             model_servers.push(server);
         }
