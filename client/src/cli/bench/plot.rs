@@ -40,6 +40,7 @@ pub fn latency_cdf(path: &Path, title: &str, series: &[(&str, &[f64])]) -> anyho
     chart
         .configure_mesh()
         .x_desc("round-trip latency [µs] (log scale)")
+        .x_label_formatter(&|v| format!("{v}"))
         .y_desc("fraction of requests ≤ latency")
         .draw()
         .map_err(plot_error)?;
@@ -100,6 +101,8 @@ pub fn throughput(
         .configure_mesh()
         .x_desc("configurations per request (log)")
         .y_desc("configurations per second (log)")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()
         .map_err(plot_error)?;
     for (k, (name, points)) in series.iter().enumerate() {
