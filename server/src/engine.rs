@@ -143,6 +143,15 @@ fn decode_op(v: u8) -> Op {
 }
 
 impl Shared {
+    /// Wakes the idle workers: something was published (or they are to stop).
+    fn announce(&self) {
+        {
+            let mut publications = self.publications.lock().unwrap_or_else(|e| e.into_inner());
+            *publications = publications.wrapping_add(1);
+        }
+        self.published.notify_all();
+    }
+
     /// Claims up to `limit` configurations of some running batch.
     fn claim(&self, limit: usize) -> Option<Claim> {
         for (index, slot) in self.slots.iter().enumerate() {
@@ -392,15 +401,7 @@ impl Pool {
         slot.output.store(output, Ordering::Relaxed);
         slot.cursor.store(self.generation << 32, Ordering::Release);
         self.running[index] = true;
-        {
-            let mut publications = self
-                .shared
-                .publications
-                .lock()
-                .unwrap_or_else(|e| e.into_inner());
-            *publications = publications.wrapping_add(1);
-        }
-        self.shared.published.notify_all();
+        self.shared.announce();
         Some(Ticket { slot: index })
     }
 
@@ -479,15 +480,7 @@ impl Drop for Pool {
             }
         }
         self.shared.stop.store(true, Ordering::Relaxed);
-        {
-            let mut publications = self
-                .shared
-                .publications
-                .lock()
-                .unwrap_or_else(|e| e.into_inner());
-            *publications = publications.wrapping_add(1);
-        }
-        self.shared.published.notify_all();
+        self.shared.announce();
         for worker in self.workers.drain(..) {
             let _ = worker.join();
         }
