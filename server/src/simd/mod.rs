@@ -10,6 +10,7 @@ mod rnea;
 pub mod sincos;
 
 pub use data::SimdData;
+use lanes::Lanes;
 pub use lanes::W;
 
 use crate::batch_json::Op;
@@ -200,6 +201,20 @@ fn load_block(
     let n = model.dof;
     let stride = input_stride(op, n);
     let valid = (count - base).min(W);
+    if valid == W {
+        // A full block: gather each field's lanes and store them as one vector.
+        let block = &input[base * stride..(base + W) * stride];
+        for j in 0..n {
+            data.q[j] = Lanes(std::array::from_fn(|l| block[l * stride + j]));
+        }
+        if op == Op::Rnea {
+            for j in 0..n {
+                data.qd[j] = Lanes(std::array::from_fn(|l| block[l * stride + n + j]));
+                data.qdd[j] = Lanes(std::array::from_fn(|l| block[l * stride + 2 * n + j]));
+            }
+        }
+        return valid;
+    }
     for l in 0..W {
         let config = &input[(base + l.min(valid - 1)) * stride..][..stride];
         for j in 0..n {
