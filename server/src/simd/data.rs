@@ -9,7 +9,9 @@ pub struct SimdData {
     pub(crate) qd: Vec<Lanes>,
     pub(crate) qdd: Vec<Lanes>,
     pub(crate) tau: Vec<Lanes>,
-    pub(crate) rotation: Vec<M3>,
+    /// The first two columns of each joint's rotation (the third is the constant axis column).
+    pub(crate) rotation: Vec<[V3; 2]>,
+    /// Joint origins; written for prismatic joints only (revolute ones are constant).
     pub(crate) translation: Vec<V3>,
     pub(crate) omega: Vec<V3>,
     pub(crate) omega_dot: Vec<V3>,
@@ -27,7 +29,7 @@ impl SimdData {
             qd: vec![Lanes::ZERO; n],
             qdd: vec![Lanes::ZERO; n],
             tau: vec![Lanes::ZERO; n],
-            rotation: vec![M3::IDENTITY; slots],
+            rotation: vec![[M3::IDENTITY.c0, M3::IDENTITY.c1]; slots],
             translation: vec![V3::ZERO; slots],
             omega: vec![V3::ZERO; slots],
             omega_dot: vec![V3::ZERO; slots],

@@ -2,7 +2,7 @@
 
 use super::data::SimdData;
 use super::lanes::V3;
-use super::rnea::joint_transform;
+use super::rnea::{joint_transform, store_transform, stored_transform};
 use crate::model::{Model, Motion};
 
 #[inline(always)]
@@ -14,8 +14,7 @@ pub(crate) fn gravity_block(model: &Model, data: &mut SimdData) {
         let parent = model.parent_slot[i] as usize;
         let (rotation, translation) = joint_transform(model, i, data.q[i]);
         data.accel[slot] = rotation.tr_mul_vec(data.accel[parent]);
-        data.rotation[slot] = rotation;
-        data.translation[slot] = translation;
+        store_transform(model, data, i, &rotation, translation);
         data.moment[slot] = V3::splat(model.mass_com[i]);
     }
     data.moment[0] = V3::ZERO;
@@ -28,7 +27,8 @@ pub(crate) fn gravity_block(model: &Model, data: &mut SimdData) {
             Motion::Prismatic => accel.z.scale(model.subtree_mass[i]),
         };
         let parent = model.parent_slot[i] as usize;
-        data.moment[parent] += data.rotation[slot].mul_vec(first_moment)
-            + data.translation[slot].scale(model.subtree_mass[i]);
+        let (rotation, translation) = stored_transform(model, data, i);
+        data.moment[parent] +=
+            rotation.mul_vec(first_moment) + translation.scale(model.subtree_mass[i]);
     }
 }

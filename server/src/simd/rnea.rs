@@ -41,6 +41,40 @@ pub(crate) fn joint_transform(model: &Model, i: usize, q: Lanes) -> (M3, V3) {
     }
 }
 
+/// The rotation and origin of joint `i` as stored by the outward pass: only what varies with q
+/// was kept, the rest comes from the model's constants.
+#[inline(always)]
+pub(crate) fn stored_transform(model: &Model, data: &SimdData, i: usize) -> (M3, V3) {
+    let slot = i + 1;
+    let [c0, c1] = data.rotation[slot];
+    let rotation = M3 {
+        c0,
+        c1,
+        c2: V3::splat(model.parent_from_joint_rotation[i].z_axis),
+    };
+    let translation = match model.motion[i] {
+        Motion::Revolute => V3::splat(model.parent_from_joint_translation[i]),
+        Motion::Prismatic => data.translation[slot],
+    };
+    (rotation, translation)
+}
+
+/// Keeps what the inward pass needs of the joint transform (see [`stored_transform`]).
+#[inline(always)]
+pub(crate) fn store_transform(
+    model: &Model,
+    data: &mut SimdData,
+    i: usize,
+    rotation: &M3,
+    translation: V3,
+) {
+    let slot = i + 1;
+    data.rotation[slot] = [rotation.c0, rotation.c1];
+    if model.motion[i] == Motion::Prismatic {
+        data.translation[slot] = translation;
+    }
+}
+
 /// c·a + s·b for constant columns a, b. (A function, not a closure: closures are not inlined
 /// into the target-specific clones reliably.)
 #[inline(always)]
@@ -96,8 +130,7 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
                 (omega_in, omega_dot_in)
             }
         };
-        data.rotation[slot] = rotation;
-        data.translation[slot] = translation;
+        store_transform(model, data, i, &rotation, translation);
         data.omega[slot] = omega;
         data.omega_dot[slot] = omega_dot;
         data.accel[slot] = accel;
@@ -120,10 +153,9 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
             Motion::Prismatic => force.z,
         };
         let parent = model.parent_slot[i] as usize;
-        let rotation = data.rotation[slot];
+        let (rotation, translation) = stored_transform(model, data, i);
         let force_in_parent = rotation.mul_vec(force);
         data.force[parent] += force_in_parent;
-        data.moment[parent] +=
-            rotation.mul_vec(moment) + data.translation[slot].cross(force_in_parent);
+        data.moment[parent] += rotation.mul_vec(moment) + translation.cross(force_in_parent);
     }
 }
