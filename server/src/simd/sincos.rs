@@ -37,7 +37,8 @@ pub fn sin_cos_one(x: f64) -> (f64, f64) {
     if x.abs() > REDUCTION_LIMIT {
         return x.sin_cos();
     }
-    let shifted = x.mul_add(TWO_OVER_PI, ROUNDING_MAGIC);
+    // No mul_add here: without FMA hardware enabled at build time it is a library call.
+    let shifted = x * TWO_OVER_PI + ROUNDING_MAGIC;
     let k = shifted - ROUNDING_MAGIC;
     let quadrant = shifted.to_bits();
     let r = ((x - k * PIO2_HI) - k * PIO2_MID) - k * PIO2_LO;
