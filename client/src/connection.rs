@@ -185,9 +185,15 @@ fn fetch_catalog(
                 ),
             });
         }
-        if pending.number_of_server_connections() == 0 {
+        // The request reached no server, or the server went away before answering (a killed
+        // one is seen once its node is cleaned up).
+        if !pending.is_connected() {
             node.try_cleanup_dead_nodes();
-            if pending.number_of_server_connections() == 0 {
+            if let Ok(Some(response)) = pending.receive() {
+                return serde_json::from_slice(response.payload())
+                    .map_err(|e| transport("catalog JSON", e));
+            }
+            if !pending.is_connected() {
                 return Err(ClientError::ServerUnavailable {
                     instance: instance.to_string(),
                     reason: "no server is attached to its catalog".into(),

@@ -31,8 +31,12 @@ type RequestUninit = iceoryx2::request_mut_uninit::RequestMutUninit<
     ResponseHeader,
 >;
 
-/// After this long a waiting client stops busy-polling and yields its core between polls.
+/// After this long a client waiting for a single configuration stops busy-polling and sleeps
+/// between polls.
 const SPIN_BEFORE_YIELD: Duration = Duration::from_micros(200);
+/// The same for a batch of more than one lane block: the server computes on every core it has,
+/// and a client spinning on one of them would slow it down.
+const BATCH_SPIN_BEFORE_YIELD: Duration = Duration::from_micros(10);
 /// How often a waiting client checks that the server is still alive.
 const LIVENESS_PERIOD: Duration = Duration::from_millis(50);
 
@@ -149,7 +153,7 @@ impl ModelHandle {
         let request = unsafe { request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.wake_server();
-        let response = self.wait(&pending)?;
+        let response = self.wait(&pending, SPIN_BEFORE_YIELD)?;
         tau.copy_from_slice(&response.payload()[..n]);
         Ok(())
     }
@@ -197,7 +201,7 @@ impl ModelHandle {
 
     /// Polls for the response: spins first (lowest latency), then yields the core, checks the
     /// server is alive, and gives up after the timeout.
-    fn wait(&self, pending: &Pending) -> Result<Response, ClientError> {
+    fn wait(&self, pending: &Pending, spin: Duration) -> Result<Response, ClientError> {
         let start = Instant::now();
         let timeout = self.connection.options.timeout;
         let mut last_liveness = start;
@@ -235,7 +239,7 @@ impl ModelHandle {
                     });
                 }
             }
-            if waited > SPIN_BEFORE_YIELD || self.connection.options.polling == Polling::Sleep {
+            if waited > spin || self.connection.options.polling == Polling::Sleep {
                 std::thread::sleep(Duration::from_micros(20));
             }
         }
@@ -327,6 +331,7 @@ impl<'h> BatchRequest<'h> {
         Ok(PendingBatch {
             handle: self.handle,
             pending,
+            count: self.count,
         })
     }
 
@@ -340,6 +345,7 @@ impl<'h> BatchRequest<'h> {
 pub struct PendingBatch<'h> {
     handle: &'h ModelHandle,
     pending: Pending,
+    count: usize,
 }
 
 impl std::fmt::Debug for PendingBatch<'_> {
@@ -350,7 +356,12 @@ impl std::fmt::Debug for PendingBatch<'_> {
 
 impl PendingBatch<'_> {
     pub fn wait(self) -> Result<BatchResponse, ClientError> {
-        let response = self.handle.wait(&self.pending)?;
+        let spin = if self.count > 16 {
+            BATCH_SPIN_BEFORE_YIELD
+        } else {
+            SPIN_BEFORE_YIELD
+        };
+        let response = self.handle.wait(&self.pending, spin)?;
         Ok(BatchResponse {
             dof: self.handle.dof(),
             response,

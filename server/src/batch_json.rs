@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 use serde_json::Value;
+use torqued_shared::protocol::Operation;
 
 /// Which quantity a batch asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -17,10 +18,28 @@ pub enum Op {
 }
 
 impl Op {
+    /// The computation a protocol operation asks for (`None` for echo, which computes nothing).
+    pub fn of(operation: Operation) -> Option<Op> {
+        match operation {
+            Operation::InverseDynamics => Some(Op::Rnea),
+            Operation::Gravity => Some(Op::Gravity),
+            Operation::Echo => None,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Op::Rnea => "rnea",
             Op::Gravity => "gravity",
+        }
+    }
+}
+
+impl From<Op> for Operation {
+    fn from(op: Op) -> Operation {
+        match op {
+            Op::Rnea => Operation::InverseDynamics,
+            Op::Gravity => Operation::Gravity,
         }
     }
 }

@@ -2,10 +2,8 @@ pub mod bench;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
-use torqued_client::{Client, ClientOptions, Operation};
-use torqued_server::batch_json::{
-    format_output, parse_batch, read_input, write_output, EvalFiles, Op,
-};
+use torqued_client::{Client, ClientOptions};
+use torqued_server::batch_json::{format_output, parse_batch, read_input, write_output, EvalFiles};
 
 /// torquectl: talk to a running torqued server: list its models, ask for torques, evaluate
 /// JSON batches, benchmark it.
@@ -79,16 +77,20 @@ pub struct GravityArgs {
     pub json: bool,
 }
 
-pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
+/// The connection options the global flags ask for.
+pub fn options(cli: &Cli) -> anyhow::Result<ClientOptions> {
     anyhow::ensure!(
         cli.timeout > 0.0 && cli.timeout.is_finite(),
         "--timeout must be positive"
     );
-    let options = ClientOptions {
+    Ok(ClientOptions {
         timeout: std::time::Duration::from_secs_f64(cli.timeout),
         ..ClientOptions::default()
-    };
-    Ok(Client::connect_with(&cli.instance, options)?)
+    })
+}
+
+pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
+    Ok(Client::connect_with(&cli.instance, options(cli)?)?)
 }
 
 fn print_tau(names: Vec<&str>, tau: &[f64], json: bool) {
@@ -104,11 +106,7 @@ fn print_tau(names: Vec<&str>, tau: &[f64], json: bool) {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match &cli.command {
         Command::Bench(command) => {
-            bench::run(
-                &cli.instance,
-                std::time::Duration::from_secs_f64(cli.timeout.max(0.001)),
-                command,
-            )?;
+            bench::run(&cli.instance, options(&cli)?, command)?;
         }
         Command::Models { json } => {
             let client = connect(&cli)?;
@@ -166,11 +164,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let n = model.dof();
             let batch = parse_batch(&text, args.op, n).map_err(anyhow::Error::msg)?;
             anyhow::ensure!(batch.count > 0, "the input has no configuration");
-            let operation = match args.op {
-                Op::Rnea => Operation::InverseDynamics,
-                Op::Gravity => Operation::Gravity,
-            };
-            let mut request = model.batch(operation, batch.count)?;
+            let mut request = model.batch(args.op.into(), batch.count)?;
             batch.write_wire(args.op, n, request.values_mut());
             let response = request.send()?;
             let out = format_output(

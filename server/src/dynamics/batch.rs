@@ -16,11 +16,12 @@ pub fn input_stride(op: Op, dof: usize) -> usize {
     }
 }
 
-/// The first non-finite input value: (configuration, field, dof index).
+/// The first non-finite input value: configuration, field (0 q, 1 q̇, 2 q̈, as in the
+/// protocol's `FIELD_NAMES`) and dof index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NonFiniteInput {
     pub config: usize,
-    pub field: &'static str,
+    pub field: usize,
     pub index: usize,
 }
 
@@ -31,7 +32,7 @@ pub fn find_non_finite(input: &[f64], op: Op, dof: usize) -> Option<NonFiniteInp
     let within = at % stride;
     Some(NonFiniteInput {
         config: at / stride,
-        field: ["q", "qd", "qdd"][within / dof.max(1)],
+        field: within / dof.max(1),
         index: within % dof.max(1),
     })
 }

@@ -11,13 +11,12 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context};
 use iceoryx2::prelude::*;
 use torqued_shared::catalog::{Catalog, CatalogJoint, CatalogModel};
-use torqued_shared::protocol::{Operation, ResponseHeader, Status};
+use torqued_shared::protocol::{ResponseHeader, Status};
 use torqued_shared::services::{
     catalog_service, iceoryx_config, model_service, model_service_name, wake_event_service,
 };
 use tracing::{debug, info, warn};
 
-use crate::batch_json::Op;
 use crate::cli::ServeArgs;
 use crate::config::{Mode, Settings};
 use crate::engine::{KernelChoice, Pool, Ticket, MAX_RUNNING};
@@ -342,9 +341,8 @@ impl Server {
                 }
             }
         };
-        if let Some(Accepted {
-            operation, count, ..
-        }) = accepted.filter(|_| response.payload().len() == len)
+        if let Some(Accepted { op, count, .. }) =
+            accepted.filter(|_| response.payload().len() == len)
         {
             let out = response.payload_mut();
             // SAFETY: f64 has no invalid bit patterns and the loaned chunk is mapped shared
@@ -352,16 +350,12 @@ impl Server {
             let out: &mut [f64] =
                 unsafe { &mut *(out as *mut [std::mem::MaybeUninit<f64>] as *mut [f64]) };
             let started = Instant::now();
-            let op = match operation {
-                Operation::InverseDynamics => Some(Op::Rnea),
-                Operation::Gravity => Some(Op::Gravity),
-                Operation::Echo => {
-                    let copied = payload.len().min(out.len());
-                    out[..copied].copy_from_slice(&payload[..copied]);
-                    out[copied..].fill(0.0);
-                    None
-                }
-            };
+            if op.is_none() {
+                // Echo: the same response size, no computation.
+                let copied = payload.len().min(out.len());
+                out[..copied].copy_from_slice(&payload[..copied]);
+                out[copied..].fill(0.0);
+            }
             if let Some(op) = op {
                 if self.pool.shares(count) {
                     // SAFETY: the request and the loaned response, which own both buffers,

@@ -11,7 +11,8 @@ use crate::dynamics::batch::find_non_finite;
 /// A request that passed every check.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Accepted {
-    pub operation: Operation,
+    /// What to compute; `None` for echo.
+    pub op: Option<Op>,
     pub count: usize,
     /// Values in the response payload: count · dof.
     pub response_len: usize,
@@ -53,11 +54,7 @@ pub fn check_request(
     if count > max_batch {
         return Err(reject(Status::BatchTooLarge, max_batch));
     }
-    let op = match operation {
-        Operation::InverseDynamics => Some(Op::Rnea),
-        Operation::Gravity => Some(Op::Gravity),
-        Operation::Echo => None,
-    };
+    let op = Op::of(operation);
     if let Some(stride) = operation.input_stride(dof) {
         if payload.len() != count * stride {
             return Err(reject(Status::PayloadSizeMismatch, count * stride));
@@ -65,20 +62,16 @@ pub fn check_request(
     }
     if let Some(op) = op {
         if let Some(bad) = find_non_finite(payload, op, dof) {
-            let field = ["q", "qd", "qdd"]
-                .iter()
-                .position(|f| *f == bad.field)
-                .unwrap_or(0);
             return Err(ResponseHeader {
                 detail_config: bad.config as u32,
-                detail_field: field as u32,
+                detail_field: bad.field as u32,
                 detail_index: bad.index as u32,
                 ..rejection(header, Status::NonFiniteInput)
             });
         }
     }
     Ok(Accepted {
-        operation,
+        op,
         count,
         response_len: count * dof,
     })

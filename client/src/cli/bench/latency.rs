@@ -144,18 +144,17 @@ fn measure(
     })
 }
 
-pub fn run(instance: &str, timeout: Duration, args: &LatencyArgs) -> anyhow::Result<()> {
+pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.n >= 1, "--n must be at least 1");
     if let Some(rate) = args.rate {
         anyhow::ensure!(rate > 0.0 && rate.is_finite(), "--rate must be positive");
     }
     let options = ClientOptions {
-        timeout,
         polling: match args.mode {
             ClientMode::Spin => Polling::Spin,
             ClientMode::Wait => Polling::Sleep,
         },
-        ..ClientOptions::default()
+        ..options
     };
     let client = Client::connect_with(instance, options)?;
     let handle: ModelHandle = client.model(&args.model)?;

@@ -30,13 +30,13 @@ pub enum BenchCommand {
 
 pub fn run(
     instance: &str,
-    timeout: std::time::Duration,
+    options: torqued_client::ClientOptions,
     command: &BenchCommand,
 ) -> anyhow::Result<()> {
     match command {
-        BenchCommand::Latency(args) => latency::run(instance, timeout, args),
-        BenchCommand::Throughput(args) => throughput::run_throughput(instance, timeout, args),
-        BenchCommand::Sweep(args) => throughput::run_sweep(instance, timeout, args),
+        BenchCommand::Latency(args) => latency::run(instance, options, args),
+        BenchCommand::Throughput(args) => throughput::run_throughput(instance, options, args),
+        BenchCommand::Sweep(args) => throughput::run_sweep(instance, options, args),
         BenchCommand::UdsServer { socket, model } => uds::serve(socket, model),
     }
 }

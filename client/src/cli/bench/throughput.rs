@@ -79,13 +79,6 @@ pub struct Point {
     pub server_compute_fraction: f64,
 }
 
-fn operation(op: Op) -> Operation {
-    match op {
-        Op::Rnea => Operation::InverseDynamics,
-        Op::Gravity => Operation::Gravity,
-    }
-}
-
 /// Keeps `in_flight` batches going for `seconds` (after a quarter as warm-up).
 pub fn measure_server(
     handle: &ModelHandle,
@@ -104,8 +97,10 @@ pub fn measure_server(
         inputs.len() == batch * stride,
         "inputs do not fit the batch"
     );
+    // Echo sends the same request bytes and gets count·dof values back, with no computation.
+    let operation = if echo { Operation::Echo } else { op.into() };
     let submit = || -> anyhow::Result<_> {
-        let mut request = handle.batch(operation(op), batch)?;
+        let mut request = handle.batch(operation, batch)?;
         request.values_mut().copy_from_slice(inputs);
         Ok(request.submit()?)
     };
@@ -189,19 +184,9 @@ pub fn measure_in_process(
     ))
 }
 
-fn connect(instance: &str, timeout: Duration) -> anyhow::Result<Client> {
-    Ok(Client::connect_with(
-        instance,
-        ClientOptions {
-            timeout,
-            ..ClientOptions::default()
-        },
-    )?)
-}
-
 pub fn run_throughput(
     instance: &str,
-    timeout: Duration,
+    options: ClientOptions,
     args: &ThroughputArgs,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(args.batch >= 1, "--batch must be at least 1");
@@ -209,7 +194,7 @@ pub fn run_throughput(
         args.seconds > 0.0 && args.seconds.is_finite(),
         "--seconds must be positive"
     );
-    let client = connect(instance, timeout)?;
+    let client = Client::connect_with(instance, options)?;
     let handle = client.model(&args.model)?;
     let model = load_model(&args.model, LoadOptions::default())?;
     let inputs = random_wire_batch(&model, args.op, args.batch, 7);
@@ -311,12 +296,12 @@ pub fn run_throughput(
     Ok(())
 }
 
-pub fn run_sweep(instance: &str, timeout: Duration, args: &SweepArgs) -> anyhow::Result<()> {
+pub fn run_sweep(instance: &str, options: ClientOptions, args: &SweepArgs) -> anyhow::Result<()> {
     anyhow::ensure!(
         args.seconds > 0.0 && args.seconds.is_finite(),
         "--seconds must be positive"
     );
-    let client = connect(instance, timeout)?;
+    let client = Client::connect_with(instance, options)?;
     let total = args.models.len() * args.batches.len() * args.in_flight.len();
     let bar = ProgressBar::new(total as u64);
     let mut points = Vec::with_capacity(total);
