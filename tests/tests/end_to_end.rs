@@ -14,6 +14,18 @@ fn rows(value: &Value, key: &str) -> Vec<Vec<f64>> {
     serde_json::from_value(value["samples"][key].clone()).expect("rows of numbers")
 }
 
+/// Panda's reference samples: (q, q̇, q̈, τ) rows.
+#[allow(clippy::type_complexity)]
+fn panda_reference() -> (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let data = reference("panda_arm.json");
+    (
+        rows(&data, "q_angle"),
+        rows(&data, "v"),
+        rows(&data, "a"),
+        rows(&data, "tau"),
+    )
+}
+
 fn tau_rows(output: &std::process::Output) -> Vec<Vec<f64>> {
     assert!(
         output.status.success(),
@@ -59,13 +71,7 @@ fn client_processes_get_reference_torques() {
     // The library from this (separate) process: single calls.
     let client = server.client();
     let panda = client.model("panda").unwrap();
-    let data = reference("panda_arm.json");
-    let (qs, vs, accs, taus) = (
-        rows(&data, "q_angle"),
-        rows(&data, "v"),
-        rows(&data, "a"),
-        rows(&data, "tau"),
-    );
+    let (qs, vs, accs, taus) = panda_reference();
     let mut tau = [0.0; 7];
     for k in 0..qs.len() {
         panda
@@ -83,13 +89,7 @@ fn batches_are_written_and_read_in_shared_memory() {
     );
     let client = server.client();
     let panda = client.model("panda").unwrap();
-    let data = reference("panda_arm.json");
-    let (qs, vs, accs, taus) = (
-        rows(&data, "q_angle"),
-        rows(&data, "v"),
-        rows(&data, "a"),
-        rows(&data, "tau"),
-    );
+    let (qs, vs, accs, taus) = panda_reference();
     // 50 reference samples repeated to 1000 configurations, split over the workers.
     let count = 1000;
     let mut request = panda.batch(Operation::InverseDynamics, count).unwrap();
