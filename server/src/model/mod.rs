@@ -57,6 +57,8 @@ pub struct Model {
     pub mass_com: Vec<DVec3>,
     /// Inertia about the centre of mass, body-frame axes.
     pub inertia_about_com: Vec<DMat3>,
+    /// Inertia about the body-frame origin (parallel-axis theorem), body-frame axes.
+    pub inertia_about_origin: Vec<DMat3>,
     /// Mass of the body and everything it carries.
     pub subtree_mass: Vec<f64>,
     /// Gravitational acceleration in the world (root) frame.
@@ -128,6 +130,7 @@ impl Model {
             com: Vec::new(),
             mass_com: Vec::new(),
             inertia_about_com: Vec::new(),
+            inertia_about_origin: Vec::new(),
             subtree_mass: Vec::new(),
             gravity: desc.gravity,
             joints: Vec::new(),
@@ -213,6 +216,13 @@ impl Model {
             model.com.push(inertial.com);
             model.mass_com.push(inertial.com * inertial.mass);
             model.inertia_about_com.push(inertial.inertia_about_com);
+            let c = inertial.com;
+            let shift = (DMat3::from_diagonal(DVec3::splat(c.length_squared()))
+                - DMat3::from_cols(c * c.x, c * c.y, c * c.z))
+                * inertial.mass;
+            model
+                .inertia_about_origin
+                .push(inertial.inertia_about_com + shift);
         }
         model.subtree_mass = model.mass.clone();
         for i in (0..model.dof).rev() {

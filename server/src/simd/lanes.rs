@@ -47,6 +47,18 @@ impl Lanes {
         Lanes(out)
     }
 
+    /// self · b − c.
+    #[inline(always)]
+    pub fn mul_sub(self, b: Lanes, c: Lanes) -> Lanes {
+        self.mul_add(b, -c)
+    }
+
+    /// c − self · b.
+    #[inline(always)]
+    pub fn neg_mul_add(self, b: Lanes, c: Lanes) -> Lanes {
+        (-self).mul_add(b, c)
+    }
+
     #[inline(always)]
     pub fn scale(self, s: f64) -> Lanes {
         self.map(|v| v * s)
@@ -119,26 +131,20 @@ impl V3 {
     #[inline(always)]
     pub fn cross(self, b: V3) -> V3 {
         V3 {
-            x: self.y * b.z - self.z * b.y,
-            y: self.z * b.x - self.x * b.z,
-            z: self.x * b.y - self.y * b.x,
+            x: self.y.mul_sub(b.z, self.z * b.y),
+            y: self.z.mul_sub(b.x, self.x * b.z),
+            z: self.x.mul_sub(b.y, self.y * b.x),
         }
     }
 
-    /// self × c for a constant c.
+    /// acc + self × b, two fused operations per component.
     #[inline(always)]
-    pub fn cross_const(self, c: glam::DVec3) -> V3 {
+    pub fn cross_add(self, b: V3, acc: V3) -> V3 {
         V3 {
-            x: self.y.scale(c.z) - self.z.scale(c.y),
-            y: self.z.scale(c.x) - self.x.scale(c.z),
-            z: self.x.scale(c.y) - self.y.scale(c.x),
+            x: self.y.mul_add(b.z, self.z.neg_mul_add(b.y, acc.x)),
+            y: self.z.mul_add(b.x, self.x.neg_mul_add(b.z, acc.y)),
+            z: self.x.mul_add(b.y, self.y.neg_mul_add(b.x, acc.z)),
         }
-    }
-
-    /// c × self for a constant c.
-    #[inline(always)]
-    pub fn const_cross(c: glam::DVec3, v: V3) -> V3 {
-        -(v.cross_const(c))
     }
 
     #[inline(always)]
@@ -245,6 +251,25 @@ impl M3 {
         }
     }
 
+    /// acc + R v.
+    #[inline(always)]
+    pub fn mul_vec_add(&self, v: V3, acc: V3) -> V3 {
+        V3 {
+            x: self
+                .c0
+                .x
+                .mul_add(v.x, self.c1.x.mul_add(v.y, self.c2.x.mul_add(v.z, acc.x))),
+            y: self
+                .c0
+                .y
+                .mul_add(v.x, self.c1.y.mul_add(v.y, self.c2.y.mul_add(v.z, acc.y))),
+            z: self
+                .c0
+                .z
+                .mul_add(v.x, self.c1.z.mul_add(v.y, self.c2.z.mul_add(v.z, acc.z))),
+        }
+    }
+
     /// Rᵀ v.
     #[inline(always)]
     pub fn tr_mul_vec(&self, v: V3) -> V3 {
@@ -256,12 +281,33 @@ impl M3 {
     }
 }
 
-/// I v for a constant symmetric-or-not matrix I.
+/// m v for a constant matrix m.
 #[inline(always)]
 pub fn const_mat_mul(m: &glam::DMat3, v: V3) -> V3 {
     V3 {
-        x: v.x.scale(m.x_axis.x) + v.y.scale(m.y_axis.x) + v.z.scale(m.z_axis.x),
-        y: v.x.scale(m.x_axis.y) + v.y.scale(m.y_axis.y) + v.z.scale(m.z_axis.y),
-        z: v.x.scale(m.x_axis.z) + v.y.scale(m.y_axis.z) + v.z.scale(m.z_axis.z),
+        x: const_row(m.x_axis.x, m.y_axis.x, m.z_axis.x, v, v.x.scale(m.x_axis.x), true),
+        y: const_row(m.x_axis.y, m.y_axis.y, m.z_axis.y, v, v.x.scale(m.x_axis.y), true),
+        z: const_row(m.x_axis.z, m.y_axis.z, m.z_axis.z, v, v.x.scale(m.x_axis.z), true),
     }
+}
+
+/// acc + m v for a constant matrix m (three fused operations per component).
+#[inline(always)]
+pub fn const_mat_mul_add(m: &glam::DMat3, v: V3, acc: V3) -> V3 {
+    V3 {
+        x: const_row(m.x_axis.x, m.y_axis.x, m.z_axis.x, v, acc.x, false),
+        y: const_row(m.x_axis.y, m.y_axis.y, m.z_axis.y, v, acc.y, false),
+        z: const_row(m.x_axis.z, m.y_axis.z, m.z_axis.z, v, acc.z, false),
+    }
+}
+
+/// acc + a v.x + b v.y + c v.z; with `first_done` the v.x term is already in acc.
+#[inline(always)]
+fn const_row(a: f64, b: f64, c: f64, v: V3, acc: Lanes, first_done: bool) -> Lanes {
+    let acc = if first_done {
+        acc
+    } else {
+        v.x.mul_add(Lanes::splat(a), acc)
+    };
+    v.z.mul_add(Lanes::splat(c), v.y.mul_add(Lanes::splat(b), acc))
 }

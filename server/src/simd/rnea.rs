@@ -80,13 +80,18 @@ pub(crate) fn store_transform(
 #[inline(always)]
 fn rotated_column(c: Lanes, s: Lanes, a: glam::DVec3, b: glam::DVec3) -> V3 {
     V3 {
-        x: c.scale(a.x) + s.scale(b.x),
-        y: c.scale(a.y) + s.scale(b.y),
-        z: c.scale(a.z) + s.scale(b.z),
+        x: c.mul_add(Lanes::splat(a.x), s.scale(b.x)),
+        y: c.mul_add(Lanes::splat(a.y), s.scale(b.y)),
+        z: c.mul_add(Lanes::splat(a.z), s.scale(b.z)),
     }
 }
 
 /// τ for the block held in `data.q`, `data.qd`, `data.qdd`, into `data.tau`.
+///
+/// The same recursion as the scalar kernel, with each body's Newton–Euler wrench taken about
+/// the body-frame origin instead of the centre of mass (inertia moved there by the parallel-axis
+/// theorem when the model is built): f = m a + ω̇ × h + ω × (ω × h), n = I_o ω̇ + ω × (I_o ω) +
+/// h × a with h = m c. Equal to Craig's form, with fewer operations; every product is fused.
 #[inline(always)]
 pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
     let n = model.dof;
@@ -101,9 +106,11 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
         let (rotation, translation) = joint_transform(model, i, data.q[i]);
         let omega_parent = data.omega[parent];
         let omega_dot_parent = data.omega_dot[parent];
-        let accel_parent = data.accel[parent]
-            + omega_dot_parent.cross(translation)
-            + omega_parent.cross(omega_parent.cross(translation));
+        // Acceleration of this joint's origin, still in the parent frame.
+        let accel_parent = omega_parent.cross_add(
+            omega_parent.cross(translation),
+            omega_dot_parent.cross_add(translation, data.accel[parent]),
+        );
         let omega_in = rotation.tr_mul_vec(omega_parent);
         let omega_dot_in = rotation.tr_mul_vec(omega_dot_parent);
         let mut accel = rotation.tr_mul_vec(accel_parent);
@@ -116,16 +123,16 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
                 },
                 V3 {
                     x: omega_in.y.mul_add(qd, omega_dot_in.x),
-                    y: omega_dot_in.y - omega_in.x * qd,
+                    y: omega_in.x.neg_mul_add(qd, omega_dot_in.y),
                     z: omega_dot_in.z + qdd,
                 },
             ),
             Motion::Prismatic => {
                 let twice_qd = qd + qd;
-                accel += V3 {
-                    x: omega_in.y * twice_qd,
-                    y: -(omega_in.x * twice_qd),
-                    z: qdd,
+                accel = V3 {
+                    x: omega_in.y.mul_add(twice_qd, accel.x),
+                    y: omega_in.x.neg_mul_add(twice_qd, accel.y),
+                    z: accel.z + qdd,
                 };
                 (omega_in, omega_dot_in)
             }
@@ -135,14 +142,23 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
         data.omega_dot[slot] = omega_dot;
         data.accel[slot] = accel;
 
-        let com = model.com[i];
-        let accel_com = accel + omega_dot.cross_const(com) + omega.cross(omega.cross_const(com));
-        let force = accel_com.scale(model.mass[i]);
-        let inertia = &model.inertia_about_com[i];
-        let moment_com =
-            const_mat_mul(inertia, omega_dot) + omega.cross(const_mat_mul(inertia, omega));
-        data.force[slot] = force;
-        data.moment[slot] = moment_com + V3::const_cross(com, force);
+        let mass = Lanes::splat(model.mass[i]);
+        let first_moment = V3::splat(model.mass_com[i]);
+        let inertia = &model.inertia_about_origin[i];
+        let linear = V3 {
+            x: accel.x * mass,
+            y: accel.y * mass,
+            z: accel.z * mass,
+        };
+        data.force[slot] =
+            omega.cross_add(omega.cross(first_moment), omega_dot.cross_add(first_moment, linear));
+        data.moment[slot] = first_moment.cross_add(
+            accel,
+            omega.cross_add(
+                const_mat_mul(inertia, omega),
+                const_mat_mul(inertia, omega_dot),
+            ),
+        );
     }
     for i in (0..n).rev() {
         let slot = i + 1;
@@ -156,6 +172,9 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
         let (rotation, translation) = stored_transform(model, data, i);
         let force_in_parent = rotation.mul_vec(force);
         data.force[parent] += force_in_parent;
-        data.moment[parent] += rotation.mul_vec(moment) + translation.cross(force_in_parent);
+        data.moment[parent] = translation.cross_add(
+            force_in_parent,
+            rotation.mul_vec_add(moment, data.moment[parent]),
+        );
     }
 }
