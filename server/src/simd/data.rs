@@ -5,9 +5,8 @@ use crate::model::Model;
 /// Slot 0 of the body arrays is the fixed world body, as in the scalar `Data`.
 #[derive(Debug, Clone)]
 pub struct SimdData {
-    pub(crate) q: Vec<Lanes>,
-    pub(crate) qd: Vec<Lanes>,
-    pub(crate) qdd: Vec<Lanes>,
+    /// The block's inputs, one vector per wire field: q, then q̇, then q̈ (gravity: q only).
+    pub(crate) input: Vec<Lanes>,
     pub(crate) tau: Vec<Lanes>,
     /// The first two columns of each joint's rotation (the third is the constant axis column).
     pub(crate) rotation: Vec<[V3; 2]>,
@@ -25,9 +24,7 @@ impl SimdData {
         let n = model.dof;
         let slots = n + 1;
         SimdData {
-            q: vec![Lanes::ZERO; n],
-            qd: vec![Lanes::ZERO; n],
-            qdd: vec![Lanes::ZERO; n],
+            input: vec![Lanes::ZERO; 3 * n],
             tau: vec![Lanes::ZERO; n],
             rotation: vec![[M3::IDENTITY.c0, M3::IDENTITY.c1]; slots],
             translation: vec![V3::ZERO; slots],
@@ -40,6 +37,21 @@ impl SimdData {
     }
 
     pub fn fits(&self, model: &Model) -> bool {
-        self.q.len() == model.dof
+        self.tau.len() == model.dof
+    }
+
+    #[inline(always)]
+    pub(crate) fn q(&self, i: usize) -> Lanes {
+        self.input[i]
+    }
+
+    #[inline(always)]
+    pub(crate) fn qd(&self, i: usize) -> Lanes {
+        self.input[self.tau.len() + i]
+    }
+
+    #[inline(always)]
+    pub(crate) fn qdd(&self, i: usize) -> Lanes {
+        self.input[2 * self.tau.len() + i]
     }
 }

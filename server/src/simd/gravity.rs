@@ -12,7 +12,7 @@ pub(crate) fn gravity_block(model: &Model, data: &mut SimdData) {
     for i in 0..n {
         let slot = i + 1;
         let parent = model.parent_slot[i] as usize;
-        let (rotation, translation) = joint_transform(model, i, data.q[i]);
+        let (rotation, translation) = joint_transform(model, i, data.q(i));
         data.accel[slot] = rotation.tr_mul_vec(data.accel[parent]);
         store_transform(model, data, i, &rotation, translation);
         data.moment[slot] = V3::splat(model.mass_com[i]);

@@ -5,7 +5,7 @@
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
 /// Configurations per block.
-pub const W: usize = 16;
+pub const W: usize = 8;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]

@@ -8,6 +8,7 @@ mod gravity;
 pub mod lanes;
 mod rnea;
 pub mod sincos;
+mod transpose;
 
 pub use data::SimdData;
 use lanes::Lanes;
@@ -131,7 +132,7 @@ fn dispatch<const LAYOUT_ONLY: bool>(
         }
     }
     let _ = isa;
-    blocks::<LAYOUT_ONLY>(model, data, op, input, output)
+    blocks::<LAYOUT_ONLY, false>(model, data, op, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -143,7 +144,7 @@ fn blocks_avx512<const LAYOUT_ONLY: bool>(
     input: &[f64],
     output: &mut [f64],
 ) {
-    blocks::<LAYOUT_ONLY>(model, data, op, input, output)
+    blocks::<LAYOUT_ONLY, true>(model, data, op, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -155,12 +156,13 @@ fn blocks_avx2<const LAYOUT_ONLY: bool>(
     input: &[f64],
     output: &mut [f64],
 ) {
-    blocks::<LAYOUT_ONLY>(model, data, op, input, output)
+    blocks::<LAYOUT_ONLY, false>(model, data, op, input, output)
 }
 
-/// The block loop; inlined into each instruction-set variant above.
+/// The block loop; inlined into each instruction-set variant above. `AVX512_LAYOUT` selects the
+/// shuffle transposition (only from the AVX-512 variant).
 #[inline(always)]
-fn blocks<const LAYOUT_ONLY: bool>(
+fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Op,
@@ -171,10 +173,10 @@ fn blocks<const LAYOUT_ONLY: bool>(
     let count = input.len() / stride;
     let mut base = 0;
     while base < count {
-        let valid = load_block(model, data, op, input, base, count);
+        let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count);
         if LAYOUT_ONLY {
             for j in 0..model.dof {
-                data.tau[j] = data.q[j] + data.qd[j];
+                data.tau[j] = data.q(j) + data.qd(j);
             }
         } else {
             match op {
@@ -182,7 +184,7 @@ fn blocks<const LAYOUT_ONLY: bool>(
                 Op::Gravity => gravity::gravity_block(model, data),
             }
         }
-        store_block(model, data, output, base, valid);
+        store_block::<AVX512_LAYOUT>(model, data, output, base, valid);
         base += W;
     }
 }
@@ -190,7 +192,7 @@ fn blocks<const LAYOUT_ONLY: bool>(
 /// Wire layout → lanes for the block starting at configuration `base`; returns how many lanes
 /// hold real configurations (the rest repeat the last one).
 #[inline(always)]
-fn load_block(
+fn load_block<const AVX512_LAYOUT: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Op,
@@ -198,33 +200,27 @@ fn load_block(
     base: usize,
     count: usize,
 ) -> usize {
-    let n = model.dof;
-    let stride = input_stride(op, n);
+    let stride = input_stride(op, model.dof);
     let valid = (count - base).min(W);
     if valid == W {
-        // A full block: gather each field's lanes and store them as one vector.
         let block = &input[base * stride..(base + W) * stride];
-        for j in 0..n {
-            data.q[j] = Lanes(std::array::from_fn(|l| block[l * stride + j]));
+        #[cfg(target_arch = "x86_64")]
+        if AVX512_LAYOUT {
+            // SAFETY: only the AVX-512 variant, run after the processor reported AVX-512,
+            // instantiates this with AVX512_LAYOUT.
+            unsafe { transpose::rows_to_lanes(block, stride, &mut data.input) };
+            return valid;
         }
-        if op == Op::Rnea {
-            for j in 0..n {
-                data.qd[j] = Lanes(std::array::from_fn(|l| block[l * stride + n + j]));
-                data.qdd[j] = Lanes(std::array::from_fn(|l| block[l * stride + 2 * n + j]));
-            }
+        // A full block: gather each field's lanes and store them as one vector.
+        for f in 0..stride {
+            data.input[f] = Lanes(std::array::from_fn(|l| block[l * stride + f]));
         }
         return valid;
     }
     for l in 0..W {
         let config = &input[(base + l.min(valid - 1)) * stride..][..stride];
-        for j in 0..n {
-            data.q[j].0[l] = config[j];
-        }
-        if op == Op::Rnea {
-            for j in 0..n {
-                data.qd[j].0[l] = config[n + j];
-                data.qdd[j].0[l] = config[2 * n + j];
-            }
+        for (f, &value) in config.iter().enumerate() {
+            data.input[f].0[l] = value;
         }
     }
     valid
@@ -232,10 +228,23 @@ fn load_block(
 
 /// Lanes → wire layout for the `valid` real configurations of the block at `base`.
 #[inline(always)]
-fn store_block(model: &Model, data: &SimdData, output: &mut [f64], base: usize, valid: usize) {
+fn store_block<const AVX512_LAYOUT: bool>(
+    model: &Model,
+    data: &SimdData,
+    output: &mut [f64],
+    base: usize,
+    valid: usize,
+) {
     let n = model.dof;
+    let out = &mut output[base * n..(base + valid) * n];
+    #[cfg(target_arch = "x86_64")]
+    if AVX512_LAYOUT {
+        // SAFETY: as in `load_block`.
+        unsafe { transpose::lanes_to_rows(&data.tau, n, out, valid) };
+        return;
+    }
     for l in 0..valid {
-        let tau = &mut output[(base + l) * n..][..n];
+        let tau = &mut out[l * n..][..n];
         for j in 0..n {
             tau[j] = data.tau[j].0[l];
         }

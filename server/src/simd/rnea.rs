@@ -86,7 +86,7 @@ fn rotated_column(c: Lanes, s: Lanes, a: glam::DVec3, b: glam::DVec3) -> V3 {
     }
 }
 
-/// τ for the block held in `data.q`, `data.qd`, `data.qdd`, into `data.tau`.
+/// τ for the block held in `data.input`, into `data.tau`.
 ///
 /// The same recursion as the scalar kernel, with each body's Newton–Euler wrench taken about
 /// the body-frame origin instead of the centre of mass (inertia moved there by the parallel-axis
@@ -103,7 +103,7 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
     for i in 0..n {
         let slot = i + 1;
         let parent = model.parent_slot[i] as usize;
-        let (rotation, translation) = joint_transform(model, i, data.q[i]);
+        let (rotation, translation) = joint_transform(model, i, data.q(i));
         let omega_parent = data.omega[parent];
         let omega_dot_parent = data.omega_dot[parent];
         // Acceleration of this joint's origin, still in the parent frame.
@@ -114,7 +114,7 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
         let omega_in = rotation.tr_mul_vec(omega_parent);
         let omega_dot_in = rotation.tr_mul_vec(omega_dot_parent);
         let mut accel = rotation.tr_mul_vec(accel_parent);
-        let (qd, qdd) = (data.qd[i], data.qdd[i]);
+        let (qd, qdd) = (data.qd(i), data.qdd(i));
         let (omega, omega_dot) = match model.motion[i] {
             Motion::Revolute => (
                 V3 {

@@ -31,7 +31,7 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// Largest |x| the reduction handles to full accuracy.
 const REDUCTION_LIMIT: f64 = 1e5;
 
-/// (sin x, cos x) of one value, by the same arithmetic as the lane version.
+/// (sin x, cos x) of one value, by the same method as the lane version (unfused, so it may differ in the last bit).
 #[inline(always)]
 pub fn sin_cos_one(x: f64) -> (f64, f64) {
     if x.abs() > REDUCTION_LIMIT {
@@ -75,11 +75,18 @@ pub fn sin_cos(x: Lanes) -> (Lanes, Lanes) {
         let shifted = xi.mul_add(TWO_OVER_PI, ROUNDING_MAGIC);
         let k = shifted - ROUNDING_MAGIC;
         let quadrant = shifted.to_bits();
-        let r = ((xi - k * PIO2_HI) - k * PIO2_MID) - k * PIO2_LO;
+        let r = (-k).mul_add(PIO2_LO, (-k).mul_add(PIO2_MID, (-k).mul_add(PIO2_HI, xi)));
         let z = r * r;
-        let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-        let cos_r =
-            1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        let sin_poly = z.mul_add(
+            z.mul_add(z.mul_add(z.mul_add(z.mul_add(S6, S5), S4), S3), S2),
+            S1,
+        );
+        let sin_r = (r * z).mul_add(sin_poly, r);
+        let cos_poly = z.mul_add(
+            z.mul_add(z.mul_add(z.mul_add(z.mul_add(C6, C5), C4), C3), C2),
+            C1,
+        );
+        let cos_r = (z * z).mul_add(cos_poly, (-0.5f64).mul_add(z, 1.0));
         // Odd quadrants swap sin and cos; quadrants 2, 3 negate sin, 1, 2 negate cos.
         let swap = 0u64.wrapping_sub(quadrant & 1);
         let (sin_bits, cos_bits) = (sin_r.to_bits(), cos_r.to_bits());
@@ -112,8 +119,9 @@ mod tests {
             for i in 0..W {
                 let (es, ec) = lanes.0[i].sin_cos();
                 worst = worst.max((s.0[i] - es).abs()).max((c.0[i] - ec).abs());
+                // The scalar version rounds differently (no fused operations).
                 let (s1, c1) = sin_cos_one(lanes.0[i]);
-                assert_eq!((s1, c1), (s.0[i], c.0[i]));
+                assert!((s1 - s.0[i]).abs() < 4e-16 && (c1 - c.0[i]).abs() < 4e-16);
             }
             x += 0.0991;
         }
