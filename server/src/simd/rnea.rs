@@ -98,19 +98,25 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
     data.omega[0] = V3::ZERO;
     data.omega_dot[0] = V3::ZERO;
     data.accel[0] = V3::splat(-model.gravity);
-    data.force[0] = V3::ZERO;
-    data.moment[0] = V3::ZERO;
     for i in 0..n {
         let slot = i + 1;
         let parent = model.parent_slot[i] as usize;
         let (rotation, translation) = joint_transform(model, i, data.q(i));
         let omega_parent = data.omega[parent];
         let omega_dot_parent = data.omega_dot[parent];
-        // Acceleration of this joint's origin, still in the parent frame.
-        let accel_parent = omega_parent.cross_add(
-            omega_parent.cross(translation),
-            omega_dot_parent.cross_add(translation, data.accel[parent]),
-        );
+        // Acceleration of this joint's origin, still in the parent frame. A revolute joint at
+        // its parent's origin has no lever arm; the compiler cannot drop the zero terms itself
+        // (0 · x is not 0 for every x), so that common case is spelled out.
+        let accel_parent = if model.motion[i] == Motion::Revolute
+            && model.parent_from_joint_translation[i] == glam::DVec3::ZERO
+        {
+            data.accel[parent]
+        } else {
+            omega_parent.cross_add(
+                omega_parent.cross(translation),
+                omega_dot_parent.cross_add(translation, data.accel[parent]),
+            )
+        };
         let omega_in = rotation.tr_mul_vec(omega_parent);
         let omega_dot_in = rotation.tr_mul_vec(omega_dot_parent);
         let mut accel = rotation.tr_mul_vec(accel_parent);
@@ -169,6 +175,9 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
             Motion::Prismatic => force.z,
         };
         let parent = model.parent_slot[i] as usize;
+        if parent == 0 {
+            continue; // the fixed base takes the wrench; nothing is computed for it
+        }
         let (rotation, translation) = stored_transform(model, data, i);
         let force_in_parent = rotation.mul_vec(force);
         data.force[parent] += force_in_parent;
