@@ -6,6 +6,7 @@
 //! constants sit in flat arrays (`Vec<DMat3>`, `Vec<DVec3>`, `Vec<f64>`) that the scalar and the
 //! lane-per-configuration kernels both read.
 
+pub mod axes;
 pub mod builtin;
 pub mod description;
 pub mod dh;
@@ -16,6 +17,7 @@ pub mod urdf;
 
 use glam::{DMat3, DQuat, DVec3};
 
+pub use axes::JointAxes;
 pub use description::{Inertial, JointKind, Limits, RobotDescription, Transform};
 pub use error::ModelError;
 
@@ -50,6 +52,10 @@ pub struct Model {
     pub parent_from_joint_rotation: Vec<DMat3>,
     /// Origin of the joint frame at q = 0 in the parent body's frame.
     pub parent_from_joint_translation: Vec<DVec3>,
+    /// `parent_from_joint_rotation` as a signed axis permutation where it is one.
+    pub joint_axes: Vec<JointAxes>,
+    /// The joint origin in the joint frame's own axes (rotationᵀ · translation).
+    pub lever_in_joint_axes: Vec<DVec3>,
     pub mass: Vec<f64>,
     /// Centre of mass in the body frame.
     pub com: Vec<DVec3>,
@@ -68,6 +74,25 @@ pub struct Model {
     pub link_names: Vec<String>,
     /// Mass of all links, the root's included.
     pub total_mass: f64,
+    /// The per-dof constants above gathered into one record per dof, for the lane kernels
+    /// (one array to walk instead of a dozen).
+    pub joint_constants: Vec<JointConstants>,
+}
+
+/// What the lane kernels read of one degree of freedom (copies of `Model`'s per-dof fields).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointConstants {
+    pub parent_slot: usize,
+    pub motion: Motion,
+    pub axes: JointAxes,
+    pub parent_from_joint_rotation: DMat3,
+    pub lever_in_joint_axes: DVec3,
+    /// Revolute with its origin at the parent's origin (no lever arm at any q).
+    pub at_parent_origin: bool,
+    pub mass: f64,
+    pub mass_com: DVec3,
+    pub inertia_about_origin: DMat3,
+    pub subtree_mass: f64,
 }
 
 impl Model {
@@ -126,6 +151,8 @@ impl Model {
             motion: Vec::new(),
             parent_from_joint_rotation: Vec::new(),
             parent_from_joint_translation: Vec::new(),
+            joint_axes: Vec::new(),
+            lever_in_joint_axes: Vec::new(),
             mass: Vec::new(),
             com: Vec::new(),
             mass_com: Vec::new(),
@@ -137,6 +164,7 @@ impl Model {
             root_link: desc.links[root].name.clone(),
             link_names: desc.links.iter().map(|l| l.name.clone()).collect(),
             total_mass: desc.links.iter().map(|l| l.inertial.mass).sum(),
+            joint_constants: Vec::new(),
         };
         let mut body_inertial: Vec<Inertial> = Vec::new();
 
@@ -167,12 +195,16 @@ impl Model {
                 let joint_from_aligned = aligning_rotation(axis);
                 let parent_from_aligned =
                     body_from_joint.then(&Transform::from_rotation(joint_from_aligned));
-                model
-                    .parent_from_joint_rotation
-                    .push(parent_from_aligned.rotation);
+                let rotation = axes::snap_quarter_turns(parent_from_aligned.rotation);
+                model.parent_from_joint_rotation.push(rotation);
                 model
                     .parent_from_joint_translation
                     .push(parent_from_aligned.translation);
+                model.joint_axes.push(axes::joint_axes(rotation));
+                model.lever_in_joint_axes.push(axes::lever_in_joint_axes(
+                    rotation,
+                    parent_from_aligned.translation,
+                ));
                 model.parent_slot.push(slot as u32);
                 model.motion.push(match joint.kind {
                     JointKind::Prismatic => Motion::Prismatic,
@@ -231,6 +263,21 @@ impl Model {
                 model.subtree_mass[p - 1] += model.subtree_mass[i];
             }
         }
+        model.joint_constants = (0..model.dof)
+            .map(|i| JointConstants {
+                parent_slot: model.parent_slot[i] as usize,
+                motion: model.motion[i],
+                axes: model.joint_axes[i],
+                parent_from_joint_rotation: model.parent_from_joint_rotation[i],
+                lever_in_joint_axes: model.lever_in_joint_axes[i],
+                at_parent_origin: model.motion[i] == Motion::Revolute
+                    && model.lever_in_joint_axes[i] == DVec3::ZERO,
+                mass: model.mass[i],
+                mass_com: model.mass_com[i],
+                inertia_about_origin: model.inertia_about_origin[i],
+                subtree_mass: model.subtree_mass[i],
+            })
+            .collect();
         Ok(model)
     }
 

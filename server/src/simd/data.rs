@@ -1,38 +1,55 @@
-use super::lanes::{Lanes, M3, V3};
+use super::lanes::{Lanes, V3};
 use crate::model::Model;
 
+/// Motion and wrench of one body for a block of configurations.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BodyLanes {
+    pub(crate) omega: V3,
+    pub(crate) omega_dot: V3,
+    pub(crate) accel: V3,
+    pub(crate) force: V3,
+    pub(crate) moment: V3,
+}
+
+/// cos q and sin q of a revolute joint, kept by the outward pass for the inward one.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Turn {
+    pub(crate) cos: Lanes,
+    pub(crate) sin: Lanes,
+}
+
 /// Per-worker workspace of the lane kernels: one block of configurations, structure of arrays.
-/// Slot 0 of the body arrays is the fixed world body, as in the scalar `Data`.
+/// Slot 0 of `bodies` is the fixed world body, as in the scalar `Data`.
 #[derive(Debug, Clone)]
 pub struct SimdData {
     /// The block's inputs, one vector per wire field: q, then q̇, then q̈ (gravity: q only).
     pub(crate) input: Vec<Lanes>,
     pub(crate) tau: Vec<Lanes>,
-    /// The first two columns of each joint's rotation (the third is the constant axis column).
-    pub(crate) rotation: Vec<[V3; 2]>,
-    /// Joint origins; written for prismatic joints only (revolute ones are constant).
-    pub(crate) translation: Vec<V3>,
-    pub(crate) omega: Vec<V3>,
-    pub(crate) omega_dot: Vec<V3>,
-    pub(crate) accel: Vec<V3>,
-    pub(crate) force: Vec<V3>,
-    pub(crate) moment: Vec<V3>,
+    pub(crate) turns: Vec<Turn>,
+    pub(crate) bodies: Vec<BodyLanes>,
 }
 
 impl SimdData {
     pub fn new(model: &Model) -> SimdData {
         let n = model.dof;
-        let slots = n + 1;
+        let still = BodyLanes {
+            omega: V3::ZERO,
+            omega_dot: V3::ZERO,
+            accel: V3::ZERO,
+            force: V3::ZERO,
+            moment: V3::ZERO,
+        };
         SimdData {
             input: vec![Lanes::ZERO; 3 * n],
             tau: vec![Lanes::ZERO; n],
-            rotation: vec![[M3::IDENTITY.c0, M3::IDENTITY.c1]; slots],
-            translation: vec![V3::ZERO; slots],
-            omega: vec![V3::ZERO; slots],
-            omega_dot: vec![V3::ZERO; slots],
-            accel: vec![V3::ZERO; slots],
-            force: vec![V3::ZERO; slots],
-            moment: vec![V3::ZERO; slots],
+            turns: vec![
+                Turn {
+                    cos: Lanes::splat(1.0),
+                    sin: Lanes::ZERO,
+                };
+                n
+            ],
+            bodies: vec![still; n + 1],
         }
     }
 

@@ -156,6 +156,26 @@ impl V3 {
         }
     }
 
+    /// Component `k` (0 = x, 1 = y, 2 = z). A reference, so that a run-time `k` selects an
+    /// address and one vector load, not lane by lane.
+    #[inline(always)]
+    pub fn component(&self, k: usize) -> &Lanes {
+        match k {
+            0 => &self.x,
+            1 => &self.y,
+            _ => &self.z,
+        }
+    }
+
+    #[inline(always)]
+    pub fn component_mut(&mut self, k: usize) -> &mut Lanes {
+        match k {
+            0 => &mut self.x,
+            1 => &mut self.y,
+            _ => &mut self.z,
+        }
+    }
+
     #[inline(always)]
     pub fn dot(self, b: V3) -> Lanes {
         self.x.mul_add(b.x, self.y.mul_add(b.y, self.z * b.z))
@@ -205,79 +225,34 @@ impl Neg for V3 {
     }
 }
 
-/// A rotation per lane, by columns.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct M3 {
-    pub c0: V3,
-    pub c1: V3,
-    pub c2: V3,
-}
-
-impl M3 {
-    pub const IDENTITY: M3 = M3 {
-        c0: V3 {
-            x: Lanes([1.0; W]),
-            y: Lanes::ZERO,
-            z: Lanes::ZERO,
-        },
-        c1: V3 {
-            x: Lanes::ZERO,
-            y: Lanes([1.0; W]),
-            z: Lanes::ZERO,
-        },
-        c2: V3 {
-            x: Lanes::ZERO,
-            y: Lanes::ZERO,
-            z: Lanes([1.0; W]),
-        },
-    };
-
-    /// R v.
-    #[inline(always)]
-    pub fn mul_vec(&self, v: V3) -> V3 {
-        V3 {
-            x: self
-                .c0
-                .x
-                .mul_add(v.x, self.c1.x.mul_add(v.y, self.c2.x * v.z)),
-            y: self
-                .c0
-                .y
-                .mul_add(v.x, self.c1.y.mul_add(v.y, self.c2.y * v.z)),
-            z: self
-                .c0
-                .z
-                .mul_add(v.x, self.c1.z.mul_add(v.y, self.c2.z * v.z)),
-        }
-    }
-
-    /// acc + R v.
-    #[inline(always)]
-    pub fn mul_vec_add(&self, v: V3, acc: V3) -> V3 {
-        V3 {
-            x: self
-                .c0
-                .x
-                .mul_add(v.x, self.c1.x.mul_add(v.y, self.c2.x.mul_add(v.z, acc.x))),
-            y: self
-                .c0
-                .y
-                .mul_add(v.x, self.c1.y.mul_add(v.y, self.c2.y.mul_add(v.z, acc.y))),
-            z: self
-                .c0
-                .z
-                .mul_add(v.x, self.c1.z.mul_add(v.y, self.c2.z.mul_add(v.z, acc.z))),
-        }
-    }
-
-    /// Rᵀ v.
-    #[inline(always)]
-    pub fn tr_mul_vec(&self, v: V3) -> V3 {
-        V3 {
-            x: self.c0.dot(v),
-            y: self.c1.dot(v),
-            z: self.c2.dot(v),
-        }
+/// mᵀ v for a constant matrix m.
+#[inline(always)]
+pub fn const_tr_mul(m: &glam::DMat3, v: V3) -> V3 {
+    V3 {
+        x: const_row(
+            m.x_axis.x,
+            m.x_axis.y,
+            m.x_axis.z,
+            v,
+            v.x.scale(m.x_axis.x),
+            true,
+        ),
+        y: const_row(
+            m.y_axis.x,
+            m.y_axis.y,
+            m.y_axis.z,
+            v,
+            v.x.scale(m.y_axis.x),
+            true,
+        ),
+        z: const_row(
+            m.z_axis.x,
+            m.z_axis.y,
+            m.z_axis.z,
+            v,
+            v.x.scale(m.z_axis.x),
+            true,
+        ),
     }
 }
 
@@ -285,9 +260,30 @@ impl M3 {
 #[inline(always)]
 pub fn const_mat_mul(m: &glam::DMat3, v: V3) -> V3 {
     V3 {
-        x: const_row(m.x_axis.x, m.y_axis.x, m.z_axis.x, v, v.x.scale(m.x_axis.x), true),
-        y: const_row(m.x_axis.y, m.y_axis.y, m.z_axis.y, v, v.x.scale(m.x_axis.y), true),
-        z: const_row(m.x_axis.z, m.y_axis.z, m.z_axis.z, v, v.x.scale(m.x_axis.z), true),
+        x: const_row(
+            m.x_axis.x,
+            m.y_axis.x,
+            m.z_axis.x,
+            v,
+            v.x.scale(m.x_axis.x),
+            true,
+        ),
+        y: const_row(
+            m.x_axis.y,
+            m.y_axis.y,
+            m.z_axis.y,
+            v,
+            v.x.scale(m.x_axis.y),
+            true,
+        ),
+        z: const_row(
+            m.x_axis.z,
+            m.y_axis.z,
+            m.z_axis.z,
+            v,
+            v.x.scale(m.x_axis.z),
+            true,
+        ),
     }
 }
 

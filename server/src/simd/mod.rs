@@ -5,6 +5,7 @@
 
 pub mod data;
 mod gravity;
+mod joint;
 pub mod lanes;
 mod rnea;
 pub mod sincos;
