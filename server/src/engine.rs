@@ -381,8 +381,9 @@ impl Pool {
             return None;
         }
         let threads = self.threads();
-        let chunk = (count / (4 * threads))
-            .clamp(64, 4096)
+        // Small claims, so that threads slowed by the host still finish together.
+        let chunk = (count / (16 * threads))
+            .clamp(64, 1024)
             .next_multiple_of(SIMD_W);
         let kernel = self.kernel_for(count);
         let slot = &self.shared.slots[index];

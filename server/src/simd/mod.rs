@@ -174,6 +174,7 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     let count = input.len() / stride;
     let mut base = 0;
     while base < count {
+        prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
         let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count);
         if LAYOUT_ONLY {
             for j in 0..model.dof {
@@ -188,6 +189,31 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
         store_block::<AVX512_LAYOUT>(model, data, output, base, valid);
         base += W;
     }
+}
+
+/// Blocks ahead whose input is fetched into the cache while the current block computes: a
+/// batch in shared memory was just written by another core, so it is not in this one's caches.
+const PREFETCH_BLOCKS: usize = 4;
+
+/// Asks for the cache lines of `input[start..start + len]` (what exists of it).
+#[inline(always)]
+fn prefetch_ahead(input: &[f64], start: usize, len: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let end = (start + len).min(input.len());
+        let mut at = start;
+        while at < end {
+            // SAFETY: a prefetch is only a hint; it never faults and the address is in `input`.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                    input.as_ptr().add(at).cast(),
+                )
+            };
+            at += 8; // one 64-byte line
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (input, start, len);
 }
 
 /// Wire layout → lanes for the block starting at configuration `base`; returns how many lanes
