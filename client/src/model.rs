@@ -239,8 +239,13 @@ impl ModelHandle {
                     });
                 }
             }
-            if waited > spin || self.connection.options.polling == Polling::Sleep {
+            if self.connection.options.polling == Polling::Sleep {
                 std::thread::sleep(Duration::from_micros(20));
+            } else if waited > spin {
+                // Give the core to any thread that wants it (the server's, on a small
+                // machine) but keep polling: a sleep here lasts 50–100 µs on Linux, whatever
+                // it asks for, because of timer slack.
+                std::thread::yield_now();
             }
         }
     }

@@ -13,7 +13,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::batch_json::Op;
-use crate::dynamics::batch::{evaluate_scalar, input_stride};
+use crate::dynamics::batch::{all_finite, evaluate_scalar, input_stride};
 use crate::dynamics::Data;
 use crate::model::Model;
 use crate::simd::{detected_isa, evaluate_simd, Isa, SimdData, W as SIMD_W};
@@ -65,9 +65,20 @@ impl Workspace {
         }
     }
 
-    fn run(&mut self, model: &Model, kernel: Kernel, op: Op, input: &[f64], output: &mut [f64]) {
+    /// Evaluates; returns whether every input was finite (otherwise the output is meaningless).
+    fn run(
+        &mut self,
+        model: &Model,
+        kernel: Kernel,
+        op: Op,
+        input: &[f64],
+        output: &mut [f64],
+    ) -> bool {
         match kernel {
-            Kernel::Scalar => evaluate_scalar(model, &mut self.data, op, input, output),
+            Kernel::Scalar => {
+                evaluate_scalar(model, &mut self.data, op, input, output);
+                all_finite(input)
+            }
             Kernel::Simd => evaluate_simd(model, &mut self.lanes, op, input, output),
         }
     }
@@ -88,6 +99,8 @@ struct Slot {
     count: AtomicUsize,
     chunk: AtomicUsize,
     done: AtomicUsize,
+    /// Cleared by a thread whose range had a non-finite input.
+    finite: AtomicBool,
     model: AtomicUsize,
     op: AtomicU8,
     kernel: AtomicU8,
@@ -102,6 +115,7 @@ impl Slot {
             count: AtomicUsize::new(0),
             chunk: AtomicUsize::new(0),
             done: AtomicUsize::new(0),
+            finite: AtomicBool::new(true),
             model: AtomicUsize::new(0),
             op: AtomicU8::new(0),
             kernel: AtomicU8::new(0),
@@ -217,7 +231,10 @@ impl Shared {
                 ),
             )
         };
-        workspaces[model_index].run(model, kernel, op, input, output);
+        if !workspaces[model_index].run(model, kernel, op, input, output) {
+            slot.finite.store(false, Ordering::Relaxed);
+        }
+        // Release: the output and `finite` are visible to whoever sees `done` complete.
         slot.done.fetch_add(claim.len, Ordering::AcqRel);
     }
 }
@@ -331,18 +348,18 @@ impl Pool {
         !self.workers.is_empty() && count >= MIN_SHARED_BATCH
     }
 
-    /// Evaluates a checked wire-layout batch of model `model` into `output`, helping the
-    /// workers until it is done.
-    pub fn evaluate(&mut self, model: usize, op: Op, input: &[f64], output: &mut [f64]) {
+    /// Evaluates a wire-layout batch of model `model` (lengths checked) into `output`, helping
+    /// the workers until it is done. Returns whether every input was finite; where one was
+    /// not, the output is meaningless (`dynamics::batch::find_non_finite` tells which).
+    pub fn evaluate(&mut self, model: usize, op: Op, input: &[f64], output: &mut [f64]) -> bool {
         let n = self.shared.models[model].dof;
         if n == 0 || input.is_empty() {
-            return;
+            return true;
         }
         let count = input.len() / input_stride(op, n);
         if !self.shares(count) {
             let kernel = self.kernel_for(count);
-            self.local[model].run(&self.shared.models[model], kernel, op, input, output);
-            return;
+            return self.local[model].run(&self.shared.models[model], kernel, op, input, output);
         }
         // SAFETY: both buffers outlive the batch: this function returns only once it is done.
         let ticket = unsafe { self.submit(model, op, input.as_ptr(), count, output.as_mut_ptr()) };
@@ -353,12 +370,21 @@ impl Pool {
                         std::hint::spin_loop();
                     }
                 }
+                self.inputs_finite(ticket)
             }
             None => {
                 let kernel = self.kernel_for(count);
-                self.local[model].run(&self.shared.models[model], kernel, op, input, output);
+                self.local[model].run(&self.shared.models[model], kernel, op, input, output)
             }
         }
+    }
+
+    /// Whether every input of a batch was finite; meaningful once [`Pool::is_done`] returned
+    /// true for the ticket, until the next [`Pool::submit`].
+    pub fn inputs_finite(&self, ticket: Ticket) -> bool {
+        self.shared.slots[ticket.slot]
+            .finite
+            .load(Ordering::Acquire)
     }
 
     /// Publishes a batch for the workers and returns at once; `None` when `MAX_RUNNING`
@@ -394,6 +420,7 @@ impl Pool {
         slot.count.store(count, Ordering::Relaxed);
         slot.chunk.store(chunk, Ordering::Relaxed);
         slot.done.store(0, Ordering::Relaxed);
+        slot.finite.store(true, Ordering::Relaxed);
         slot.model.store(model, Ordering::Relaxed);
         slot.op.store(encode_op(op), Ordering::Relaxed);
         slot.kernel
@@ -505,7 +532,8 @@ impl BatchEngine {
         self.pool.kernel_for(count)
     }
 
-    pub fn evaluate(&mut self, op: Op, input: &[f64], output: &mut [f64]) {
+    /// See [`Pool::evaluate`].
+    pub fn evaluate(&mut self, op: Op, input: &[f64], output: &mut [f64]) -> bool {
         self.pool.evaluate(0, op, input, output)
     }
 }

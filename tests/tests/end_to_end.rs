@@ -235,6 +235,48 @@ fn bad_requests_get_their_status_and_the_server_keeps_serving() {
 }
 
 #[test]
+fn non_finite_values_are_located_in_batches_of_every_size() {
+    // Two pool threads, so that the large batch is shared by the service thread and a worker.
+    let server = ServerProcess::start("nonfinite", &["--model", "panda", "--workers", "2"]);
+    let raw = RawClient::open(&server.instance, "panda");
+    let rnea = Operation::InverseDynamics as u32;
+    let gravity = Operation::Gravity as u32;
+    let status = |h: &ResponseHeader| Status::from_u32(h.status);
+    // (operation, stride, configurations, bad configuration, field, index): one request for the
+    // scalar kernel, one with a partial last lane block, one large enough for the pool.
+    let cases = [
+        (rnea, 21, 1, 0, 2, 6),
+        (rnea, 21, 20, 19, 0, 3),
+        (gravity, 7, 20, 17, 0, 0),
+        (rnea, 21, 1000, 700, 2, 5),
+        (gravity, 7, 3000, 2999, 0, 6),
+    ];
+    for (operation, stride, count, config, field, index) in cases {
+        let mut payload = vec![0.25; count * stride];
+        for (k, value) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY]
+            .iter()
+            .enumerate()
+        {
+            payload[config * stride + field * 7 + index] = *value;
+            let (h, tau) = raw.send(header(operation, count as u32, 7), &payload);
+            assert_eq!(status(&h), Status::NonFiniteInput, "case {count} {k}");
+            assert_eq!(
+                (h.detail_config, h.detail_field, h.detail_index),
+                (config as u32, field as u32, index as u32)
+            );
+            assert!(tau.is_empty());
+        }
+        // The same batch made finite again is answered.
+        payload[config * stride + field * 7 + index] = 0.5;
+        let (h, tau) = raw.send(header(operation, count as u32, 7), &payload);
+        assert_eq!(status(&h), Status::Ok);
+        assert_eq!(tau.len(), count * 7);
+        assert!(tau.iter().all(|t| t.is_finite()));
+    }
+    drop(raw.node);
+}
+
+#[test]
 fn torquectl_reports_errors_in_one_line_with_nonzero_exit() {
     let server = ServerProcess::start("cli", &["--model", "panda"]);
     for args in [

@@ -28,6 +28,9 @@ pub struct NonFiniteInput {
 /// Finds the first non-finite value of a wire-layout batch.
 pub fn find_non_finite(input: &[f64], op: Op, dof: usize) -> Option<NonFiniteInput> {
     let stride = input_stride(op, dof).max(1);
+    if all_finite(input) {
+        return None;
+    }
     let at = input.iter().position(|v| !v.is_finite())?;
     let within = at % stride;
     Some(NonFiniteInput {
@@ -35,6 +38,23 @@ pub fn find_non_finite(input: &[f64], op: Op, dof: usize) -> Option<NonFiniteInp
         field: within / dof.max(1),
         index: within % dof.max(1),
     })
+}
+
+/// Whether no value is NaN or infinite. Written as a branch-free test over blocks of 16 values
+/// so that it vectorises.
+pub fn all_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let mut blocks = values.chunks_exact(16);
+    for block in &mut blocks {
+        let mut bad = false;
+        for v in block {
+            bad |= v.to_bits() & EXPONENT == EXPONENT;
+        }
+        if bad {
+            return false;
+        }
+    }
+    blocks.remainder().iter().all(|v| v.is_finite())
 }
 
 /// Evaluates every configuration of a checked wire-layout batch with the scalar kernel.

@@ -11,12 +11,13 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context};
 use iceoryx2::prelude::*;
 use torqued_shared::catalog::{Catalog, CatalogJoint, CatalogModel};
-use torqued_shared::protocol::{ResponseHeader, Status};
+use torqued_shared::protocol::{RequestHeader, ResponseHeader, Status};
 use torqued_shared::services::{
     catalog_service, iceoryx_config, model_service, model_service_name, wake_event_service,
 };
 use tracing::{debug, info, warn};
 
+use crate::batch_json::Op;
 use crate::cli::ServeArgs;
 use crate::config::{Mode, Settings};
 use crate::engine::{KernelChoice, Pool, Ticket, MAX_RUNNING};
@@ -57,8 +58,10 @@ struct InFlight {
     header: ResponseHeader,
     response: LoanedResponse,
     started: Instant,
-    // Owns the request's shared memory, which the workers are reading.
-    _request: ActiveRequest,
+    op: Op,
+    dof: usize,
+    /// Owns the request's shared memory, which the workers are reading.
+    request: ActiveRequest,
 }
 
 /// `torqued serve`: resolves the settings, then serves until SIGINT/SIGTERM.
@@ -370,12 +373,18 @@ impl Server {
                             header: response_header,
                             response,
                             started,
-                            _request: active,
+                            op,
+                            dof,
+                            request: active,
                         });
                         return;
                     }
                 }
-                self.pool.evaluate(index, op, payload, out);
+                if !self.pool.evaluate(index, op, payload, out) {
+                    drop(response);
+                    reject_non_finite(&active, header, op, dof);
+                    return;
+                }
             }
             response_header.compute_ns = started.elapsed().as_nanos() as u64;
         }
@@ -387,7 +396,14 @@ impl Server {
         let mut k = 0;
         while k < self.in_flight.len() {
             if self.pool.is_done(self.in_flight[k].ticket) {
+                let finite = self.pool.inputs_finite(self.in_flight[k].ticket);
                 let done = self.in_flight.swap_remove(k);
+                if !finite {
+                    drop(done.response);
+                    let header = *done.request.user_header();
+                    reject_non_finite(&done.request, header, done.op, done.dof);
+                    continue;
+                }
                 let header = ResponseHeader {
                     compute_ns: done.started.elapsed().as_nanos() as u64,
                     ..done.header
@@ -401,6 +417,16 @@ impl Server {
 }
 
 /// Stamps the header and sends; the payload must be empty or fully written.
+/// Answers a request whose evaluation met a non-finite input with where it was (the loaned
+/// full-size response is dropped unsent).
+fn reject_non_finite(active: &ActiveRequest, header: RequestHeader, op: Op, dof: usize) {
+    let rejection = request::non_finite_rejection(&header, active.payload(), op, dof);
+    match active.loan_slice_uninit(0) {
+        Ok(response) => send(response, rejection),
+        Err(e) => warn!("cannot loan a rejection: {e:?}"),
+    }
+}
+
 fn send(mut response: LoanedResponse, header: ResponseHeader) {
     *response.user_header_mut() = header;
     // SAFETY: callers write every payload value before handing the response over.

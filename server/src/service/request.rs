@@ -1,5 +1,8 @@
-//! Checking a request against the model before any work: everything a client can get wrong
-//! becomes a status in the response header, never a panic.
+//! Checking a request against the model: everything a client can get wrong becomes a status in
+//! the response header, never a panic. The header and sizes are checked before any work; the
+//! values' finiteness is reported by the evaluation itself (it costs nothing there, while a
+//! separate pass over a large batch costs as much as reading it), and located afterwards only
+//! when something was wrong.
 
 use torqued_shared::protocol::{
     Operation, RequestHeader, ResponseHeader, Status, PROTOCOL_VERSION,
@@ -60,21 +63,27 @@ pub fn check_request(
             return Err(reject(Status::PayloadSizeMismatch, count * stride));
         }
     }
-    if let Some(op) = op {
-        if let Some(bad) = find_non_finite(payload, op, dof) {
-            return Err(ResponseHeader {
-                detail_config: bad.config as u32,
-                detail_field: bad.field as u32,
-                detail_index: bad.index as u32,
-                ..rejection(header, Status::NonFiniteInput)
-            });
-        }
-    }
     Ok(Accepted {
         op,
         count,
         response_len: count * dof,
     })
+}
+
+/// The rejection of a request whose evaluation reported a non-finite input: where it is.
+pub fn non_finite_rejection(
+    header: &RequestHeader,
+    payload: &[f64],
+    op: Op,
+    dof: usize,
+) -> ResponseHeader {
+    let bad = find_non_finite(payload, op, dof);
+    ResponseHeader {
+        detail_config: bad.map_or(0, |b| b.config as u32),
+        detail_field: bad.map_or(0, |b| b.field as u32),
+        detail_index: bad.map_or(0, |b| b.index as u32),
+        ..rejection(header, Status::NonFiniteInput)
+    }
 }
 
 #[cfg(test)]
@@ -139,7 +148,8 @@ mod tests {
         );
         let mut nan = ok.clone();
         nan[21 + 7 + 3] = f64::NAN; // configuration 1, qd[3]
-        let h = check_request(&header(id, 2, 7), &nan, 7, 10).unwrap_err();
+        assert!(check_request(&header(id, 2, 7), &nan, 7, 10).is_ok());
+        let h = non_finite_rejection(&header(id, 2, 7), &nan, Op::Rnea, 7);
         assert_eq!(Status::from_u32(h.status), Status::NonFiniteInput);
         assert_eq!((h.detail_config, h.detail_field, h.detail_index), (1, 1, 3));
         // Echo takes any payload and answers count · dof values.

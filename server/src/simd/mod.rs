@@ -67,17 +67,22 @@ pub fn detected_isa() -> Isa {
     Isa::Portable
 }
 
-/// Evaluates a checked wire-layout batch (see `dynamics::batch`) block by block, with the
-/// widest instruction set this processor has. A last block with fewer than `W` configurations
+/// Evaluates a wire-layout batch (see `dynamics::batch`) block by block, with the widest
+/// instruction set this processor has. A last block with fewer than `W` configurations
 /// repeats its last configuration in the spare lanes and writes back only the real ones.
+///
+/// Returns whether every input was finite. The test rides on the transposition, while the
+/// values are in registers anyway, instead of a separate pass over the batch before it (which
+/// for a batch just written by another core costs as much as the memory traffic). Where it
+/// returns false the output is meaningless and the caller reports the input.
 pub fn evaluate_simd(
     model: &Model,
     data: &mut SimdData,
     op: Op,
     input: &[f64],
     output: &mut [f64],
-) {
-    evaluate_simd_on(detected_isa(), model, data, op, input, output);
+) -> bool {
+    evaluate_simd_on(detected_isa(), model, data, op, input, output)
 }
 
 /// [`evaluate_simd`] compiled for a chosen instruction set (one this processor supports; an
@@ -89,12 +94,12 @@ pub fn evaluate_simd_on(
     op: Op,
     input: &[f64],
     output: &mut [f64],
-) {
+) -> bool {
     if model.dof == 0 || input.is_empty() {
-        return;
+        return true;
     }
     assert!(data.fits(model), "SimdData made for another model");
-    dispatch::<false>(isa, model, data, op, input, output);
+    dispatch::<false>(isa, model, data, op, input, output)
 }
 
 /// Only the layout work of [`evaluate_simd`]: wire layout into lanes and lanes back out, no
@@ -120,7 +125,7 @@ fn dispatch<const LAYOUT_ONLY: bool>(
     op: Op,
     input: &[f64],
     output: &mut [f64],
-) {
+) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         if isa == Isa::Avx512 && isa.supported() {
@@ -144,7 +149,7 @@ fn blocks_avx512<const LAYOUT_ONLY: bool>(
     op: Op,
     input: &[f64],
     output: &mut [f64],
-) {
+) -> bool {
     blocks::<LAYOUT_ONLY, true>(model, data, op, input, output)
 }
 
@@ -156,7 +161,7 @@ fn blocks_avx2<const LAYOUT_ONLY: bool>(
     op: Op,
     input: &[f64],
     output: &mut [f64],
-) {
+) -> bool {
     blocks::<LAYOUT_ONLY, false>(model, data, op, input, output)
 }
 
@@ -169,13 +174,20 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     op: Op,
     input: &[f64],
     output: &mut [f64],
-) {
+) -> bool {
     let stride = input_stride(op, model.dof);
     let count = input.len() / stride;
     let mut base = 0;
+    // Exponent bits all ones (NaN or ±∞) in any lane of any field, accumulated branch-free.
+    let mut non_finite = Lanes::ZERO.0.map(|_| 0u64);
     while base < count {
         prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
         let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count);
+        for field in &data.input[..stride] {
+            for (flag, v) in non_finite.iter_mut().zip(field.0) {
+                *flag |= u64::from(v.to_bits() & EXPONENT == EXPONENT);
+            }
+        }
         if LAYOUT_ONLY {
             for j in 0..model.dof {
                 data.tau[j] = data.q(j) + data.qd(j);
@@ -189,7 +201,10 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
         store_block::<AVX512_LAYOUT>(model, data, output, base, valid);
         base += W;
     }
+    non_finite.iter().fold(0, |a, b| a | b) == 0
 }
+
+const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
 
 /// Blocks ahead whose input is fetched into the cache while the current block computes: a
 /// batch in shared memory was just written by another core, so it is not in this one's caches.
