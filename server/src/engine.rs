@@ -136,7 +136,11 @@ struct Shared {
     models: Vec<Arc<Model>>,
     slots: Vec<Slot>,
     /// Bumped on every publication; idle workers sleep until it changes.
-    publications: Mutex<u64>,
+    publications: AtomicU64,
+    /// Workers asleep (or about to be) on `published`; only then does a publication pay for
+    /// the lock and the wake-up system call.
+    sleepers: AtomicUsize,
+    sleep_lock: Mutex<()>,
     published: Condvar,
     stop: AtomicBool,
 }
@@ -159,11 +163,13 @@ fn decode_op(v: u8) -> Op {
 impl Shared {
     /// Wakes the idle workers: something was published (or they are to stop).
     fn announce(&self) {
-        {
-            let mut publications = self.publications.lock().unwrap_or_else(|e| e.into_inner());
-            *publications = publications.wrapping_add(1);
+        // SeqCst on both counters, here and in `worker_loop`: either this thread sees the
+        // sleeper, or the sleeper sees the new publication before it waits.
+        self.publications.fetch_add(1, Ordering::SeqCst);
+        if self.sleepers.load(Ordering::SeqCst) > 0 {
+            drop(self.sleep_lock.lock().unwrap_or_else(|e| e.into_inner()));
+            self.published.notify_all();
         }
-        self.published.notify_all();
     }
 
     /// Claims up to `limit` configurations of some running batch.
@@ -290,7 +296,9 @@ impl Pool {
         let shared = Arc::new(Shared {
             slots: (0..MAX_RUNNING).map(|_| Slot::new()).collect(),
             models,
-            publications: Mutex::new(0),
+            publications: AtomicU64::new(0),
+            sleepers: AtomicUsize::new(0),
+            sleep_lock: Mutex::new(()),
             published: Condvar::new(),
             stop: AtomicBool::new(false),
         });
@@ -468,10 +476,7 @@ impl Pool {
 
 fn worker_loop(shared: &Shared, mut workspaces: Vec<Workspace>) {
     loop {
-        let seen = *shared
-            .publications
-            .lock()
-            .unwrap_or_else(|e| e.into_inner());
+        let seen = shared.publications.load(Ordering::SeqCst);
         let idle_since = Instant::now();
         loop {
             if shared.stop.load(Ordering::Relaxed) {
@@ -486,16 +491,20 @@ fn worker_loop(shared: &Shared, mut workspaces: Vec<Workspace>) {
             }
             std::hint::spin_loop();
         }
-        let mut publications = shared
-            .publications
-            .lock()
-            .unwrap_or_else(|e| e.into_inner());
-        while *publications == seen && !shared.stop.load(Ordering::Relaxed) {
-            publications = shared
+        let mut guard = shared.sleep_lock.lock().unwrap_or_else(|e| e.into_inner());
+        shared.sleepers.fetch_add(1, Ordering::SeqCst);
+        // The announcer takes the lock before notifying, so a publication after this check
+        // cannot be missed by the wait below.
+        while shared.publications.load(Ordering::SeqCst) == seen
+            && !shared.stop.load(Ordering::Relaxed)
+        {
+            guard = shared
                 .published
-                .wait(publications)
+                .wait(guard)
                 .unwrap_or_else(|e| e.into_inner());
         }
+        shared.sleepers.fetch_sub(1, Ordering::SeqCst);
+        drop(guard);
     }
 }
 

@@ -178,16 +178,12 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     let stride = input_stride(op, model.dof);
     let count = input.len() / stride;
     let mut base = 0;
-    // Exponent bits all ones (NaN or ±∞) in any lane of any field, accumulated branch-free.
-    let mut non_finite = Lanes::ZERO.0.map(|_| 0u64);
+    // v · 0 is 0 for every finite v and NaN for NaN or ±∞; NaN then stays: one fused
+    // operation per field vector marks any non-finite input.
+    let mut poison = Lanes::ZERO;
     while base < count {
         prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
-        let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count);
-        for field in &data.input[..stride] {
-            for (flag, v) in non_finite.iter_mut().zip(field.0) {
-                *flag |= u64::from(v.to_bits() & EXPONENT == EXPONENT);
-            }
-        }
+        let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count, &mut poison);
         if LAYOUT_ONLY {
             for j in 0..model.dof {
                 data.tau[j] = data.q(j) + data.qd(j);
@@ -201,10 +197,8 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
         store_block::<AVX512_LAYOUT>(model, data, output, base, valid);
         base += W;
     }
-    non_finite.iter().fold(0, |a, b| a | b) == 0
+    poison.0.iter().all(|v| *v == 0.0)
 }
-
-const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
 
 /// Blocks ahead whose input is fetched into the cache while the current block computes: a
 /// batch in shared memory was just written by another core, so it is not in this one's caches.
@@ -241,6 +235,7 @@ fn load_block<const AVX512_LAYOUT: bool>(
     input: &[f64],
     base: usize,
     count: usize,
+    poison: &mut Lanes,
 ) -> usize {
     let stride = input_stride(op, model.dof);
     let valid = (count - base).min(W);
@@ -250,20 +245,23 @@ fn load_block<const AVX512_LAYOUT: bool>(
         if AVX512_LAYOUT {
             // SAFETY: only the AVX-512 variant, run after the processor reported AVX-512,
             // instantiates this with AVX512_LAYOUT.
-            unsafe { transpose::rows_to_lanes(block, stride, &mut data.input) };
+            unsafe { transpose::rows_to_lanes(block, stride, &mut data.input, poison) };
             return valid;
         }
         // A full block: gather each field's lanes and store them as one vector.
         for f in 0..stride {
             data.input[f] = Lanes(std::array::from_fn(|l| block[l * stride + f]));
         }
-        return valid;
-    }
-    for l in 0..W {
-        let config = &input[(base + l.min(valid - 1)) * stride..][..stride];
-        for (f, &value) in config.iter().enumerate() {
-            data.input[f].0[l] = value;
+    } else {
+        for l in 0..W {
+            let config = &input[(base + l.min(valid - 1)) * stride..][..stride];
+            for (f, &value) in config.iter().enumerate() {
+                data.input[f].0[l] = value;
+            }
         }
+    }
+    for field in &data.input[..stride] {
+        *poison = field.mul_add(Lanes::ZERO, *poison);
     }
     valid
 }

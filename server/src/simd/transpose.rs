@@ -55,10 +55,14 @@ fn low_mask(count: usize) -> __mmask8 {
 }
 
 /// `block` holds 8 rows of `stride` fields; `lanes[f]` receives field `f` of the 8 rows.
+/// `poison` becomes NaN in some lane if any value is NaN or infinite (v · 0 + poison).
 #[inline]
-#[target_feature(enable = "avx512f")]
-pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes]) {
+#[target_feature(enable = "avx512f,fma")]
+pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes], poison: &mut Lanes) {
     assert!(block.len() == W * stride && lanes.len() >= stride);
+    // SAFETY: aligned 64-byte load of one `Lanes`.
+    let mut marks = unsafe { _mm512_load_pd(poison.0.as_ptr()) };
+    let zero = _mm512_setzero_pd();
     let mut first = 0;
     while first < stride {
         let width = (stride - first).min(8);
@@ -67,6 +71,7 @@ pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes]) {
         for (l, row) in rows.iter_mut().enumerate() {
             // SAFETY: the mask covers fields first..first + width of row l, all inside `block`.
             *row = unsafe { _mm512_maskz_loadu_pd(mask, block.as_ptr().add(l * stride + first)) };
+            marks = _mm512_fmadd_pd(*row, zero, marks);
         }
         transpose8(&mut rows);
         for (k, field) in rows.iter().take(width).enumerate() {
@@ -75,6 +80,8 @@ pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes]) {
         }
         first += 8;
     }
+    // SAFETY: as above.
+    unsafe { _mm512_store_pd(poison.0.as_mut_ptr(), marks) };
 }
 
 /// The inverse for results: `lanes[f]` (f < width) goes to field `f` of 8 rows of `width` in
