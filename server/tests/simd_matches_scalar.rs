@@ -150,3 +150,43 @@ fn split_over_workers_matches_one_thread() {
         }
     }
 }
+
+#[test]
+fn every_kernel_reports_a_non_finite_input_anywhere_in_the_batch() {
+    let models = models();
+    let model = &models[5]; // chain17: a configuration spans several transposition groups
+    let n = model.dof;
+    for op in [Op::Rnea, Op::Gravity] {
+        let stride = if op == Op::Rnea { 3 * n } else { n };
+        for count in [1, 8, 13, 300] {
+            let clean = random_wire_batch(model, op, count, 5);
+            let mut out = vec![0.0; count * n];
+            for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable]
+                .into_iter()
+                .filter(|i| i.supported())
+            {
+                let mut data = SimdData::new(model);
+                assert!(evaluate_simd_on(
+                    isa, model, &mut data, op, &clean, &mut out
+                ));
+                for at in (0..count * stride).step_by(7) {
+                    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                        let mut input = clean.clone();
+                        input[at] = bad;
+                        assert!(
+                            !evaluate_simd_on(isa, model, &mut data, op, &input, &mut out),
+                            "{isa:?} {op:?} count {count} value {at} = {bad}"
+                        );
+                    }
+                }
+            }
+            for choice in [KernelChoice::Scalar, KernelChoice::Auto] {
+                let mut engine = BatchEngine::new(models[5].clone(), 2, choice);
+                assert!(engine.evaluate(op, &clean, &mut out));
+                let mut input = clean.clone();
+                input[count * stride - 1] = f64::NAN;
+                assert!(!engine.evaluate(op, &input, &mut out), "{choice:?} {count}");
+            }
+        }
+    }
+}
