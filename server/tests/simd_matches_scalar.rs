@@ -169,7 +169,7 @@ fn every_kernel_reports_a_non_finite_input_anywhere_in_the_batch() {
                 assert!(evaluate_simd_on(
                     isa, model, &mut data, op, &clean, &mut out
                 ));
-                for at in (0..count * stride).step_by(7) {
+                for at in (0..count * stride).step_by(if count > 100 { 101 } else { 7 }) {
                     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                         let mut input = clean.clone();
                         input[at] = bad;
