@@ -14,8 +14,8 @@ use crate::model::ModelHandle;
 /// How a client waits for its answer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Polling {
-    /// Busy-poll for up to 200 µs (10 µs for batches), then keep polling between yields of the
-    /// core: lowest latency; a thread that needs the core gets it.
+    /// Busy-poll for up to 200 µs (10 µs for batches), then poll between yields of the core
+    /// for 300 µs, then sleep between polls: lowest latency.
     #[default]
     Spin,
     /// Sleep between polls from the start: frees the core, costs latency.

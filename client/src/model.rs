@@ -37,6 +37,9 @@ const SPIN_BEFORE_YIELD: Duration = Duration::from_micros(200);
 /// The same for a batch of more than one lane block: the server computes on every core it has,
 /// and a client spinning on one of them would slow it down.
 const BATCH_SPIN_BEFORE_YIELD: Duration = Duration::from_micros(10);
+/// After spinning, a waiting client polls between yields of its core this long, then sleeps
+/// between polls: a yielding thread still competes for the cores the server computes on.
+const YIELD_PHASE: Duration = Duration::from_micros(300);
 /// How often a waiting client checks that the server is still alive.
 const LIVENESS_PERIOD: Duration = Duration::from_millis(50);
 
@@ -239,12 +242,12 @@ impl ModelHandle {
                     });
                 }
             }
-            if self.connection.options.polling == Polling::Sleep {
+            if self.connection.options.polling == Polling::Sleep || waited > spin + YIELD_PHASE {
                 std::thread::sleep(Duration::from_micros(20));
             } else if waited > spin {
                 // Give the core to any thread that wants it (the server's, on a small
-                // machine) but keep polling: a sleep here lasts 50–100 µs on Linux, whatever
-                // it asks for, because of timer slack.
+                // machine) but keep polling: a sleep lasts 50–100 µs on Linux whatever it
+                // asks for (timer slack), too long for a batch of a few thousand.
                 std::thread::yield_now();
             }
         }

@@ -50,7 +50,7 @@ type LoanedResponse = iceoryx2::response_mut_uninit::ResponseMutUninit<
 
 /// Configurations the service thread evaluates at a time while it helps with a large batch,
 /// so that a control loop's request waits at most that long.
-const HELP_CHUNK: usize = 64;
+const HELP_CHUNK: usize = 256;
 
 /// A large batch running on the pool while the service thread keeps answering.
 struct InFlight {
