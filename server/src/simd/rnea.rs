@@ -22,6 +22,14 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
     data.bodies[0].omega = V3::ZERO;
     data.bodies[0].omega_dot = V3::ZERO;
     data.bodies[0].accel = V3::splat(-model.gravity);
+    // The joint angles' sin and cos first: independent of the recursion, they fill the
+    // pipelines better in one run than interleaved with its dependent chain.
+    for (i, joint) in joints.iter().enumerate() {
+        if joint.motion == Motion::Revolute {
+            let (sin, cos) = sin_cos(data.q(i));
+            data.turns[i] = Turn { cos, sin };
+        }
+    }
     for (i, joint) in joints.iter().enumerate() {
         let q = data.q(i);
         let (qd, qdd) = (data.qd(i), data.qdd(i));
@@ -39,8 +47,7 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
         };
         let (omega, omega_dot, accel) = match joint.motion {
             Motion::Revolute => {
-                let (sin, cos) = sin_cos(q);
-                data.turns[i] = Turn { cos, sin };
+                let Turn { cos, sin } = data.turns[i];
                 let omega_in = turn_to_joint(cos, sin, w);
                 let omega_dot_in = turn_to_joint(cos, sin, w_dot);
                 (
