@@ -387,6 +387,23 @@ impl Pool {
         }
     }
 
+    /// Evaluates on the calling thread alone, whatever the size (for example one bite of a
+    /// batch the caller interleaves with other work). Returns whether every input was finite.
+    pub fn evaluate_here(
+        &mut self,
+        model: usize,
+        op: Op,
+        input: &[f64],
+        output: &mut [f64],
+    ) -> bool {
+        let n = self.shared.models[model].dof;
+        if n == 0 || input.is_empty() {
+            return true;
+        }
+        let kernel = self.kernel_for(input.len() / input_stride(op, n));
+        self.local[model].run(&self.shared.models[model], kernel, op, input, output)
+    }
+
     /// Whether every input of a batch was finite; meaningful once [`Pool::is_done`] returned
     /// true for the ticket, until the next [`Pool::submit`].
     pub fn inputs_finite(&self, ticket: Ticket) -> bool {

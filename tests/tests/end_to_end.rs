@@ -348,6 +348,10 @@ fn eight_concurrent_client_processes_get_correct_answers() {
                 .args([
                     "--instance",
                     &server.instance,
+                    // As `run_torquectl`: eight clients and the other tests' servers share two
+                    // cores here, and the 5 s default was seen to run out.
+                    "--timeout",
+                    "60",
                     "eval",
                     "--model",
                     model,

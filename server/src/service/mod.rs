@@ -20,6 +20,7 @@ use tracing::{debug, info, warn};
 use crate::batch_json::Op;
 use crate::cli::ServeArgs;
 use crate::config::{Mode, Settings};
+use crate::dynamics::batch::input_stride;
 use crate::engine::{KernelChoice, Pool, Ticket, MAX_RUNNING};
 use crate::model::Model;
 use request::{check_request, Accepted};
@@ -48,13 +49,32 @@ type LoanedResponse = iceoryx2::response_mut_uninit::ResponseMutUninit<
     ResponseHeader,
 >;
 
-/// Configurations the service thread evaluates at a time while it helps with a large batch,
+/// Configurations the service thread evaluates at a time while a large batch is in progress,
 /// so that a control loop's request waits at most that long.
 const HELP_CHUNK: usize = 256;
+/// Batches from this size on are shared with the pool's workers; smaller ones of at least
+/// `HELP_CHUNK` are evaluated by the service thread alone, bite by bite. On a small machine a
+/// worker woken for a few tens of microseconds of work competes with the service thread and
+/// the waiting client for the cores (measured: 1024-batch round trips 85–90 µs shared,
+/// 68–70 µs on the service thread alone).
+const SHARE_FROM: usize = 2048;
 
-/// A large batch running on the pool while the service thread keeps answering.
+/// How a large batch is being evaluated.
+enum Progress {
+    /// Published to the pool; its workers and the service thread claim parts of it.
+    Shared(Ticket),
+    /// Evaluated by the service thread alone, one bite per turn of the loop.
+    Here {
+        model: usize,
+        count: usize,
+        next: usize,
+        finite: bool,
+    },
+}
+
+/// A large batch in progress while the service thread keeps answering.
 struct InFlight {
-    ticket: Ticket,
+    progress: Progress,
     header: ResponseHeader,
     response: LoanedResponse,
     started: Instant,
@@ -235,8 +255,8 @@ impl Server {
             }
             let served = self.serve_pending();
             if !self.in_flight.is_empty() {
-                // Help with the large batches a little at a time, answering between bites.
-                self.pool.help(HELP_CHUNK);
+                // Work on the large batches a little at a time, answering between bites.
+                self.advance_batches();
                 self.finish_batches();
                 continue;
             }
@@ -262,7 +282,7 @@ impl Server {
         info!("shutting down: answering requests already received");
         self.serve_pending();
         while !self.in_flight.is_empty() {
-            self.pool.help(usize::MAX);
+            self.advance_batches();
             self.finish_batches();
         }
         info!("torqued stopped");
@@ -347,11 +367,7 @@ impl Server {
         if let Some(Accepted { op, count, .. }) =
             accepted.filter(|_| response.payload().len() == len)
         {
-            let out = response.payload_mut();
-            // SAFETY: f64 has no invalid bit patterns and the loaned chunk is mapped shared
-            // memory of exactly `len` values; every value is written before assume_init.
-            let out: &mut [f64] =
-                unsafe { &mut *(out as *mut [std::mem::MaybeUninit<f64>] as *mut [f64]) };
+            let out = loaned_values(response.payload_mut());
             let started = Instant::now();
             if op.is_none() {
                 // Echo: the same response size, no computation.
@@ -360,7 +376,26 @@ impl Server {
                 out[copied..].fill(0.0);
             }
             if let Some(op) = op {
-                if self.pool.shares(count) {
+                let room = self.in_flight.len() < MAX_RUNNING;
+                if room && count >= HELP_CHUNK && !(count >= SHARE_FROM && self.pool.shares(count))
+                {
+                    self.in_flight.push(InFlight {
+                        progress: Progress::Here {
+                            model: index,
+                            count,
+                            next: 0,
+                            finite: true,
+                        },
+                        header: response_header,
+                        response,
+                        started,
+                        op,
+                        dof,
+                        request: active,
+                    });
+                    return;
+                }
+                if room && self.pool.shares(count) {
                     // SAFETY: the request and the loaned response, which own both buffers,
                     // are kept in `in_flight` until the pool reports the batch done.
                     let ticket = unsafe {
@@ -369,7 +404,7 @@ impl Server {
                     };
                     if let Some(ticket) = ticket {
                         self.in_flight.push(InFlight {
-                            ticket,
+                            progress: Progress::Shared(ticket),
                             header: response_header,
                             response,
                             started,
@@ -391,32 +426,85 @@ impl Server {
         send(response, response_header);
     }
 
+    /// One bite of work on the large batches: of a batch the service thread runs alone if
+    /// there is one, otherwise of the batches shared with the pool.
+    fn advance_batches(&mut self) {
+        let here = self.in_flight.iter().position(
+            |flight| matches!(flight.progress, Progress::Here { count, next, .. } if next < count),
+        );
+        let Some(k) = here else {
+            self.pool.help(HELP_CHUNK);
+            return;
+        };
+        let InFlight {
+            progress,
+            request,
+            response,
+            op,
+            dof,
+            ..
+        } = &mut self.in_flight[k];
+        let Progress::Here {
+            model,
+            count,
+            next,
+            finite,
+        } = progress
+        else {
+            return;
+        };
+        let (op, dof) = (*op, *dof);
+        let len = HELP_CHUNK.min(*count - *next);
+        let stride = input_stride(op, dof);
+        let input = &request.payload()[*next * stride..(*next + len) * stride];
+        let out = &mut loaned_values(response.payload_mut())[*next * dof..(*next + len) * dof];
+        *finite &= self.pool.evaluate_here(*model, op, input, out);
+        *next += len;
+    }
+
     /// Sends the responses of the large batches that are complete.
     fn finish_batches(&mut self) {
         let mut k = 0;
         while k < self.in_flight.len() {
-            if self.pool.is_done(self.in_flight[k].ticket) {
-                let finite = self.pool.inputs_finite(self.in_flight[k].ticket);
-                let done = self.in_flight.swap_remove(k);
-                if !finite {
-                    drop(done.response);
-                    let header = *done.request.user_header();
-                    reject_non_finite(&done.request, header, done.op, done.dof);
+            let finite = match self.in_flight[k].progress {
+                Progress::Shared(ticket) if self.pool.is_done(ticket) => {
+                    self.pool.inputs_finite(ticket)
+                }
+                Progress::Here {
+                    count,
+                    next,
+                    finite,
+                    ..
+                } if next >= count => finite,
+                _ => {
+                    k += 1;
                     continue;
                 }
-                let header = ResponseHeader {
-                    compute_ns: done.started.elapsed().as_nanos() as u64,
-                    ..done.header
-                };
-                send(done.response, header);
-            } else {
-                k += 1;
+            };
+            let done = self.in_flight.swap_remove(k);
+            if !finite {
+                drop(done.response);
+                let header = *done.request.user_header();
+                reject_non_finite(&done.request, header, done.op, done.dof);
+                continue;
             }
+            let header = ResponseHeader {
+                compute_ns: done.started.elapsed().as_nanos() as u64,
+                ..done.header
+            };
+            send(done.response, header);
         }
     }
 }
 
-/// Stamps the header and sends; the payload must be empty or fully written.
+/// The loaned response's values as f64.
+fn loaned_values(out: &mut [std::mem::MaybeUninit<f64>]) -> &mut [f64] {
+    // SAFETY: f64 has no invalid bit patterns, so viewing the loaned (mapped, possibly not yet
+    // written) shared memory as f64 is sound; every value is written before the response is
+    // marked initialised and sent.
+    unsafe { &mut *(out as *mut [std::mem::MaybeUninit<f64>] as *mut [f64]) }
+}
+
 /// Answers a request whose evaluation met a non-finite input with where it was (the loaned
 /// full-size response is dropped unsent).
 fn reject_non_finite(active: &ActiveRequest, header: RequestHeader, op: Op, dof: usize) {
