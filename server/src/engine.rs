@@ -366,8 +366,7 @@ impl Pool {
         }
         let count = input.len() / input_stride(op, n);
         if !self.shares(count) {
-            let kernel = self.kernel_for(count);
-            return self.local[model].run(&self.shared.models[model], kernel, op, input, output);
+            return self.evaluate_here(model, op, input, output);
         }
         // SAFETY: both buffers outlive the batch: this function returns only once it is done.
         let ticket = unsafe { self.submit(model, op, input.as_ptr(), count, output.as_mut_ptr()) };
@@ -380,10 +379,7 @@ impl Pool {
                 }
                 self.inputs_finite(ticket)
             }
-            None => {
-                let kernel = self.kernel_for(count);
-                self.local[model].run(&self.shared.models[model], kernel, op, input, output)
-            }
+            None => self.evaluate_here(model, op, input, output),
         }
     }
 

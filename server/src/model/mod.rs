@@ -52,10 +52,6 @@ pub struct Model {
     pub parent_from_joint_rotation: Vec<DMat3>,
     /// Origin of the joint frame at q = 0 in the parent body's frame.
     pub parent_from_joint_translation: Vec<DVec3>,
-    /// `parent_from_joint_rotation` as a signed axis permutation where it is one.
-    pub joint_axes: Vec<JointAxes>,
-    /// The joint origin in the joint frame's own axes (rotationᵀ · translation).
-    pub lever_in_joint_axes: Vec<DVec3>,
     pub mass: Vec<f64>,
     /// Centre of mass in the body frame.
     pub com: Vec<DVec3>,
@@ -63,8 +59,6 @@ pub struct Model {
     pub mass_com: Vec<DVec3>,
     /// Inertia about the centre of mass, body-frame axes.
     pub inertia_about_com: Vec<DMat3>,
-    /// Inertia about the body-frame origin (parallel-axis theorem), body-frame axes.
-    pub inertia_about_origin: Vec<DMat3>,
     /// Mass of the body and everything it carries.
     pub subtree_mass: Vec<f64>,
     /// Gravitational acceleration in the world (root) frame.
@@ -74,23 +68,27 @@ pub struct Model {
     pub link_names: Vec<String>,
     /// Mass of all links, the root's included.
     pub total_mass: f64,
-    /// The per-dof constants above gathered into one record per dof, for the lane kernels
-    /// (one array to walk instead of a dozen).
+    /// The per-dof constants the lane kernels read, one record per dof (one array to walk
+    /// instead of a dozen), with the derived ones they need.
     pub joint_constants: Vec<JointConstants>,
 }
 
-/// What the lane kernels read of one degree of freedom (copies of `Model`'s per-dof fields).
+/// What the lane kernels read of one degree of freedom: copies of `Model`'s per-dof fields and
+/// constants derived from them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointConstants {
     pub parent_slot: usize,
     pub motion: Motion,
+    /// `parent_from_joint_rotation` as a signed axis permutation where it is one.
     pub axes: JointAxes,
     pub parent_from_joint_rotation: DMat3,
+    /// The joint origin in the joint frame's own axes (rotationᵀ · translation).
     pub lever_in_joint_axes: DVec3,
     /// Revolute with its origin at the parent's origin (no lever arm at any q).
     pub at_parent_origin: bool,
     pub mass: f64,
     pub mass_com: DVec3,
+    /// Inertia about the body-frame origin (parallel-axis theorem), body-frame axes.
     pub inertia_about_origin: DMat3,
     pub subtree_mass: f64,
 }
@@ -151,13 +149,10 @@ impl Model {
             motion: Vec::new(),
             parent_from_joint_rotation: Vec::new(),
             parent_from_joint_translation: Vec::new(),
-            joint_axes: Vec::new(),
-            lever_in_joint_axes: Vec::new(),
             mass: Vec::new(),
             com: Vec::new(),
             mass_com: Vec::new(),
             inertia_about_com: Vec::new(),
-            inertia_about_origin: Vec::new(),
             subtree_mass: Vec::new(),
             gravity: desc.gravity,
             joints: Vec::new(),
@@ -200,11 +195,6 @@ impl Model {
                 model
                     .parent_from_joint_translation
                     .push(parent_from_aligned.translation);
-                model.joint_axes.push(axes::joint_axes(rotation));
-                model.lever_in_joint_axes.push(axes::lever_in_joint_axes(
-                    rotation,
-                    parent_from_aligned.translation,
-                ));
                 model.parent_slot.push(slot as u32);
                 model.motion.push(match joint.kind {
                     JointKind::Prismatic => Motion::Prismatic,
@@ -248,13 +238,6 @@ impl Model {
             model.com.push(inertial.com);
             model.mass_com.push(inertial.com * inertial.mass);
             model.inertia_about_com.push(inertial.inertia_about_com);
-            let c = inertial.com;
-            let shift = (DMat3::from_diagonal(DVec3::splat(c.length_squared()))
-                - DMat3::from_cols(c * c.x, c * c.y, c * c.z))
-                * inertial.mass;
-            model
-                .inertia_about_origin
-                .push(inertial.inertia_about_com + shift);
         }
         model.subtree_mass = model.mass.clone();
         for i in (0..model.dof).rev() {
@@ -264,18 +247,27 @@ impl Model {
             }
         }
         model.joint_constants = (0..model.dof)
-            .map(|i| JointConstants {
-                parent_slot: model.parent_slot[i] as usize,
-                motion: model.motion[i],
-                axes: model.joint_axes[i],
-                parent_from_joint_rotation: model.parent_from_joint_rotation[i],
-                lever_in_joint_axes: model.lever_in_joint_axes[i],
-                at_parent_origin: model.motion[i] == Motion::Revolute
-                    && model.lever_in_joint_axes[i] == DVec3::ZERO,
-                mass: model.mass[i],
-                mass_com: model.mass_com[i],
-                inertia_about_origin: model.inertia_about_origin[i],
-                subtree_mass: model.subtree_mass[i],
+            .map(|i| {
+                let rotation = model.parent_from_joint_rotation[i];
+                let lever =
+                    axes::lever_in_joint_axes(rotation, model.parent_from_joint_translation[i]);
+                let (mass, com) = (model.mass[i], model.com[i]);
+                // Parallel-axis theorem: I_o = I_c + m (|c|² 1 − c cᵀ).
+                let shift = (DMat3::from_diagonal(DVec3::splat(com.length_squared()))
+                    - DMat3::from_cols(com * com.x, com * com.y, com * com.z))
+                    * mass;
+                JointConstants {
+                    parent_slot: model.parent_slot[i] as usize,
+                    motion: model.motion[i],
+                    axes: axes::joint_axes(rotation),
+                    parent_from_joint_rotation: rotation,
+                    lever_in_joint_axes: lever,
+                    at_parent_origin: model.motion[i] == Motion::Revolute && lever == DVec3::ZERO,
+                    mass,
+                    mass_com: model.mass_com[i],
+                    inertia_about_origin: model.inertia_about_com[i] + shift,
+                    subtree_mass: model.subtree_mass[i],
+                }
             })
             .collect();
         Ok(model)

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context};
 use iceoryx2::prelude::*;
 use torqued_shared::catalog::{Catalog, CatalogJoint, CatalogModel};
-use torqued_shared::protocol::{RequestHeader, ResponseHeader, Status};
+use torqued_shared::protocol::{ResponseHeader, Status};
 use torqued_shared::services::{
     catalog_service, iceoryx_config, model_service, model_service_name, wake_event_service,
 };
@@ -369,42 +369,17 @@ impl Server {
         {
             let out = loaned_values(response.payload_mut());
             let started = Instant::now();
-            if op.is_none() {
-                // Echo: the same response size, no computation.
-                let copied = payload.len().min(out.len());
-                out[..copied].copy_from_slice(&payload[..copied]);
-                out[copied..].fill(0.0);
-            }
-            if let Some(op) = op {
-                let room = self.in_flight.len() < MAX_RUNNING;
-                if room && count >= HELP_CHUNK && !(count >= SHARE_FROM && self.pool.shares(count))
-                {
-                    self.in_flight.push(InFlight {
-                        progress: Progress::Here {
-                            model: index,
-                            count,
-                            next: 0,
-                            finite: true,
-                        },
-                        header: response_header,
-                        response,
-                        started,
-                        op,
-                        dof,
-                        request: active,
-                    });
-                    return;
+            match op {
+                None => {
+                    // Echo: the same response size, no computation.
+                    let copied = payload.len().min(out.len());
+                    out[..copied].copy_from_slice(&payload[..copied]);
+                    out[copied..].fill(0.0);
                 }
-                if room && self.pool.shares(count) {
-                    // SAFETY: the request and the loaned response, which own both buffers,
-                    // are kept in `in_flight` until the pool reports the batch done.
-                    let ticket = unsafe {
-                        self.pool
-                            .submit(index, op, payload.as_ptr(), count, out.as_mut_ptr())
-                    };
-                    if let Some(ticket) = ticket {
+                Some(op) => {
+                    if let Some(progress) = self.start_batch(index, op, count, payload, out) {
                         self.in_flight.push(InFlight {
-                            progress: Progress::Shared(ticket),
+                            progress,
                             header: response_header,
                             response,
                             started,
@@ -414,16 +389,51 @@ impl Server {
                         });
                         return;
                     }
-                }
-                if !self.pool.evaluate(index, op, payload, out) {
-                    drop(response);
-                    reject_non_finite(&active, header, op, dof);
-                    return;
+                    if !self.pool.evaluate(index, op, payload, out) {
+                        drop(response);
+                        reject_non_finite(&active, op, dof);
+                        return;
+                    }
                 }
             }
             response_header.compute_ns = started.elapsed().as_nanos() as u64;
         }
         send(response, response_header);
+    }
+
+    /// Starts a batch that is not to be evaluated at once: from `SHARE_FROM` configurations on
+    /// on the pool (where it has workers), from `HELP_CHUNK` on by the service thread alone,
+    /// bite by bite. `None`: evaluate it now (small, or `MAX_RUNNING` batches in progress).
+    /// The caller keeps the request and the response, which own `input` and `output`, in
+    /// `in_flight` until the batch is done.
+    fn start_batch(
+        &mut self,
+        model: usize,
+        op: Op,
+        count: usize,
+        input: &[f64],
+        output: &mut [f64],
+    ) -> Option<Progress> {
+        if count < HELP_CHUNK || self.in_flight.len() >= MAX_RUNNING {
+            return None;
+        }
+        if count >= SHARE_FROM && self.pool.shares(count) {
+            // SAFETY: both buffers stay alive and untouched until the pool reports the batch
+            // done (see above).
+            let ticket = unsafe {
+                self.pool
+                    .submit(model, op, input.as_ptr(), count, output.as_mut_ptr())
+            };
+            if let Some(ticket) = ticket {
+                return Some(Progress::Shared(ticket));
+            }
+        }
+        Some(Progress::Here {
+            model,
+            count,
+            next: 0,
+            finite: true,
+        })
     }
 
     /// One bite of work on the large batches: of a batch the service thread runs alone if
@@ -484,8 +494,7 @@ impl Server {
             let done = self.in_flight.swap_remove(k);
             if !finite {
                 drop(done.response);
-                let header = *done.request.user_header();
-                reject_non_finite(&done.request, header, done.op, done.dof);
+                reject_non_finite(&done.request, done.op, done.dof);
                 continue;
             }
             let header = ResponseHeader {
@@ -507,8 +516,8 @@ fn loaned_values(out: &mut [std::mem::MaybeUninit<f64>]) -> &mut [f64] {
 
 /// Answers a request whose evaluation met a non-finite input with where it was (the loaned
 /// full-size response is dropped unsent).
-fn reject_non_finite(active: &ActiveRequest, header: RequestHeader, op: Op, dof: usize) {
-    let rejection = request::non_finite_rejection(&header, active.payload(), op, dof);
+fn reject_non_finite(active: &ActiveRequest, op: Op, dof: usize) {
+    let rejection = request::non_finite_rejection(active.user_header(), active.payload(), op, dof);
     match active.loan_slice_uninit(0) {
         Ok(response) => send(response, rejection),
         Err(e) => warn!("cannot loan a rejection: {e:?}"),

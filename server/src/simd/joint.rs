@@ -6,7 +6,7 @@
 use super::lanes::{const_mat_mul_add, const_tr_mul, Lanes, V3};
 use crate::model::{JointAxes, JointConstants, Motion};
 
-/// A parent-frame vector in the axes of joint `i` at q = 0: rᵀ v.
+/// A parent-frame vector in the joint's axes at q = 0: rᵀ v.
 #[inline(always)]
 pub(crate) fn to_joint_axes(joint: &JointConstants, v: &V3) -> V3 {
     match joint.axes {
@@ -19,7 +19,7 @@ pub(crate) fn to_joint_axes(joint: &JointConstants, v: &V3) -> V3 {
     }
 }
 
-/// parent += r v, for v in the axes of joint `i` at q = 0.
+/// parent += r v, for v in the joint's axes at q = 0.
 #[inline(always)]
 pub(crate) fn add_in_parent_axes(joint: &JointConstants, v: V3, parent: &mut V3) {
     match joint.axes {

@@ -2,7 +2,7 @@
 //! plain loops over fixed-size arrays. Inlined into a function compiled for AVX-512 each
 //! operation is one instruction on a zmm register; for AVX2 two on ymm; otherwise scalar.
 
-use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+use std::ops::{Add, Mul, Neg, Sub};
 
 /// Configurations per block.
 pub const W: usize = 8;
@@ -73,13 +73,6 @@ impl Add for Lanes {
     }
 }
 
-impl AddAssign for Lanes {
-    #[inline(always)]
-    fn add_assign(&mut self, b: Lanes) {
-        *self = *self + b;
-    }
-}
-
 impl Sub for Lanes {
     type Output = Lanes;
     #[inline(always)]
@@ -147,15 +140,6 @@ impl V3 {
         }
     }
 
-    #[inline(always)]
-    pub fn scale(self, s: f64) -> V3 {
-        V3 {
-            x: self.x.scale(s),
-            y: self.y.scale(s),
-            z: self.z.scale(s),
-        }
-    }
-
     /// Component `k` (0 = x, 1 = y, 2 = z). A reference, so that a run-time `k` selects an
     /// address and one vector load, not lane by lane.
     #[inline(always)]
@@ -175,84 +159,15 @@ impl V3 {
             _ => &mut self.z,
         }
     }
-
-    #[inline(always)]
-    pub fn dot(self, b: V3) -> Lanes {
-        self.x.mul_add(b.x, self.y.mul_add(b.y, self.z * b.z))
-    }
-}
-
-impl Add for V3 {
-    type Output = V3;
-    #[inline(always)]
-    fn add(self, b: V3) -> V3 {
-        V3 {
-            x: self.x + b.x,
-            y: self.y + b.y,
-            z: self.z + b.z,
-        }
-    }
-}
-
-impl AddAssign for V3 {
-    #[inline(always)]
-    fn add_assign(&mut self, b: V3) {
-        *self = *self + b;
-    }
-}
-
-impl Sub for V3 {
-    type Output = V3;
-    #[inline(always)]
-    fn sub(self, b: V3) -> V3 {
-        V3 {
-            x: self.x - b.x,
-            y: self.y - b.y,
-            z: self.z - b.z,
-        }
-    }
-}
-
-impl Neg for V3 {
-    type Output = V3;
-    #[inline(always)]
-    fn neg(self) -> V3 {
-        V3 {
-            x: -self.x,
-            y: -self.y,
-            z: -self.z,
-        }
-    }
 }
 
 /// mᵀ v for a constant matrix m.
 #[inline(always)]
 pub fn const_tr_mul(m: &glam::DMat3, v: V3) -> V3 {
     V3 {
-        x: const_row(
-            m.x_axis.x,
-            m.x_axis.y,
-            m.x_axis.z,
-            v,
-            v.x.scale(m.x_axis.x),
-            true,
-        ),
-        y: const_row(
-            m.y_axis.x,
-            m.y_axis.y,
-            m.y_axis.z,
-            v,
-            v.x.scale(m.y_axis.x),
-            true,
-        ),
-        z: const_row(
-            m.z_axis.x,
-            m.z_axis.y,
-            m.z_axis.z,
-            v,
-            v.x.scale(m.z_axis.x),
-            true,
-        ),
+        x: dot_const(m.x_axis, v),
+        y: dot_const(m.y_axis, v),
+        z: dot_const(m.z_axis, v),
     }
 }
 
@@ -260,30 +175,9 @@ pub fn const_tr_mul(m: &glam::DMat3, v: V3) -> V3 {
 #[inline(always)]
 pub fn const_mat_mul(m: &glam::DMat3, v: V3) -> V3 {
     V3 {
-        x: const_row(
-            m.x_axis.x,
-            m.y_axis.x,
-            m.z_axis.x,
-            v,
-            v.x.scale(m.x_axis.x),
-            true,
-        ),
-        y: const_row(
-            m.x_axis.y,
-            m.y_axis.y,
-            m.z_axis.y,
-            v,
-            v.x.scale(m.x_axis.y),
-            true,
-        ),
-        z: const_row(
-            m.x_axis.z,
-            m.y_axis.z,
-            m.z_axis.z,
-            v,
-            v.x.scale(m.x_axis.z),
-            true,
-        ),
+        x: dot_const(m.row(0), v),
+        y: dot_const(m.row(1), v),
+        z: dot_const(m.row(2), v),
     }
 }
 
@@ -291,19 +185,26 @@ pub fn const_mat_mul(m: &glam::DMat3, v: V3) -> V3 {
 #[inline(always)]
 pub fn const_mat_mul_add(m: &glam::DMat3, v: V3, acc: V3) -> V3 {
     V3 {
-        x: const_row(m.x_axis.x, m.y_axis.x, m.z_axis.x, v, acc.x, false),
-        y: const_row(m.x_axis.y, m.y_axis.y, m.z_axis.y, v, acc.y, false),
-        z: const_row(m.x_axis.z, m.y_axis.z, m.z_axis.z, v, acc.z, false),
+        x: dot_const_add(m.row(0), v, acc.x),
+        y: dot_const_add(m.row(1), v, acc.y),
+        z: dot_const_add(m.row(2), v, acc.z),
     }
 }
 
-/// acc + a v.x + b v.y + c v.z; with `first_done` the v.x term is already in acc.
+/// a · v for a constant a: one multiply, two fused operations.
 #[inline(always)]
-fn const_row(a: f64, b: f64, c: f64, v: V3, acc: Lanes, first_done: bool) -> Lanes {
-    let acc = if first_done {
-        acc
-    } else {
-        v.x.mul_add(Lanes::splat(a), acc)
-    };
-    v.z.mul_add(Lanes::splat(c), v.y.mul_add(Lanes::splat(b), acc))
+fn dot_const(a: glam::DVec3, v: V3) -> Lanes {
+    v.z.mul_add(
+        Lanes::splat(a.z),
+        v.y.mul_add(Lanes::splat(a.y), v.x.scale(a.x)),
+    )
+}
+
+/// acc + a · v for a constant a: three fused operations.
+#[inline(always)]
+fn dot_const_add(a: glam::DVec3, v: V3, acc: Lanes) -> Lanes {
+    v.z.mul_add(
+        Lanes::splat(a.z),
+        v.y.mul_add(Lanes::splat(a.y), v.x.mul_add(Lanes::splat(a.x), acc)),
+    )
 }

@@ -6,7 +6,7 @@
 pub mod data;
 mod gravity;
 mod joint;
-pub mod lanes;
+mod lanes;
 mod rnea;
 pub mod sincos;
 mod transpose;
