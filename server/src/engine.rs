@@ -142,6 +142,8 @@ struct Shared {
     sleepers: AtomicUsize,
     sleep_lock: Mutex<()>,
     published: Condvar,
+    /// Times a worker went to sleep (a diagnostic: each costs a wake-up on the next batch).
+    sleeps: AtomicU64,
     stop: AtomicBool,
 }
 
@@ -300,6 +302,7 @@ impl Pool {
             sleepers: AtomicUsize::new(0),
             sleep_lock: Mutex::new(()),
             published: Condvar::new(),
+            sleeps: AtomicU64::new(0),
             stop: AtomicBool::new(false),
         });
         // Workers are up (their start-up allocations done) before `new` returns.
@@ -339,6 +342,11 @@ impl Pool {
 
     pub fn models(&self) -> &[Arc<Model>] {
         &self.shared.models
+    }
+
+    /// How many times a worker has gone to sleep for want of work since the pool started.
+    pub fn worker_sleeps(&self) -> u64 {
+        self.shared.sleeps.load(Ordering::Relaxed)
     }
 
     /// The kernel a batch of `count` configurations will run on.
@@ -490,13 +498,16 @@ impl Pool {
 fn worker_loop(shared: &Shared, mut workspaces: Vec<Workspace>) {
     loop {
         let seen = shared.publications.load(Ordering::SeqCst);
-        let idle_since = Instant::now();
+        // Idle since the last piece of work, not since waking up: a worker busy on batch after
+        // batch must not fall asleep in the short gap between two of them.
+        let mut idle_since = Instant::now();
         loop {
             if shared.stop.load(Ordering::Relaxed) {
                 return;
             }
             if let Some(claim) = shared.claim(usize::MAX) {
                 shared.work(&claim, &mut workspaces);
+                idle_since = Instant::now();
                 continue;
             }
             if idle_since.elapsed() > WORKER_SPIN {
@@ -508,6 +519,9 @@ fn worker_loop(shared: &Shared, mut workspaces: Vec<Workspace>) {
         shared.sleepers.fetch_add(1, Ordering::SeqCst);
         // The announcer takes the lock before notifying, so a publication after this check
         // cannot be missed by the wait below.
+        if shared.publications.load(Ordering::SeqCst) == seen {
+            shared.sleeps.fetch_add(1, Ordering::Relaxed);
+        }
         while shared.publications.load(Ordering::SeqCst) == seen
             && !shared.stop.load(Ordering::Relaxed)
         {
@@ -552,6 +566,11 @@ impl BatchEngine {
 
     pub fn kernel_for(&self, count: usize) -> Kernel {
         self.pool.kernel_for(count)
+    }
+
+    /// See [`Pool::worker_sleeps`].
+    pub fn worker_sleeps(&self) -> u64 {
+        self.pool.worker_sleeps()
     }
 
     /// See [`Pool::evaluate`].

@@ -54,6 +54,9 @@ pub struct BenchReport {
     pub ns_per_config_p90: f64,
     /// Timed samples (each of ≥ 1024 configurations).
     pub samples: usize,
+    /// Times a worker fell asleep between batches during the timed part (each costs a
+    /// wake-up); 0 with one thread.
+    pub worker_sleeps: u64,
 }
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
@@ -123,6 +126,7 @@ fn measure(model: std::sync::Arc<crate::Model>, args: &BenchArgs) -> anyhow::Res
         &mut warm,
     );
     let mut times = Vec::with_capacity(1 << 16);
+    let sleeps_before = engine.worker_sleeps();
     run_for(
         &mut engine,
         &mut output,
@@ -130,6 +134,7 @@ fn measure(model: std::sync::Arc<crate::Model>, args: &BenchArgs) -> anyhow::Res
         &mut times,
     );
     std::hint::black_box(&output);
+    let worker_sleeps = engine.worker_sleeps() - sleeps_before;
     times.sort_by(f64::total_cmp);
     let pick = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
     let median = pick(0.5);
@@ -145,5 +150,6 @@ fn measure(model: std::sync::Arc<crate::Model>, args: &BenchArgs) -> anyhow::Res
         ns_per_config_p10: pick(0.1),
         ns_per_config_p90: pick(0.9),
         samples: times.len(),
+        worker_sleeps,
     })
 }
