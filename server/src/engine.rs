@@ -88,19 +88,26 @@ impl Workspace {
 pub const MAX_RUNNING: usize = 8;
 /// Batches below this size run on the calling thread alone.
 const MIN_SHARED_BATCH: usize = 256;
-/// `next` value of a slot that takes no claims (also the largest batch a slot accepts + 1).
+/// `next` value of a segment that takes no claims (also the largest batch a slot accepts + 1).
 const CLOSED: u64 = u32::MAX as u64;
+/// A claim takes half of what is left of a segment, within these bounds: large claims while
+/// much is left (few claims), small ones at the end (threads finish together).
+const MIN_CLAIM: usize = 32;
+const MAX_CLAIM: usize = 512;
 /// How long an idle worker polls before it sleeps.
 const WORKER_SPIN: Duration = Duration::from_micros(50);
 
-/// One published batch. `cursor` packs (generation << 32 | next configuration to claim).
-struct Slot {
+/// The claim cursor of one thread's share of a batch, alone in its cache line(s).
+/// It packs (generation << 32 | next configuration to claim).
+#[repr(align(128))]
+struct Segment {
     cursor: AtomicU64,
+}
+
+/// What a batch is: written by its owner before the batch opens, only read while it runs.
+#[repr(align(128))]
+struct Batch {
     count: AtomicUsize,
-    chunk: AtomicUsize,
-    done: AtomicUsize,
-    /// Cleared by a thread whose range had a non-finite input.
-    finite: AtomicBool,
     model: AtomicUsize,
     op: AtomicU8,
     kernel: AtomicU8,
@@ -108,19 +115,66 @@ struct Slot {
     output: AtomicPtr<f64>,
 }
 
+/// What the workers report of a batch, once each when they have no more of it to do.
+#[repr(align(128))]
+struct Reported {
+    done: AtomicUsize,
+    /// Cleared by a worker whose ranges had a non-finite input.
+    finite: AtomicBool,
+}
+
+/// One published batch, cut into one contiguous segment per thread. Each thread claims from
+/// its own segment first and takes from the others' only when its own is used up. Nothing
+/// written often is shared: a thread's claims touch its own segment's line, and the batch's
+/// description is read-only while it runs, so a claim costs no cache-line transfer between
+/// cores; and a thread keeps working on the same part of a buffer that is evaluated again and
+/// again, which stays in its core's cache.
+struct Slot {
+    batch: Batch,
+    reported: Reported,
+    segments: Box<[Segment]>,
+}
+
 impl Slot {
-    fn new() -> Slot {
+    fn new(threads: usize) -> Slot {
         Slot {
-            cursor: AtomicU64::new(CLOSED),
-            count: AtomicUsize::new(0),
-            chunk: AtomicUsize::new(0),
-            done: AtomicUsize::new(0),
-            finite: AtomicBool::new(true),
-            model: AtomicUsize::new(0),
-            op: AtomicU8::new(0),
-            kernel: AtomicU8::new(0),
-            input: AtomicPtr::new(std::ptr::null_mut()),
-            output: AtomicPtr::new(std::ptr::null_mut()),
+            batch: Batch {
+                count: AtomicUsize::new(0),
+                model: AtomicUsize::new(0),
+                op: AtomicU8::new(0),
+                kernel: AtomicU8::new(0),
+                input: AtomicPtr::new(std::ptr::null_mut()),
+                output: AtomicPtr::new(std::ptr::null_mut()),
+            },
+            reported: Reported {
+                done: AtomicUsize::new(0),
+                finite: AtomicBool::new(true),
+            },
+            segments: (0..threads)
+                .map(|_| Segment {
+                    cursor: AtomicU64::new(CLOSED),
+                })
+                .collect(),
+        }
+    }
+
+    /// Where segment `index` of a batch of `count` configurations starts (`index` = the
+    /// number of segments: the end). Segments start on lane-block boundaries.
+    fn segment_start(&self, index: usize, count: usize) -> usize {
+        let segments = self.segments.len();
+        if index >= segments {
+            count
+        } else {
+            (count * index / segments) / SIMD_W * SIMD_W
+        }
+    }
+
+    /// Closes every segment to claims, under `generation`.
+    fn close(&self, generation: u64) {
+        for segment in self.segments.iter() {
+            segment
+                .cursor
+                .store((generation << 32) | CLOSED, Ordering::Release);
         }
     }
 }
@@ -174,77 +228,120 @@ impl Shared {
         }
     }
 
-    /// Claims up to `limit` configurations of some running batch.
-    fn claim(&self, limit: usize) -> Option<Claim> {
+    /// Claims up to `limit` configurations of some running batch for thread `home`: from its
+    /// own segment if anything is left there, otherwise from the next segment that has work.
+    fn claim(&self, home: usize, limit: usize) -> Option<Claim> {
         for (index, slot) in self.slots.iter().enumerate() {
-            let mut cursor = slot.cursor.load(Ordering::Acquire);
-            loop {
-                let next = (cursor & CLOSED) as usize;
-                // Read after `cursor`: the count of the same generation (see `Pool::publish`).
-                let count = slot.count.load(Ordering::Acquire);
-                if cursor & CLOSED == CLOSED || next >= count {
-                    break;
-                }
-                let len = slot
-                    .chunk
-                    .load(Ordering::Relaxed)
-                    .min(limit)
-                    .min(count - next)
-                    .max(1);
-                let claimed = cursor + len as u64;
-                match slot.cursor.compare_exchange_weak(
-                    cursor,
-                    claimed,
-                    Ordering::AcqRel,
-                    Ordering::Acquire,
-                ) {
-                    Ok(_) => {
-                        return Some(Claim {
-                            slot: index,
-                            start: next,
-                            len,
-                        })
-                    }
-                    Err(now) => cursor = now,
+            let segments = slot.segments.len();
+            for k in 0..segments {
+                let segment = (home + k) % segments;
+                if let Some(claim) = Self::claim_in(slot, index, segment, limit) {
+                    return Some(claim);
                 }
             }
         }
         None
     }
 
-    /// Evaluates a claimed range with `workspaces` and reports it done.
-    fn work(&self, claim: &Claim, workspaces: &mut [Workspace]) {
-        let slot = &self.slots[claim.slot];
-        let model_index = slot.model.load(Ordering::Relaxed);
+    fn claim_in(slot: &Slot, index: usize, segment: usize, limit: usize) -> Option<Claim> {
+        let cursor_of = &slot.segments[segment].cursor;
+        let mut cursor = cursor_of.load(Ordering::Acquire);
+        loop {
+            let next = (cursor & CLOSED) as usize;
+            if cursor & CLOSED == CLOSED {
+                return None;
+            }
+            // Read after `cursor`: the count of the same generation (see `Pool::submit`).
+            let count = slot.batch.count.load(Ordering::Acquire);
+            let end = slot.segment_start(segment + 1, count);
+            if next >= end {
+                return None;
+            }
+            let left = end - next;
+            let len = (left / 2)
+                .clamp(MIN_CLAIM, MAX_CLAIM)
+                .next_multiple_of(SIMD_W)
+                .min(limit)
+                .min(left)
+                .max(1);
+            let claimed = cursor + len as u64;
+            match cursor_of.compare_exchange_weak(
+                cursor,
+                claimed,
+                Ordering::AcqRel,
+                Ordering::Acquire,
+            ) {
+                Ok(_) => {
+                    return Some(Claim {
+                        slot: index,
+                        start: next,
+                        len,
+                    })
+                }
+                Err(now) => cursor = now,
+            }
+        }
+    }
+
+    /// Evaluates a claimed range with `workspaces`; returns whether its inputs were finite.
+    /// The caller reports it done.
+    fn work(&self, claim: &Claim, workspaces: &mut [Workspace]) -> bool {
+        let batch = &self.slots[claim.slot].batch;
+        let model_index = batch.model.load(Ordering::Relaxed);
         let model = &self.models[model_index];
-        let op = decode_op(slot.op.load(Ordering::Relaxed));
-        let kernel = if slot.kernel.load(Ordering::Relaxed) == 0 {
+        let op = decode_op(batch.op.load(Ordering::Relaxed));
+        let kernel = if batch.kernel.load(Ordering::Relaxed) == 0 {
             Kernel::Scalar
         } else {
             Kernel::Simd
         };
         let (n, stride) = (model.dof, input_stride(op, model.dof));
-        // SAFETY: the publisher keeps both buffers alive and untouched until `done` reaches
-        // `count`, which cannot happen before this range is reported below; claimed ranges
-        // never overlap, so this is the only reference to this part of the output.
+        // SAFETY: the publisher keeps both buffers alive and untouched until the whole batch
+        // is reported done, which cannot happen before this range is; claimed ranges never
+        // overlap, so this is the only reference to this part of the output.
         let (input, output) = unsafe {
             (
                 std::slice::from_raw_parts(
-                    slot.input.load(Ordering::Relaxed).add(claim.start * stride),
+                    batch
+                        .input
+                        .load(Ordering::Relaxed)
+                        .add(claim.start * stride),
                     claim.len * stride,
                 ),
                 std::slice::from_raw_parts_mut(
-                    slot.output.load(Ordering::Relaxed).add(claim.start * n),
+                    batch.output.load(Ordering::Relaxed).add(claim.start * n),
                     claim.len * n,
                 ),
             )
         };
-        if !workspaces[model_index].run(model, kernel, op, input, output) {
-            slot.finite.store(false, Ordering::Relaxed);
+        workspaces[model_index].run(model, kernel, op, input, output)
+    }
+
+    /// Reports a worker's finished ranges of one batch.
+    fn report(&self, done: &Done) {
+        let reported = &self.slots[done.slot].reported;
+        if !done.finite {
+            reported.finite.store(false, Ordering::Relaxed);
         }
         // Release: the output and `finite` are visible to whoever sees `done` complete.
-        slot.done.fetch_add(claim.len, Ordering::AcqRel);
+        reported.done.fetch_add(done.count, Ordering::AcqRel);
     }
+}
+
+/// Configurations of one batch a thread has evaluated and not yet reported.
+#[derive(Debug, Clone, Copy)]
+struct Done {
+    slot: usize,
+    count: usize,
+    finite: bool,
+}
+
+/// The owner's record of a batch it submitted; what the owner evaluates itself is counted
+/// here and never published.
+#[derive(Debug, Clone, Copy)]
+struct Running {
+    count: usize,
+    done_here: usize,
 }
 
 /// A running batch.
@@ -257,7 +354,10 @@ pub struct Ticket {
 pub struct Pool {
     shared: Arc<Shared>,
     local: Vec<Workspace>,
-    running: [bool; MAX_RUNNING],
+    running: [Option<Running>; MAX_RUNNING],
+    /// Whether the inputs the owner evaluated itself were finite, per slot, since its last
+    /// submission there.
+    finite_here: [bool; MAX_RUNNING],
     generation: u64,
     workers: Vec<JoinHandle<()>>,
     choice: KernelChoice,
@@ -296,7 +396,9 @@ impl Pool {
         pin: bool,
     ) -> Pool {
         let shared = Arc::new(Shared {
-            slots: (0..MAX_RUNNING).map(|_| Slot::new()).collect(),
+            slots: (0..MAX_RUNNING)
+                .map(|_| Slot::new(threads.max(1)))
+                .collect(),
             models,
             publications: AtomicU64::new(0),
             sleepers: AtomicUsize::new(0),
@@ -319,7 +421,7 @@ impl Pool {
                             tracing::warn!(worker = w, "could not pin the worker to a core");
                         }
                         started.wait();
-                        worker_loop(&shared, workspaces)
+                        worker_loop(&shared, w, workspaces)
                     })
                     .expect("spawn worker thread")
             })
@@ -329,7 +431,8 @@ impl Pool {
         Pool {
             shared,
             local,
-            running: [false; MAX_RUNNING],
+            running: [None; MAX_RUNNING],
+            finite_here: [true; MAX_RUNNING],
             generation: 0,
             workers,
             choice,
@@ -411,9 +514,11 @@ impl Pool {
     /// Whether every input of a batch was finite; meaningful once [`Pool::is_done`] returned
     /// true for the ticket, until the next [`Pool::submit`].
     pub fn inputs_finite(&self, ticket: Ticket) -> bool {
-        self.shared.slots[ticket.slot]
-            .finite
-            .load(Ordering::Acquire)
+        self.finite_here[ticket.slot]
+            && self.shared.slots[ticket.slot]
+                .reported
+                .finite
+                .load(Ordering::Acquire)
     }
 
     /// Publishes a batch for the workers and returns at once; `None` when `MAX_RUNNING`
@@ -431,71 +536,78 @@ impl Pool {
         count: usize,
         output: *mut f64,
     ) -> Option<Ticket> {
-        let index = self.running.iter().position(|r| !r)?;
+        let index = self.running.iter().position(|r| r.is_none())?;
         if count as u64 >= CLOSED {
             return None;
         }
-        let threads = self.threads();
-        // Small claims, so that threads slowed by the host still finish together.
-        let chunk = (count / (16 * threads))
-            .clamp(64, 1024)
-            .next_multiple_of(SIMD_W);
         let kernel = self.kernel_for(count);
         let slot = &self.shared.slots[index];
         self.generation += 1;
         // Closed first, so that no claim can race with the fields of the new batch.
-        slot.cursor
-            .store((self.generation << 32) | CLOSED, Ordering::Release);
-        slot.count.store(count, Ordering::Relaxed);
-        slot.chunk.store(chunk, Ordering::Relaxed);
-        slot.done.store(0, Ordering::Relaxed);
-        slot.finite.store(true, Ordering::Relaxed);
-        slot.model.store(model, Ordering::Relaxed);
-        slot.op.store(encode_op(op), Ordering::Relaxed);
-        slot.kernel
+        slot.close(self.generation);
+        let batch = &slot.batch;
+        batch.count.store(count, Ordering::Relaxed);
+        batch.model.store(model, Ordering::Relaxed);
+        batch.op.store(encode_op(op), Ordering::Relaxed);
+        batch
+            .kernel
             .store(u8::from(kernel == Kernel::Simd), Ordering::Relaxed);
-        slot.input.store(input as *mut f64, Ordering::Relaxed);
-        slot.output.store(output, Ordering::Relaxed);
-        slot.cursor.store(self.generation << 32, Ordering::Release);
-        self.running[index] = true;
+        batch.input.store(input as *mut f64, Ordering::Relaxed);
+        batch.output.store(output, Ordering::Relaxed);
+        slot.reported.done.store(0, Ordering::Relaxed);
+        slot.reported.finite.store(true, Ordering::Relaxed);
+        for (index, segment) in slot.segments.iter().enumerate() {
+            let start = slot.segment_start(index, count) as u64;
+            segment
+                .cursor
+                .store((self.generation << 32) | start, Ordering::Release);
+        }
+        self.running[index] = Some(Running {
+            count,
+            done_here: 0,
+        });
+        self.finite_here[index] = true;
         self.shared.announce();
         Some(Ticket { slot: index })
     }
 
     /// Whether the batch is complete (its output fully written); frees its slot when it is.
     pub fn is_done(&mut self, ticket: Ticket) -> bool {
-        let slot = &self.shared.slots[ticket.slot];
-        if !self.running[ticket.slot] {
+        let Some(running) = self.running[ticket.slot] else {
             return true;
-        }
-        if slot.done.load(Ordering::Acquire) < slot.count.load(Ordering::Relaxed) {
+        };
+        let slot = &self.shared.slots[ticket.slot];
+        if running.done_here + slot.reported.done.load(Ordering::Acquire) < running.count {
             return false;
         }
-        slot.cursor
-            .store((self.generation << 32) | CLOSED, Ordering::Release);
-        self.running[ticket.slot] = false;
+        slot.close(self.generation);
+        self.running[ticket.slot] = None;
         true
     }
 
     /// Whether any submitted batch is still running.
     pub fn busy(&self) -> bool {
-        self.running.iter().any(|r| *r)
+        self.running.iter().any(|r| r.is_some())
     }
 
     /// Works on running batches, at most `limit` configurations at a time; returns whether
     /// there was anything to do.
     pub fn help(&mut self, limit: usize) -> bool {
-        match self.shared.claim(limit) {
-            Some(claim) => {
-                self.shared.work(&claim, &mut self.local);
-                true
-            }
-            None => false,
+        let Some(claim) = self.shared.claim(0, limit) else {
+            return false;
+        };
+        let finite = self.shared.work(&claim, &mut self.local);
+        self.finite_here[claim.slot] &= finite;
+        if let Some(running) = &mut self.running[claim.slot] {
+            running.done_here += claim.len;
         }
+        true
     }
 }
 
-fn worker_loop(shared: &Shared, mut workspaces: Vec<Workspace>) {
+fn worker_loop(shared: &Shared, home: usize, mut workspaces: Vec<Workspace>) {
+    // Finished ranges of the batch this worker is on, reported when it has no more of it.
+    let mut unreported: Option<Done> = None;
     loop {
         let seen = shared.publications.load(Ordering::SeqCst);
         // Idle since the last piece of work, not since waking up: a worker busy on batch after
@@ -505,8 +617,22 @@ fn worker_loop(shared: &Shared, mut workspaces: Vec<Workspace>) {
             if shared.stop.load(Ordering::Relaxed) {
                 return;
             }
-            if let Some(claim) = shared.claim(usize::MAX) {
-                shared.work(&claim, &mut workspaces);
+            let claim = shared.claim(home, usize::MAX);
+            if let Some(done) = unreported {
+                if claim.as_ref().is_none_or(|c| c.slot != done.slot) {
+                    shared.report(&done);
+                    unreported = None;
+                }
+            }
+            if let Some(claim) = claim {
+                let finite = shared.work(&claim, &mut workspaces);
+                let done = unreported.get_or_insert(Done {
+                    slot: claim.slot,
+                    count: 0,
+                    finite: true,
+                });
+                done.count += claim.len;
+                done.finite &= finite;
                 idle_since = Instant::now();
                 continue;
             }
@@ -539,7 +665,7 @@ impl Drop for Pool {
     fn drop(&mut self) {
         // Running batches borrow memory of our owner: finish them first.
         for index in 0..MAX_RUNNING {
-            while self.running[index] && !self.is_done(Ticket { slot: index }) {
+            while !self.is_done(Ticket { slot: index }) {
                 self.help(usize::MAX);
             }
         }

@@ -31,3 +31,82 @@ fn workers_stay_awake_between_back_to_back_batches() {
         "workers fell asleep {sleeps} times in {batches} back-to-back batches"
     );
 }
+
+/// Several batches running at once on more threads than there are cores (so that threads
+/// are descheduled and others take over their segments): every batch gets exactly its own
+/// results, and a non-finite input is reported for its batch only, wherever it lies.
+#[test]
+fn concurrent_batches_on_many_threads_are_complete_and_separate() {
+    use torqued_server::dynamics::batch::evaluate_scalar;
+    use torqued_server::engine::Pool;
+    use torqued_server::Data;
+
+    let models: Vec<Arc<_>> = ["panda", "chain17", "ur5"]
+        .iter()
+        .map(|name| Arc::new(builtin(name).unwrap().unwrap()))
+        .collect();
+    let mut pool = Pool::new(models.clone(), 4, KernelChoice::Auto);
+    for round in 0..6u64 {
+        // Sizes with uneven and empty segments, and one above the largest claim.
+        let sizes = [257usize, 1000, 4099, 300, 2050];
+        let batches: Vec<(usize, Vec<f64>)> = sizes
+            .iter()
+            .enumerate()
+            .map(|(k, &count)| {
+                let model = k % models.len();
+                let mut input =
+                    random_wire_batch(&models[model], Op::Rnea, count, round * 10 + k as u64);
+                if (k as u64 + round) % 3 == 0 {
+                    // Somewhere in a different segment each round.
+                    let at = (input.len() / 7) * (round as usize % 7) + k;
+                    input[at] = f64::NAN;
+                }
+                (model, input)
+            })
+            .collect();
+        let mut outputs: Vec<Vec<f64>> = batches
+            .iter()
+            .zip(sizes)
+            .map(|((model, _), count)| vec![f64::NAN; count * models[*model].dof])
+            .collect();
+        let tickets: Vec<_> = batches
+            .iter()
+            .zip(outputs.iter_mut())
+            .zip(sizes)
+            .map(|(((model, input), output), count)| {
+                // SAFETY: inputs and outputs outlive the batches, which are all waited for
+                // below before either is touched.
+                unsafe {
+                    pool.submit(*model, Op::Rnea, input.as_ptr(), count, output.as_mut_ptr())
+                        .expect("a free slot")
+                }
+            })
+            .collect();
+        while tickets.iter().any(|&t| !pool.is_done(t)) {
+            pool.help(64);
+        }
+        for (k, (((model, input), output), ticket)) in
+            batches.iter().zip(&outputs).zip(&tickets).enumerate()
+        {
+            let finite = input.iter().all(|v| v.is_finite());
+            assert_eq!(
+                pool.inputs_finite(*ticket),
+                finite,
+                "round {round} batch {k}"
+            );
+            if !finite {
+                continue;
+            }
+            let model = &models[*model];
+            let mut expected = vec![0.0; output.len()];
+            evaluate_scalar(model, &mut Data::new(model), Op::Rnea, input, &mut expected);
+            let scale = expected.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for (i, (a, b)) in expected.iter().zip(output).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-12 * scale,
+                    "round {round} batch {k} value {i}: {a} vs {b}"
+                );
+            }
+        }
+    }
+}
