@@ -56,7 +56,7 @@ fn concurrent_batches_on_many_threads_are_complete_and_separate() {
                 let model = k % models.len();
                 let mut input =
                     random_wire_batch(&models[model], Op::Rnea, count, round * 10 + k as u64);
-                if (k as u64 + round) % 3 == 0 {
+                if (k as u64 + round).is_multiple_of(3) {
                     // Somewhere in a different segment each round.
                     let at = (input.len() / 7) * (round as usize % 7) + k;
                     input[at] = f64::NAN;
