@@ -96,6 +96,8 @@ const MIN_CLAIM: usize = 32;
 const MAX_CLAIM: usize = 512;
 /// How long an idle worker polls before it sleeps.
 const WORKER_SPIN: Duration = Duration::from_micros(50);
+/// After this long idle, a polling worker yields its core between polls.
+const WORKER_YIELD_AFTER: Duration = Duration::from_micros(5);
 
 /// The claim cursor of one thread's share of a batch, alone in its cache line(s).
 /// It packs (generation << 32 | next configuration to claim).
@@ -636,10 +638,17 @@ fn worker_loop(shared: &Shared, home: usize, mut workspaces: Vec<Workspace>) {
                 idle_since = Instant::now();
                 continue;
             }
-            if idle_since.elapsed() > WORKER_SPIN {
+            let idle = idle_since.elapsed();
+            if idle > WORKER_SPIN {
                 break;
             }
-            std::hint::spin_loop();
+            if idle > WORKER_YIELD_AFTER {
+                // Still polling, but a thread that wants this core (one holding the rest of a
+                // batch, where threads outnumber cores) gets it.
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
         }
         let mut guard = shared.sleep_lock.lock().unwrap_or_else(|e| e.into_inner());
         shared.sleepers.fetch_add(1, Ordering::SeqCst);

@@ -443,7 +443,11 @@ impl Server {
             |flight| matches!(flight.progress, Progress::Here { count, next, .. } if next < count),
         );
         let Some(k) = here else {
-            self.pool.help(HELP_CHUNK);
+            if !self.pool.help(HELP_CHUNK) {
+                // Nothing left to claim: the rest is held by workers. Where they share the
+                // cores with other threads (clients, on a small machine), let them run.
+                std::thread::yield_now();
+            }
             return;
         };
         let InFlight {
