@@ -27,6 +27,9 @@ use request::{check_request, Accepted};
 
 /// Longest sleep in wait mode between checks of the shutdown flag.
 const WAIT_PERIOD: Duration = Duration::from_millis(100);
+/// In wait mode, how long after its last request or batch the service thread polls before it
+/// sleeps on the wake-up event.
+const WAIT_MODE_POLL: Duration = Duration::from_micros(300);
 
 type ModelServer = iceoryx2::port::server::Server<
     ipc::Service,
@@ -247,6 +250,7 @@ impl Server {
     pub fn serve(mut self, shutdown: &AtomicBool) -> anyhow::Result<()> {
         let mut last_housekeeping = Instant::now();
         let mut idle_spins = 0u32;
+        let mut last_busy = Instant::now();
         while !shutdown.load(Ordering::Relaxed) {
             if let Some(listener) = &self.wake_listener {
                 // Drain wake-ups first, then serve: a request sent after the drain comes with
@@ -258,10 +262,12 @@ impl Server {
                 // Work on the large batches a little at a time, answering between bites.
                 self.advance_batches();
                 self.finish_batches();
+                last_busy = Instant::now();
                 continue;
             }
             if served > 0 {
                 idle_spins = 0;
+                last_busy = Instant::now();
                 continue;
             }
             idle_spins = idle_spins.wrapping_add(1);
@@ -272,6 +278,9 @@ impl Server {
                 last_housekeeping = Instant::now();
             }
             match &self.wake_listener {
+                // Just busy: keep polling a while, yielding the core, so that a client streaming
+                // batches does not pay for a wake-up per batch.
+                Some(_) if last_busy.elapsed() < WAIT_MODE_POLL => std::thread::yield_now(),
                 Some(listener) => {
                     let _ = listener.timed_wait(|_| {}, WAIT_PERIOD);
                     // The events were consumed; serve whatever they announced.
