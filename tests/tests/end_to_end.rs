@@ -242,8 +242,9 @@ fn non_finite_values_are_located_in_batches_of_every_size() {
     let rnea = Operation::InverseDynamics as u32;
     let gravity = Operation::Gravity as u32;
     let status = |h: &ResponseHeader| Status::from_u32(h.status);
-    // (operation, stride, configurations, bad configuration, field, index): one request for the
-    // scalar kernel, one with a partial last lane block, one large enough for the pool.
+    // (operation, stride, configurations, bad configuration, field, index): a request for the
+    // scalar kernel, two with a partial last lane block, a batch the service thread evaluates
+    // alone (256–2047 configurations) and one shared with the pool (from 2048).
     let cases = [
         (rnea, 21, 1, 0, 2, 6),
         (rnea, 21, 20, 19, 0, 3),

@@ -28,9 +28,6 @@ pub struct NonFiniteInput {
 /// Finds the first non-finite value of a wire-layout batch.
 pub fn find_non_finite(input: &[f64], op: Op, dof: usize) -> Option<NonFiniteInput> {
     let stride = input_stride(op, dof).max(1);
-    if all_finite(input) {
-        return None;
-    }
     let at = input.iter().position(|v| !v.is_finite())?;
     let within = at % stride;
     Some(NonFiniteInput {

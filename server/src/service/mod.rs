@@ -87,6 +87,33 @@ struct InFlight {
     request: ActiveRequest,
 }
 
+impl InFlight {
+    /// Evaluates the next bite of a batch the service thread runs alone; false if this batch
+    /// is not one, or has nothing left.
+    fn bite(&mut self, pool: &mut Pool) -> bool {
+        let Progress::Here {
+            model,
+            count,
+            next,
+            finite,
+        } = &mut self.progress
+        else {
+            return false;
+        };
+        if *next >= *count {
+            return false;
+        }
+        let (op, dof) = (self.op, self.dof);
+        let len = HELP_CHUNK.min(*count - *next);
+        let stride = input_stride(op, dof);
+        let input = &self.request.payload()[*next * stride..(*next + len) * stride];
+        let out = &mut loaned_values(self.response.payload_mut())[*next * dof..(*next + len) * dof];
+        *finite &= pool.evaluate_here(*model, op, input, out);
+        *next += len;
+        true
+    }
+}
+
 /// `torqued serve`: resolves the settings, then serves until SIGINT/SIGTERM.
 pub fn run(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
     init_logging();
@@ -250,7 +277,9 @@ impl Server {
     pub fn serve(mut self, shutdown: &AtomicBool) -> anyhow::Result<()> {
         let mut last_housekeeping = Instant::now();
         let mut idle_spins = 0u32;
-        let mut last_busy = Instant::now();
+        // When the loop last found nothing to do after having had work; read only when idle, so
+        // that the busy paths read no clock for it.
+        let mut idle_since: Option<Instant> = None;
         while !shutdown.load(Ordering::Relaxed) {
             if let Some(listener) = &self.wake_listener {
                 // Drain wake-ups first, then serve: a request sent after the drain comes with
@@ -262,12 +291,12 @@ impl Server {
                 // Work on the large batches a little at a time, answering between bites.
                 self.advance_batches();
                 self.finish_batches();
-                last_busy = Instant::now();
+                idle_since = None;
                 continue;
             }
             if served > 0 {
                 idle_spins = 0;
-                last_busy = Instant::now();
+                idle_since = None;
                 continue;
             }
             idle_spins = idle_spins.wrapping_add(1);
@@ -280,7 +309,11 @@ impl Server {
             match &self.wake_listener {
                 // Just busy: keep polling a while, yielding the core, so that a client streaming
                 // batches does not pay for a wake-up per batch.
-                Some(_) if last_busy.elapsed() < WAIT_MODE_POLL => std::thread::yield_now(),
+                Some(_)
+                    if idle_since.get_or_insert_with(Instant::now).elapsed() < WAIT_MODE_POLL =>
+                {
+                    std::thread::yield_now()
+                }
                 Some(listener) => {
                     let _ = listener.timed_wait(|_| {}, WAIT_PERIOD);
                     // The events were consumed; serve whatever they announced.
@@ -448,41 +481,15 @@ impl Server {
     /// One bite of work on the large batches: of a batch the service thread runs alone if
     /// there is one, otherwise of the batches shared with the pool.
     fn advance_batches(&mut self) {
-        let here = self.in_flight.iter().position(
-            |flight| matches!(flight.progress, Progress::Here { count, next, .. } if next < count),
-        );
-        let Some(k) = here else {
-            if !self.pool.help(HELP_CHUNK) {
-                // Nothing left to claim: the rest is held by workers. Where they share the
-                // cores with other threads (clients, on a small machine), let them run.
-                std::thread::yield_now();
-            }
+        let pool = &mut self.pool;
+        if self.in_flight.iter_mut().any(|flight| flight.bite(pool)) {
             return;
-        };
-        let InFlight {
-            progress,
-            request,
-            response,
-            op,
-            dof,
-            ..
-        } = &mut self.in_flight[k];
-        let Progress::Here {
-            model,
-            count,
-            next,
-            finite,
-        } = progress
-        else {
-            return;
-        };
-        let (op, dof) = (*op, *dof);
-        let len = HELP_CHUNK.min(*count - *next);
-        let stride = input_stride(op, dof);
-        let input = &request.payload()[*next * stride..(*next + len) * stride];
-        let out = &mut loaned_values(response.payload_mut())[*next * dof..(*next + len) * dof];
-        *finite &= self.pool.evaluate_here(*model, op, input, out);
-        *next += len;
+        }
+        if !self.pool.help(HELP_CHUNK) {
+            // Nothing left to claim: the rest is held by workers. Where they share the cores
+            // with other threads (clients, on a small machine), let them run.
+            std::thread::yield_now();
+        }
     }
 
     /// Sends the responses of the large batches that are complete.
