@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::Context;
 use serde::Deserialize;
 
-use crate::cli::{ModelLoadArgs, ServeArgs};
+use crate::cli::{DofOrderArg, ModelLoadArgs, ServeArgs};
 use crate::model::builtin::default_model_names;
 
 /// Default largest batch a request may carry.
@@ -40,6 +40,9 @@ pub struct ConfigFile {
     pub workers: Option<usize>,
     pub max_batch: Option<usize>,
     pub mimic_independent: Option<bool>,
+    /// "pinocchio" (default) or "file": the order of URDF models' degrees of freedom.
+    pub dof_order: Option<DofOrderArg>,
+    pub allow_nonphysical_inertia: Option<bool>,
     /// How often the server cleans up after crashed clients, in milliseconds.
     pub housekeeping_ms: Option<u64>,
     pub pin_cores: Option<bool>,
@@ -110,6 +113,9 @@ impl Settings {
             load: ModelLoadArgs {
                 mimic_independent: args.load.mimic_independent
                     || file.mimic_independent.unwrap_or(false),
+                dof_order: args.load.dof_order.or(file.dof_order),
+                allow_nonphysical_inertia: args.load.allow_nonphysical_inertia
+                    || file.allow_nonphysical_inertia.unwrap_or(false),
             },
             housekeeping_period: file
                 .housekeeping_ms

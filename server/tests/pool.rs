@@ -13,7 +13,7 @@ use torqued_server::model::builtin::builtin;
 /// hence the margin.
 #[test]
 fn workers_stay_awake_between_back_to_back_batches() {
-    let model = Arc::new(builtin("panda").unwrap().unwrap());
+    let model = Arc::new(builtin("panda", Default::default()).unwrap().unwrap());
     let count = 4096;
     let input = random_wire_batch(&model, Op::Rnea, count, 3);
     let mut output = vec![0.0; count * model.dof];
@@ -43,7 +43,7 @@ fn concurrent_batches_on_many_threads_are_complete_and_separate() {
 
     let models: Vec<Arc<_>> = ["panda", "chain17", "ur5"]
         .iter()
-        .map(|name| Arc::new(builtin(name).unwrap().unwrap()))
+        .map(|name| Arc::new(builtin(name, Default::default()).unwrap().unwrap()))
         .collect();
     let mut pool = Pool::new(models.clone(), 4, KernelChoice::Auto);
     for round in 0..6u64 {

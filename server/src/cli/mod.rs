@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::model::source::{load_model, LoadOptions};
 use crate::model::urdf::UrdfOptions;
-use crate::model::{Model, ModelError};
+use crate::model::{BuildOptions, DofOrder, Model, ModelError, TriangleInequality};
 
 pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
 
@@ -71,11 +71,40 @@ pub struct ServeArgs {
     pub load: ModelLoadArgs,
 }
 
+/// The order of the degrees of freedom of URDF models (`--dof-order`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DofOrderArg {
+    /// Depth-first, sibling joints sorted by name byte-wise: Pinocchio's, KDL's and ROS
+    /// tools' order.
+    #[default]
+    Pinocchio,
+    /// Depth-first, sibling joints in the order the URDF file declares them.
+    File,
+}
+
+impl From<DofOrderArg> for DofOrder {
+    fn from(arg: DofOrderArg) -> DofOrder {
+        match arg {
+            DofOrderArg::Pinocchio => DofOrder::Pinocchio,
+            DofOrderArg::File => DofOrder::File,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, Args, Default)]
 pub struct ModelLoadArgs {
     /// Treat URDF <mimic> joints as independent degrees of freedom instead of refusing them.
     #[arg(long, global = true)]
     pub mimic_independent: bool,
+    /// Order of the degrees of freedom of URDF models, i.e. of every q, q̇, q̈ and τ vector.
+    /// The default is Pinocchio's: depth-first over the tree, sibling joints sorted by name.
+    #[arg(long, global = true, value_enum, value_name = "ORDER")]
+    pub dof_order: Option<DofOrderArg>,
+    /// Load links whose inertia breaks the triangle inequality (Ixx + Iyy ≥ Izz, … on the
+    /// principal moments) with a warning instead of refusing them.
+    #[arg(long, global = true)]
+    pub allow_nonphysical_inertia: bool,
 }
 
 impl ModelLoadArgs {
@@ -83,6 +112,14 @@ impl ModelLoadArgs {
         LoadOptions {
             urdf: UrdfOptions {
                 mimic_as_independent: self.mimic_independent,
+            },
+            build: BuildOptions {
+                dof_order: self.dof_order.unwrap_or_default().into(),
+                triangle_inequality: if self.allow_nonphysical_inertia {
+                    TriangleInequality::Warn
+                } else {
+                    TriangleInequality::Enforce
+                },
             },
         }
     }
@@ -105,7 +142,7 @@ pub fn run_models(args: &ModelsArgs) -> anyhow::Result<()> {
     use crate::model::info::ModelSummary;
     let mut summaries = Vec::new();
     for name in default_model_names() {
-        let model = builtin(name).expect("listed built-in exists")?;
+        let model = builtin(name, BuildOptions::default()).expect("listed built-in exists")?;
         summaries.push(ModelSummary::of(&model));
     }
     if args.json {

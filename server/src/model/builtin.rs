@@ -7,7 +7,7 @@ use super::description::{
 };
 use super::dh::DhTable;
 use super::urdf::{parse_urdf, UrdfOptions};
-use super::{Model, ModelError};
+use super::{BuildOptions, Model, ModelError};
 
 enum Source {
     Urdf(&'static str),
@@ -50,7 +50,7 @@ pub fn default_model_names() -> Vec<&'static str> {
 }
 
 /// Builds a built-in model by name; `None` if no built-in has that name.
-pub fn builtin(name: &str) -> Option<Result<Model, ModelError>> {
+pub fn builtin(name: &str, options: BuildOptions) -> Option<Result<Model, ModelError>> {
     if let Some(n) = name.strip_prefix("chain") {
         let links: usize = n.parse().ok()?;
         if links == 0 || links > MAX_CHAIN_LINKS {
@@ -58,7 +58,7 @@ pub fn builtin(name: &str) -> Option<Result<Model, ModelError>> {
                 "chain<N> takes N from 1 to {MAX_CHAIN_LINKS}, not {links}"
             ))));
         }
-        return Some(Model::build(&chain_description(links)));
+        return Some(Model::build_with(&chain_description(links), options));
     }
     let (_, source) = BUILTINS.iter().find(|(n, _)| *n == name)?;
     let description = match source {
@@ -67,7 +67,7 @@ pub fn builtin(name: &str) -> Option<Result<Model, ModelError>> {
     };
     Some(description.and_then(|mut d| {
         d.name = name.to_string();
-        Model::build(&d)
+        Model::build_with(&d, options)
     }))
 }
 
@@ -116,5 +116,6 @@ pub fn chain_description(links: usize) -> RobotDescription {
         links: link_descs,
         joints,
         gravity: DEFAULT_GRAVITY,
+        declares_nonphysical_inertia: false,
     }
 }

@@ -170,6 +170,9 @@ pub struct RobotDescription {
     pub links: Vec<LinkDesc>,
     pub joints: Vec<JointDesc>,
     pub gravity: DVec3,
+    /// The file declares that its inertias are published values known to break the triangle
+    /// inequality (`allow_nonphysical_inertia = true` in a DH table): loaded with warnings.
+    pub declares_nonphysical_inertia: bool,
 }
 
 pub const DEFAULT_GRAVITY: DVec3 = DVec3::new(0.0, 0.0, -9.81);

@@ -1,36 +1,76 @@
-//! Denavit–Hartenberg tables (TOML or JSON) → `RobotDescription`.
+//! Denavit–Hartenberg tables (TOML or JSON) → `RobotDescription`, with roboticstoolbox's (Corke's)
+//! semantics.
 //!
-//! Modified (Craig) convention: T(j−1→j) = Rx(α_{j−1}) Tx(a_{j−1}) Rz(θ_j + offset) Tz(d_j), row j
-//! holding a_{j−1}, α_{j−1}, d_j; link j's inertials are in frame j (at joint j).
-//! Standard (distal) convention: T(j−1→j) = Rz(θ_j + offset) Tz(d_j) Tx(a_j) Rx(α_j); link j's
-//! inertials are in frame j (at the distal end, on joint j+1's axis).
-//! θ_j (revolute) or d_j (prismatic) adds the joint variable.
+//! Each row describes one joint. Its joint variable q is added to `offset`, and the sum replaces
+//! θ for a revolute (`R`) row or d for a prismatic (`P`) row:
+//!
+//! - `R` row: θ = q + offset, d = the row's `d` (a fixed length); `theta` must be absent or 0.
+//! - `P` row: d = q + offset, θ = the row's `theta` (a fixed angle); `d` must be absent or 0.
+//!
+//! Modified (Craig, proximal) convention: T(j−1→j) = Rx(α_{j−1}) Tx(a_{j−1}) Rz(θ_j) Tz(d_j), row j
+//! holding a_{j−1}, α_{j−1}, θ_j, d_j; link j's inertials are in frame j (at joint j).
+//! Standard (distal) convention: T(j−1→j) = Rz(θ_j) Tz(d_j) Tx(a_j) Rx(α_j); link j's inertials
+//! are in frame j (at the distal end, on joint j+1's axis).
+//!
+//! The reader is strict: an unknown key, at the top of the table or in a row, is an error that
+//! names it (and the row), so that a typo never silently falls back to a default.
 
 use glam::{DMat3, DVec3};
 use serde::Deserialize;
+use serde_json::Value;
 
 use super::description::{
     Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, Transform, DEFAULT_GRAVITY,
 };
 use super::ModelError;
 
-/// The file format. Field aliases let the table of a published reference file be read as is.
+/// Descriptive keys of published tables (the reference files of roboticstoolbox exports carry
+/// them beside the model). They are read and ignored; anything else unknown is an error.
+pub const DESCRIPTIVE_KEYS: &[&str] = &[
+    "source",
+    "description",
+    "generator",
+    "columns",
+    "link_fields",
+    "gravity_note",
+    "seed",
+    "sampling",
+    "samples",
+    "cross_checks_max_abs",
+    "cross_check_vs_pinocchio_max_abs",
+];
+
+/// The table. Aliases let a roboticstoolbox export be read as is.
 #[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DhTable {
     #[serde(default, alias = "model")]
     pub name: Option<String>,
     /// "modified" (Craig, proximal) or "standard" (distal); only the first word is read.
     pub convention: String,
+    /// Optional cross-check of `convention`: true for modified DH.
+    #[serde(default)]
+    pub mdh: Option<bool>,
+    /// Optional cross-check: the number of rows.
+    #[serde(default)]
+    pub n: Option<usize>,
+    /// Gravitational acceleration in the world frame, m/s² (default [0, 0, −9.81]).
     #[serde(default, alias = "gravity_world")]
     pub gravity: Option<[f64; 3]>,
-    /// Pose of the first DH frame in the world, a row-major 4×4 homogeneous matrix.
+    /// Pose of the first DH frame in the world, a row-major 4×4 homogeneous matrix (m).
     #[serde(default)]
     pub base: Option<[[f64; 4]; 4]>,
-    #[serde(alias = "links")]
+    /// The table's inertias are published values known to break the triangle inequality
+    /// (Corke's PUMA 560, Stanford arm): load them with a warning instead of refusing them.
+    #[serde(default)]
+    pub allow_nonphysical_inertia: bool,
+    #[serde(skip)]
     pub joints: Vec<DhJoint>,
 }
 
+/// One row of the table. Lengths in m, angles in rad, mass in kg, inertia in kg·m².
 #[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DhJoint {
     #[serde(default)]
     pub name: Option<String>,
@@ -39,18 +79,36 @@ pub struct DhJoint {
     pub kind: String,
     pub a: f64,
     pub alpha: f64,
-    pub d: f64,
+    /// Fixed length of a revolute row (must be absent or 0 on a prismatic row).
+    #[serde(default)]
+    pub d: Option<f64>,
+    /// Fixed angle of a prismatic row (must be absent or 0 on a revolute row).
+    #[serde(default)]
+    pub theta: Option<f64>,
+    /// Added to the joint variable: θ = q + offset (R), d = q + offset (P).
     #[serde(default)]
     pub offset: f64,
     #[serde(alias = "m")]
     pub mass: f64,
+    /// Centre of mass in the link frame.
     #[serde(alias = "r")]
     pub com: [f64; 3],
-    /// Inertia about the centre of mass, in the link frame.
+    /// Inertia about the centre of mass, in the link frame's axes.
     #[serde(alias = "I_com")]
     pub inertia: [[f64; 3]; 3],
     #[serde(default, alias = "qlim")]
     pub limits: Option<[f64; 2]>,
+    /// Motor parameters (roboticstoolbox's `Jm` rotor inertia, `G` gear ratio, `B` viscous and
+    /// `Tc` Coulomb friction, motor side). Read so that a toolbox export loads; the rigid-body
+    /// dynamics does not use them.
+    #[serde(default, rename = "Jm")]
+    pub motor_inertia: Option<f64>,
+    #[serde(default, rename = "G")]
+    pub gear_ratio: Option<f64>,
+    #[serde(default, rename = "B")]
+    pub viscous_friction: Option<f64>,
+    #[serde(default, rename = "Tc")]
+    pub coulomb_friction: Option<[f64; 2]>,
 }
 
 fn revolute() -> String {
@@ -65,11 +123,47 @@ pub enum DhConvention {
 
 impl DhTable {
     pub fn parse_toml(text: &str) -> Result<DhTable, ModelError> {
-        toml::from_str(text).map_err(|e| ModelError::Dh(e.to_string()))
+        let value: Value = toml::from_str(text).map_err(|e| ModelError::Dh(e.to_string()))?;
+        Self::from_value(value)
     }
 
     pub fn parse_json(text: &str) -> Result<DhTable, ModelError> {
-        serde_json::from_str(text).map_err(|e| ModelError::Dh(e.to_string()))
+        let value: Value = serde_json::from_str(text).map_err(|e| ModelError::Dh(e.to_string()))?;
+        Self::from_value(value)
+    }
+
+    /// Reads a table from its parsed document; rows are read one by one so that an error names
+    /// its row.
+    fn from_value(value: Value) -> Result<DhTable, ModelError> {
+        let Value::Object(mut top) = value else {
+            return Err(ModelError::Dh("the table must be a map of keys".into()));
+        };
+        for key in DESCRIPTIVE_KEYS {
+            top.remove(*key);
+        }
+        let rows = match (top.remove("joints"), top.remove("links")) {
+            (Some(_), Some(_)) => {
+                return Err(ModelError::Dh(
+                    "give the rows as `joints` or as `links`, not both".into(),
+                ))
+            }
+            (Some(rows), None) | (None, Some(rows)) => rows,
+            (None, None) => return Err(ModelError::Dh("missing the rows (`joints`)".into())),
+        };
+        let Value::Array(rows) = rows else {
+            return Err(ModelError::Dh("`joints` must be a list of rows".into()));
+        };
+        let mut table: DhTable = serde_json::from_value(Value::Object(top))
+            .map_err(|e| ModelError::Dh(format!("{e}")))?;
+        table.joints = rows
+            .into_iter()
+            .enumerate()
+            .map(|(j, row)| {
+                serde_json::from_value::<DhJoint>(row)
+                    .map_err(|e| ModelError::Dh(format!("joint {}: {e}", j + 1)))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(table)
     }
 
     pub fn convention(&self) -> Result<DhConvention, ModelError> {
@@ -79,20 +173,39 @@ impl DhTable {
             .next()
             .unwrap_or("")
             .to_ascii_lowercase();
-        match first.as_str() {
-            "modified" | "craig" | "mdh" | "proximal" => Ok(DhConvention::Modified),
-            "standard" | "distal" | "classic" | "sdh" => Ok(DhConvention::Standard),
-            _ => Err(ModelError::Dh(format!(
-                "convention '{}' is neither 'modified' nor 'standard'",
-                self.convention
-            ))),
+        let convention = match first.as_str() {
+            "modified" | "craig" | "mdh" | "proximal" => DhConvention::Modified,
+            "standard" | "distal" | "classic" | "sdh" => DhConvention::Standard,
+            _ => {
+                return Err(ModelError::Dh(format!(
+                    "convention '{}' is neither 'modified' nor 'standard'",
+                    self.convention
+                )))
+            }
+        };
+        if let Some(mdh) = self.mdh {
+            if mdh != (convention == DhConvention::Modified) {
+                return Err(ModelError::Dh(format!(
+                    "`mdh = {mdh}` contradicts convention '{}'",
+                    self.convention
+                )));
+            }
         }
+        Ok(convention)
     }
 
     pub fn to_description(&self, fallback_name: &str) -> Result<RobotDescription, ModelError> {
         let convention = self.convention()?;
         if self.joints.is_empty() {
             return Err(ModelError::Dh("the table has no joints".into()));
+        }
+        if let Some(n) = self.n {
+            if n != self.joints.len() {
+                return Err(ModelError::Dh(format!(
+                    "`n = {n}` but the table has {} rows",
+                    self.joints.len()
+                )));
+            }
         }
         let base = self
             .base
@@ -103,7 +216,7 @@ impl DhTable {
             inertial: Inertial::ZERO,
         }];
         let mut joints = Vec::with_capacity(self.joints.len());
-        // Distal transform of the previous link (standard convention): its joint frame → its DH frame.
+        // Distal part of the previous row (standard convention): its joint frame → its DH frame.
         let mut previous_distal = base;
         for (j, row) in self.joints.iter().enumerate() {
             let number = j + 1;
@@ -116,30 +229,29 @@ impl DhTable {
                     )))
                 }
             };
-            let values = [row.a, row.alpha, row.d, row.offset, row.mass];
-            if values.iter().any(|v| !v.is_finite()) || row.mass < 0.0 {
-                return Err(ModelError::Dh(format!(
-                    "joint {number}: a, alpha, d, offset and mass must be finite (mass ≥ 0)"
-                )));
-            }
-            let rz_offset = Transform::from_rotation(DMat3::from_rotation_z(row.offset));
-            let tz_d = Transform::from_translation(DVec3::new(0.0, 0.0, row.d));
+            let (fixed_angle, fixed_length) = fixed_parts(row, kind, number)?;
+            // The joint's frame at q = 0: the fixed parts of θ and d, and the offset added to
+            // the joint variable (a turn about z for R, a slide along z for P). Rz and Tz
+            // commute, so the joint's own motion can follow them.
+            let (turn, slide) = match kind {
+                JointKind::Prismatic => (fixed_angle, fixed_length + row.offset),
+                _ => (fixed_angle + row.offset, fixed_length),
+            };
+            let rz_tz = Transform::from_rotation(DMat3::from_rotation_z(turn))
+                .then(&Transform::from_translation(DVec3::new(0.0, 0.0, slide)));
+            let tx_rx = Transform::from_translation(DVec3::new(row.a, 0.0, 0.0))
+                .then(&Transform::from_rotation(DMat3::from_rotation_x(row.alpha)));
             let (parent_from_joint, link_from_dh_frame) = match convention {
                 DhConvention::Modified => {
-                    let proximal = Transform::from_rotation(DMat3::from_rotation_x(row.alpha))
-                        .then(&Transform::from_translation(DVec3::new(row.a, 0.0, 0.0)))
-                        .then(&rz_offset)
-                        .then(&tz_d);
                     let parent = if j == 0 { base } else { Transform::IDENTITY };
-                    (parent.then(&proximal), Transform::IDENTITY)
+                    (parent.then(&tx_rx).then(&rz_tz), Transform::IDENTITY)
                 }
                 DhConvention::Standard => {
-                    let distal = tz_d
-                        .then(&Transform::from_translation(DVec3::new(row.a, 0.0, 0.0)))
-                        .then(&Transform::from_rotation(DMat3::from_rotation_x(row.alpha)));
-                    let placement = previous_distal.then(&rz_offset);
-                    previous_distal = distal;
-                    (placement, distal)
+                    // Rz(θ) Tz(d) belong to the joint; Tx(a) Rx(α) carry to this row's DH
+                    // frame, where its inertials are given.
+                    let placement = previous_distal.then(&rz_tz);
+                    previous_distal = tx_rx;
+                    (placement, tx_rx)
                 }
             };
             let inertia = DMat3::from_cols_array_2d(&row.inertia).transpose();
@@ -178,6 +290,37 @@ impl DhTable {
                 .gravity
                 .map(DVec3::from_array)
                 .unwrap_or(DEFAULT_GRAVITY),
+            declares_nonphysical_inertia: self.allow_nonphysical_inertia,
         })
+    }
+}
+
+/// The fixed angle and length of a row: θ is the joint variable of an R row and d that of a
+/// P row, so a non-zero value there is refused rather than guessed at.
+fn fixed_parts(row: &DhJoint, kind: JointKind, number: usize) -> Result<(f64, f64), ModelError> {
+    let (theta, d) = (row.theta.unwrap_or(0.0), row.d.unwrap_or(0.0));
+    for (name, value) in [
+        ("a", row.a),
+        ("alpha", row.alpha),
+        ("theta", theta),
+        ("d", d),
+        ("offset", row.offset),
+    ] {
+        if !value.is_finite() {
+            return Err(ModelError::Dh(format!(
+                "joint {number}: {name} is not a finite number"
+            )));
+        }
+    }
+    match kind {
+        JointKind::Prismatic if d != 0.0 => Err(ModelError::Dh(format!(
+            "joint {number}: a prismatic row's d is its joint variable (d = q + offset); \
+             give a constant length as `offset`, not `d = {d}`"
+        ))),
+        JointKind::Revolute if theta != 0.0 => Err(ModelError::Dh(format!(
+            "joint {number}: a revolute row's theta is its joint variable (θ = q + offset); \
+             give a constant angle as `offset`, not `theta = {theta}`"
+        ))),
+        _ => Ok((theta, d)),
     }
 }

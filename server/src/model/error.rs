@@ -7,10 +7,11 @@ pub enum ModelError {
         "unknown model '{name}' (built-in models: {known}; or give a .urdf, .toml or .json path)"
     )]
     Unknown { name: String, known: String },
-    #[error("cannot read {path}: {source}")]
+    /// The reason is part of the message and not a chained source, so it is printed once.
+    #[error("cannot read {path}: {reason}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     #[error("URDF: {0}")]
     Urdf(String),

@@ -25,7 +25,13 @@ pub struct ModelSummary {
     pub total_mass: f64,
     pub moving_mass: f64,
     pub links: usize,
+    /// "pinocchio" (sibling joints sorted by name) or "file": the order of `joints`, which is
+    /// the order of every q, q̇, q̈ and τ vector.
+    pub dof_order: String,
     pub joints: Vec<JointSummary>,
+    /// What the load checks found suspicious but computable.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 impl ModelSummary {
@@ -38,6 +44,8 @@ impl ModelSummary {
             total_mass: model.total_mass,
             moving_mass: model.moving_mass(),
             links: model.link_names.len(),
+            dof_order: model.dof_order.name().to_string(),
+            warnings: model.warnings.clone(),
             joints: model
                 .joints
                 .iter()
@@ -67,6 +75,10 @@ impl ModelSummary {
             self.gravity[2]
         );
         out.push_str(&format!(
+            "dof order: {} (the order of every q, q̇, q̈ and τ vector); limits in rad (revolute) or m (prismatic)\n",
+            self.dof_order
+        ));
+        out.push_str(&format!(
             "{:>3}  {:<24} {:<11} {:>10} {:>10}  {}\n",
             "#", "joint", "type", "lower", "upper", "moves link"
         ));
@@ -81,6 +93,9 @@ impl ModelSummary {
                 limit(j.upper),
                 j.child_link
             ));
+        }
+        for warning in &self.warnings {
+            out.push_str(&format!("warning: {warning}\n"));
         }
         out
     }

@@ -1,7 +1,9 @@
 //! The immutable robot model the dynamics kernels run on.
 //!
 //! Fixed joints are merged at build time, so the model holds one body per degree of freedom,
-//! in depth-first order (children in file order). Every joint frame is turned so that the joint
+//! in depth-first order over the tree with the child joints of each link sorted by name, byte
+//! by byte — Pinocchio's and KDL's order (urdfdom keeps joints in a name-sorted map). File
+//! order is available as an explicit option ([`DofOrder::File`]). Every joint frame is turned so that the joint
 //! axis is its local z axis; the kernels then never multiply by a general axis. Per-dof
 //! constants sit in flat arrays (`Vec<DMat3>`, `Vec<DVec3>`, `Vec<f64>`) that the scalar and the
 //! lane-per-configuration kernels both read.
@@ -14,12 +16,41 @@ pub mod error;
 pub mod info;
 pub mod source;
 pub mod urdf;
+pub mod validate;
 
 use glam::{DMat3, DQuat, DVec3};
 
 pub use axes::JointAxes;
 pub use description::{Inertial, JointKind, Limits, RobotDescription, Transform};
 pub use error::ModelError;
+pub use validate::TriangleInequality;
+
+/// The order of the degrees of freedom, i.e. of every q, q̇, q̈ and τ vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DofOrder {
+    /// Depth-first over the tree, sibling joints sorted by name byte-wise (Pinocchio, KDL,
+    /// ROS tools). The default.
+    #[default]
+    Pinocchio,
+    /// Depth-first over the tree, sibling joints in the order the file declares them.
+    File,
+}
+
+impl DofOrder {
+    pub fn name(self) -> &'static str {
+        match self {
+            DofOrder::Pinocchio => "pinocchio",
+            DofOrder::File => "file",
+        }
+    }
+}
+
+/// Choices made when a model is built from its description.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BuildOptions {
+    pub dof_order: DofOrder,
+    pub triangle_inequality: TriangleInequality,
+}
 
 /// How a degree of freedom moves its body along/about the local z axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,6 +102,10 @@ pub struct Model {
     /// The per-dof constants the lane kernels read, one record per dof (one array to walk
     /// instead of a dozen), with the derived ones they need.
     pub joint_constants: Vec<JointConstants>,
+    /// The order of the degrees of freedom.
+    pub dof_order: DofOrder,
+    /// What the checks found suspicious but computable (e.g. a moving subtree without mass).
+    pub warnings: Vec<String>,
 }
 
 /// What the lane kernels read of one degree of freedom: copies of `Model`'s per-dof fields and
@@ -94,9 +129,16 @@ pub struct JointConstants {
 }
 
 impl Model {
+    /// Builds the model from a described tree with the default options (Pinocchio's dof order,
+    /// physical inertias enforced).
+    pub fn build(desc: &RobotDescription) -> Result<Model, ModelError> {
+        Self::build_with(desc, BuildOptions::default())
+    }
+
     /// Builds the model from a described tree: checks it, merges fixed joints, orders the
     /// degrees of freedom depth-first and precomputes the per-dof constants.
-    pub fn build(desc: &RobotDescription) -> Result<Model, ModelError> {
+    pub fn build_with(desc: &RobotDescription, options: BuildOptions) -> Result<Model, ModelError> {
+        let mut warnings = validate::validate(desc, options.triangle_inequality)?;
         let n_links = desc.links.len();
         if n_links == 0 {
             return Err(ModelError::Invalid("the robot has no links".into()));
@@ -125,6 +167,11 @@ impl Model {
                         joint.name
                     )));
                 }
+            }
+        }
+        if options.dof_order == DofOrder::Pinocchio {
+            for siblings in &mut children {
+                siblings.sort_by(|&a, &b| desc.joints[a].name.as_bytes().cmp(desc.joints[b].name.as_bytes()));
             }
         }
         let roots: Vec<usize> = (0..n_links)
@@ -160,12 +207,14 @@ impl Model {
             link_names: desc.links.iter().map(|l| l.name.clone()).collect(),
             total_mass: desc.links.iter().map(|l| l.inertial.mass).sum(),
             joint_constants: Vec::new(),
+            dof_order: options.dof_order,
+            warnings: Vec::new(),
         };
         let mut body_inertial: Vec<Inertial> = Vec::new();
 
         // Depth-first walk over joints; each entry: (joint, parent body slot,
         // body_from_parent_link). Slots are handed out when a joint is popped, so bodies come
-        // out in depth-first pre-order with children in file order.
+        // out in depth-first pre-order with children in the order of `children`.
         let mut stack: Vec<(usize, usize, Transform)> = children[root]
             .iter()
             .rev()
@@ -246,6 +295,25 @@ impl Model {
                 model.subtree_mass[p - 1] += model.subtree_mass[i];
             }
         }
+        let mut subtree_inertia: Vec<f64> = body_inertial
+            .iter()
+            .map(|b| b.inertia_about_com.to_cols_array().iter().map(|v| v.abs()).sum())
+            .collect();
+        for i in (0..model.dof).rev() {
+            let p = model.parent_slot[i] as usize;
+            if p > 0 {
+                subtree_inertia[p - 1] += subtree_inertia[i];
+            }
+        }
+        for i in 0..model.dof {
+            if model.subtree_mass[i] == 0.0 && subtree_inertia[i] == 0.0 {
+                warnings.push(format!(
+                    "joint '{}' moves nothing with mass or inertia: the mass matrix is singular",
+                    model.joints[i].name
+                ));
+            }
+        }
+        model.warnings = warnings;
         model.joint_constants = (0..model.dof)
             .map(|i| {
                 let rotation = model.parent_from_joint_rotation[i];

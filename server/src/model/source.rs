@@ -6,12 +6,16 @@ use std::path::Path;
 use super::builtin::{builtin, builtin_names};
 use super::dh::DhTable;
 use super::urdf::{parse_urdf, UrdfOptions};
-use super::{Model, ModelError};
+use super::{BuildOptions, Model, ModelError};
+
+/// Largest model file read (bytes): far above any real robot description.
+pub const MAX_MODEL_FILE_BYTES: u64 = 64 << 20;
 
 /// Options that apply to models loaded from files.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct LoadOptions {
     pub urdf: UrdfOptions,
+    pub build: BuildOptions,
 }
 
 /// Loads a model from a command-line style specification.
@@ -25,7 +29,7 @@ pub fn load_model(spec: &str, options: LoadOptions) -> Result<Model, ModelError>
         || target.ends_with(".toml")
         || target.ends_with(".json");
     if !looks_like_path {
-        if let Some(model) = builtin(target) {
+        if let Some(model) = builtin(target, options.build) {
             return model.map(|mut m| {
                 if let Some(name) = name {
                     m.name = name.to_string();
@@ -39,10 +43,7 @@ pub fn load_model(spec: &str, options: LoadOptions) -> Result<Model, ModelError>
         });
     }
     let path = Path::new(target);
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_model_file(path)?;
     let stem = path
         .file_stem()
         .and_then(|s| s.to_str())
@@ -60,5 +61,33 @@ pub fn load_model(spec: &str, options: LoadOptions) -> Result<Model, ModelError>
     };
     // A URDF's robot name is often generic; the file stem (or the given name) says more.
     description.name = name.map(str::to_string).unwrap_or(stem);
-    Model::build(&description)
+    Model::build_with(&description, options.build)
+}
+
+/// Reads a model file, refusing one larger than [`MAX_MODEL_FILE_BYTES`] (or endless, like
+/// `/dev/zero`) before it is read whole.
+fn read_model_file(path: &Path) -> Result<String, ModelError> {
+    use std::io::Read;
+    let io = |reason: std::io::Error| ModelError::Io {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_MODEL_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_MODEL_FILE_BYTES {
+        return Err(ModelError::Invalid(format!(
+            "{}: larger than {} MiB; not a model file",
+            path.display(),
+            MAX_MODEL_FILE_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|_| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "not UTF-8 text",
+        ))
+    })
 }

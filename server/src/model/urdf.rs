@@ -17,8 +17,41 @@ pub struct UrdfOptions {
 }
 
 pub fn parse_urdf(text: &str, options: UrdfOptions) -> Result<RobotDescription, ModelError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf(e.to_string()))?;
+    let robot = urdf_rs::read_from_string(text).map_err(|e| locate_error(text, e))?;
     from_urdf_robot(&robot, options)
+}
+
+/// Says where a URDF that urdf-rs refused is wrong: an XML syntax error with its line and
+/// column (roxmltree reports them), otherwise the first `<link>` or `<joint>` element that
+/// urdf-rs refuses on its own, with its line and name.
+fn locate_error(text: &str, error: urdf_rs::UrdfError) -> ModelError {
+    let document = match roxmltree::Document::parse(text) {
+        Ok(document) => document,
+        Err(xml) => return ModelError::Urdf(format!("XML syntax: {xml}")),
+    };
+    for element in document.root_element().children().filter(|n| n.is_element()) {
+        let tag = element.tag_name().name();
+        if tag != "link" && tag != "joint" {
+            continue;
+        }
+        let alone = format!("<robot name=\"x\">{}</robot>", &text[element.range()]);
+        if let Err(e) = urdf_rs::read_from_string(&alone) {
+            let position = document.text_pos_at(element.range().start);
+            let name = element.attribute("name").unwrap_or("?");
+            return ModelError::Urdf(format!(
+                "line {}: <{tag} name=\"{name}\">: {}",
+                position.row,
+                plain(&e)
+            ));
+        }
+    }
+    ModelError::Urdf(plain(&error))
+}
+
+/// urdf-rs's message without its internal prefix.
+fn plain(error: &urdf_rs::UrdfError) -> String {
+    let text = error.to_string();
+    text.strip_prefix("custom: ").unwrap_or(&text).to_string()
 }
 
 pub fn from_urdf_robot(
@@ -92,6 +125,7 @@ pub fn from_urdf_robot(
         links,
         joints,
         gravity: DEFAULT_GRAVITY,
+        declares_nonphysical_inertia: false,
     })
 }
 

@@ -129,6 +129,11 @@ pub fn run(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("model '{spec}'"))
         })
         .collect::<anyhow::Result<_>>()?;
+    for model in &models {
+        for warning in &model.warnings {
+            warn!(model = %model.name, "{warning}");
+        }
+    }
     let shutdown = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(signal, shutdown.clone())?;
