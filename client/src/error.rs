@@ -29,6 +29,16 @@ pub enum ClientError {
     ProtocolMismatch { server: u32, client: u32 },
     #[error("transport: {0}")]
     Transport(String),
+    #[error("{what} has {got} values, {expected} expected")]
+    WrongBatchLength {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    #[error("the batch already holds its {count} configurations")]
+    BatchFull { count: usize },
+    #[error("only {written} of the batch's {count} configurations were written; a batch is sent only when every value was written")]
+    Unwritten { written: usize, count: usize },
 }
 
 impl ClientError {

@@ -147,12 +147,25 @@ impl ModelHandle {
             self.check_len(field, values.len())?;
         }
         let mut request = self.loan(operation, 1, fields.len() * n)?;
-        for (slot, &(_, values)) in request.payload_mut().chunks_exact_mut(n.max(1)).zip(fields) {
+        let payload = request.payload_mut();
+        if payload.len() != fields.len() * n {
+            return Err(ClientError::Transport(format!(
+                "loaned {} values for a request of {}",
+                payload.len(),
+                fields.len() * n
+            )));
+        }
+        let mut written = 0;
+        for (slot, &(_, values)) in payload.chunks_exact_mut(n.max(1)).zip(fields) {
             for (dst, &src) in slot.iter_mut().zip(values) {
                 dst.write(src);
+                written += 1;
             }
         }
-        // SAFETY: every one of the fields.len() · n values was written above.
+        debug_assert_eq!(written, payload.len());
+        // SAFETY: the payload holds exactly fields.len() · n values (checked above), and the
+        // loop wrote each of them: `fields` has fields.len() slices of n values each (every
+        // length checked against dof at the top), one per chunk of n.
         let request = unsafe { request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.wake_server();
@@ -272,6 +285,7 @@ impl ModelHandle {
             request,
             stride,
             count,
+            written: 0,
         })
     }
 }
@@ -289,12 +303,18 @@ fn check_status(response: Response) -> Result<Response, ClientError> {
 
 /// A batch request being written in shared memory.
 ///
-/// The memory is not cleared: write every value (`values_mut`, `config_mut`) before sending.
+/// The loan starts unwritten (it may hold an earlier request's bytes). Write it front to back
+/// with [`push`](Self::push) / [`write_all`](Self::write_all), which initialise as they go, or
+/// take the whole payload with [`values_mut`](Self::values_mut), which first sets every value
+/// not yet written to 0.0. [`submit`](Self::submit) refuses a batch with unwritten values, so
+/// safe code can neither read nor send memory this request did not write.
 pub struct BatchRequest<'h> {
     handle: &'h ModelHandle,
     request: RequestUninit,
     stride: usize,
     count: usize,
+    /// The payload's first `written` values have been written by this request.
+    written: usize,
 }
 
 impl std::fmt::Debug for BatchRequest<'_> {
@@ -302,6 +322,7 @@ impl std::fmt::Debug for BatchRequest<'_> {
         f.debug_struct("BatchRequest")
             .field("count", &self.count)
             .field("stride", &self.stride)
+            .field("written", &self.written)
             .finish()
     }
 }
@@ -316,23 +337,83 @@ impl<'h> BatchRequest<'h> {
         self.stride
     }
 
-    /// The whole payload, configuration-major.
+    /// Configurations written so far (front to back).
+    pub fn configs_written(&self) -> usize {
+        self.written / self.stride.max(1)
+    }
+
+    /// Writes the next configuration (`stride` values: [q | q̇ | q̈] or [q]).
+    pub fn push(&mut self, config: &[f64]) -> Result<(), ClientError> {
+        if config.len() != self.stride {
+            return Err(ClientError::WrongBatchLength {
+                what: "the configuration",
+                expected: self.stride,
+                got: config.len(),
+            });
+        }
+        let payload = self.request.payload_mut();
+        let Some(slots) = payload.get_mut(self.written..self.written + config.len()) else {
+            return Err(ClientError::BatchFull { count: self.count });
+        };
+        for (slot, &value) in slots.iter_mut().zip(config) {
+            slot.write(value);
+        }
+        self.written += config.len();
+        Ok(())
+    }
+
+    /// Writes every configuration at once: `values` holds count · stride values,
+    /// configuration-major.
+    pub fn write_all(&mut self, values: &[f64]) -> Result<(), ClientError> {
+        let len = self.count * self.stride;
+        if values.len() != len {
+            return Err(ClientError::WrongBatchLength {
+                what: "the batch",
+                expected: len,
+                got: values.len(),
+            });
+        }
+        for (slot, &value) in self.request.payload_mut().iter_mut().zip(values) {
+            slot.write(value);
+        }
+        self.written = len;
+        Ok(())
+    }
+
+    /// The whole payload, configuration-major, to fill in place. Values not yet written are set
+    /// to 0.0 first (a pass over the rest of the loan), so the slice never shows memory this
+    /// request did not write.
     pub fn values_mut(&mut self) -> &mut [f64] {
         let payload = self.request.payload_mut();
-        // SAFETY: f64 has no invalid bit patterns and the loaned chunk is mapped shared memory
-        // of exactly this many values; the caller writes them before sending.
+        for slot in &mut payload[self.written..] {
+            slot.write(0.0);
+        }
+        self.written = payload.len();
+        // SAFETY: every element of `payload` is initialised: the first `written` values by
+        // `push`/`write_all`/an earlier call (the invariant of `written`), the rest just above.
+        // `MaybeUninit<f64>` has the layout of `f64`, and the slice borrows `self` mutably, so
+        // nothing else touches the loan while it lives.
         unsafe { &mut *(payload as *mut [MaybeUninit<f64>] as *mut [f64]) }
     }
 
-    /// Configuration k's values.
+    /// Configuration k's values (see [`values_mut`](Self::values_mut)).
     pub fn config_mut(&mut self, k: usize) -> &mut [f64] {
         let stride = self.stride;
         &mut self.values_mut()[k * stride..(k + 1) * stride]
     }
 
-    /// Sends the batch; the answer is collected with [`PendingBatch::wait`].
-    pub fn submit(self) -> Result<PendingBatch<'h>, ClientError> {
-        // SAFETY: see `values_mut`: the payload is plain f64 data in mapped memory.
+    /// Sends the batch; the answer is collected with [`PendingBatch::wait`]. Refused with
+    /// [`ClientError::Unwritten`] unless every value was written.
+    pub fn submit(mut self) -> Result<PendingBatch<'h>, ClientError> {
+        let len = self.request.payload_mut().len();
+        if self.written != len {
+            return Err(ClientError::Unwritten {
+                written: self.configs_written(),
+                count: self.count,
+            });
+        }
+        // SAFETY: all `len` payload values were written by this request (`written == len`,
+        // the invariant of `written`), so the payload is initialised.
         let request = unsafe { self.request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.handle.wake_server();

@@ -1,8 +1,11 @@
 //! The JSON batch format of `torqued eval` and `torquectl eval`.
 //!
-//! Input: `{"q": [[..], ..], "qd": [[..], ..], "qdd": [[..], ..]}`, one row per configuration,
-//! dofs in the model's order (`qd`/`qdd` are not read for gravity).
-//! Output: `{"model": NAME, "joints": [names], "tau": [[..], ..]}`.
+//! Input: `{"q": [[..], ..], "qd": [[..], ..], "qdd": [[..], ..]}`, one row per configuration
+//! (rad or m, rad/s or m/s, rad/s² or m/s²), columns in the model's dof order — or, with
+//! `"joints": [names]`, in the order those names give (every joint of the model exactly once).
+//! `qd`/`qdd` are not read for gravity. A batch needs at least one configuration.
+//! Output: `{"model": NAME, "joints": [names], "tau": [[..], ..]}` (N·m or N), columns in the
+//! order of `joints`: the input's order when it named its joints, the model's otherwise.
 
 use serde::Serialize;
 use serde_json::Value;
@@ -44,13 +47,16 @@ impl From<Op> for Operation {
     }
 }
 
-/// A parsed batch, flat and row-major: configuration k's q is `q[k*dof..(k+1)*dof]`.
+/// A parsed batch, flat and row-major in the model's dof order: configuration k's q is
+/// `q[k*dof..(k+1)*dof]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BatchInput {
     pub count: usize,
     pub q: Vec<f64>,
     pub qd: Vec<f64>,
     pub qdd: Vec<f64>,
+    /// When the input named its joints: the model's dof index of each input column.
+    pub columns: Option<Vec<usize>>,
 }
 
 impl BatchInput {
@@ -82,10 +88,13 @@ pub struct EvalFiles {
     /// Built-in name, path (.urdf, .toml, .json) or NAME=PATH (for torquectl: a served model).
     #[arg(long, value_name = "M")]
     pub model: String,
-    /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]}; `-` reads standard input.
+    /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]} (rad, rad/s, rad/s²; m, m/s,
+    /// m/s² for prismatic joints), one row per configuration, columns in the model's dof order
+    /// or in the order of an optional "joints": [names] list; `-` reads standard input.
     #[arg(long, value_name = "IN.json")]
     pub input: String,
-    /// Where to write {"model", "joints", "tau"}; `-` writes standard output.
+    /// Where to write {"model", "joints", "tau"} (τ in N·m, or N for prismatic joints);
+    /// `-` writes standard output.
     #[arg(long, value_name = "OUT.json", default_value = "-")]
     pub output: String,
     /// What to compute.
@@ -97,15 +106,61 @@ pub struct EvalFiles {
 pub struct BatchOutput<'a> {
     pub model: &'a str,
     pub joints: Vec<&'a str>,
-    pub tau: Vec<&'a [f64]>,
+    pub tau: Vec<Vec<f64>>,
 }
 
-/// Parses and checks a batch; errors name the row and field at fault.
-pub fn parse_batch(text: &str, op: Op, dof: usize) -> Result<BatchInput, String> {
+/// Reads the input's `"joints"`, if any: the model's dof index of each column.
+fn column_order(value: Option<&Value>, joints: &[&str]) -> Result<Option<Vec<usize>>, String> {
+    let Some(value) = value else {
+        return Ok(None);
+    };
+    let names = value
+        .as_array()
+        .ok_or("\"joints\" must be an array of joint names")?;
+    let mut columns = Vec::with_capacity(names.len());
+    for (c, name) in names.iter().enumerate() {
+        let name = name
+            .as_str()
+            .ok_or_else(|| format!("joints[{c}] must be a joint name (a string)"))?;
+        let index = joints.iter().position(|j| *j == name).ok_or_else(|| {
+            format!(
+                "joints[{c}]: the model has no joint '{name}' (its joints: {})",
+                joints.join(", ")
+            )
+        })?;
+        if columns.contains(&index) {
+            return Err(format!("joints[{c}]: joint '{name}' is named twice"));
+        }
+        columns.push(index);
+    }
+    let missing: Vec<&str> = (0..joints.len())
+        .filter(|i| !columns.contains(i))
+        .map(|i| joints[i])
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "\"joints\" must name every joint of the model; missing: {}",
+            missing.join(", ")
+        ));
+    }
+    Ok(Some(columns))
+}
+
+/// Parses and checks a batch for a model whose joints, in dof order, are `joints`; errors name
+/// the row and field at fault.
+pub fn parse_batch(text: &str, op: Op, joints: &[&str]) -> Result<BatchInput, String> {
+    let dof = joints.len();
     let value: Value = serde_json::from_str(text).map_err(|e| format!("input is not JSON: {e}"))?;
     let object = value
         .as_object()
         .ok_or("input must be a JSON object with a \"q\" array")?;
+    let known: &[&str] = &["q", "qd", "qdd", "joints"];
+    if let Some(key) = object.keys().find(|k| !known.contains(&k.as_str())) {
+        return Err(format!(
+            "unknown field \"{key}\" (expected \"q\", \"qd\", \"qdd\", \"joints\")"
+        ));
+    }
+    let columns = column_order(object.get("joints"), joints)?;
     let fields: &[&'static str] = match op {
         Op::Rnea => &["q", "qd", "qdd"],
         Op::Gravity => &["q"],
@@ -139,9 +194,12 @@ pub fn parse_batch(text: &str, op: Op, dof: usize) -> Result<BatchInput, String>
                     row.len()
                 ));
             }
+            let start = values.len();
+            values.resize(start + dof, 0.0);
             for (j, x) in row.iter().enumerate() {
+                let at = columns.as_ref().map_or(j, |c| c[j]);
                 match x.as_f64() {
-                    Some(x) if x.is_finite() => values.push(x),
+                    Some(x) if x.is_finite() => values[start + at] = x,
                     _ => return Err(format!("{field}[{r}][{j}] is not a finite number: {x}")),
                 }
             }
@@ -149,19 +207,44 @@ pub fn parse_batch(text: &str, op: Op, dof: usize) -> Result<BatchInput, String>
         flat.push(values);
     }
     let count = count.unwrap_or(0);
+    if count == 0 {
+        return Err("the input has no configuration (\"q\" is empty)".into());
+    }
     let mut flat = flat.into_iter();
     let q = flat.next().unwrap_or_default();
     let qd = flat.next().unwrap_or_default();
     let qdd = flat.next().unwrap_or_default();
-    Ok(BatchInput { count, q, qd, qdd })
+    Ok(BatchInput {
+        count,
+        q,
+        qd,
+        qdd,
+        columns,
+    })
 }
 
-/// Serializes results as the output document.
-pub fn format_output(model: &str, joints: Vec<&str>, tau: &[f64], dof: usize) -> String {
-    let rows: Vec<&[f64]> = if dof == 0 {
+/// Serializes results as the output document: `tau` is in the model's dof order (`joints`);
+/// with `columns` (the input named its joints) the output follows the input's order instead.
+pub fn format_output(
+    model: &str,
+    joints: Vec<&str>,
+    tau: &[f64],
+    columns: Option<&[usize]>,
+) -> String {
+    let dof = joints.len();
+    let rows: Vec<Vec<f64>> = if dof == 0 {
         Vec::new()
     } else {
-        tau.chunks(dof).collect()
+        tau.chunks(dof)
+            .map(|row| match columns {
+                Some(columns) => columns.iter().map(|&i| row[i]).collect(),
+                None => row.to_vec(),
+            })
+            .collect()
+    };
+    let joints = match columns {
+        Some(columns) => columns.iter().map(|&i| joints[i]).collect(),
+        None => joints,
     };
     let out = BatchOutput {
         model,

@@ -13,10 +13,12 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::batch_json::Op;
-use crate::dynamics::batch::{all_finite, evaluate_scalar, input_stride};
+use std::mem::MaybeUninit;
+
+use crate::dynamics::batch::{all_finite, as_output, evaluate_scalar_into, input_stride};
 use crate::dynamics::Data;
 use crate::model::Model;
-use crate::simd::{detected_isa, evaluate_simd, Isa, SimdData, W as SIMD_W};
+use crate::simd::{detected_isa, evaluate_simd_into, Isa, SimdData, W as SIMD_W};
 
 /// Which kernel evaluates a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
@@ -65,21 +67,24 @@ impl Workspace {
         }
     }
 
-    /// Evaluates; returns whether every input was finite (otherwise the output is meaningless).
+    /// Evaluates, writing every value of `output`; returns whether every input was finite
+    /// (otherwise the output is meaningless).
     fn run(
         &mut self,
         model: &Model,
         kernel: Kernel,
         op: Op,
         input: &[f64],
-        output: &mut [f64],
+        output: &mut [MaybeUninit<f64>],
     ) -> bool {
         match kernel {
             Kernel::Scalar => {
-                evaluate_scalar(model, &mut self.data, op, input, output);
+                evaluate_scalar_into(model, &mut self.data, op, input, output);
                 all_finite(input)
             }
-            Kernel::Simd => evaluate_simd(model, &mut self.lanes, op, input, output),
+            Kernel::Simd => {
+                evaluate_simd_into(detected_isa(), model, &mut self.lanes, op, input, output)
+            }
         }
     }
 }
@@ -300,7 +305,9 @@ impl Shared {
         let (n, stride) = (model.dof, input_stride(op, model.dof));
         // SAFETY: the publisher keeps both buffers alive and untouched until the whole batch
         // is reported done, which cannot happen before this range is; claimed ranges never
-        // overlap, so this is the only reference to this part of the output.
+        // overlap, so this is the only reference to this part of the output. The output is
+        // viewed as `MaybeUninit<f64>` (it may be an unwritten loan), which the kernel only
+        // writes.
         let (input, output) = unsafe {
             (
                 std::slice::from_raw_parts(
@@ -311,7 +318,11 @@ impl Shared {
                     claim.len * stride,
                 ),
                 std::slice::from_raw_parts_mut(
-                    batch.output.load(Ordering::Relaxed).add(claim.start * n),
+                    batch
+                        .output
+                        .load(Ordering::Relaxed)
+                        .add(claim.start * n)
+                        .cast::<MaybeUninit<f64>>(),
                     claim.len * n,
                 ),
             )
@@ -469,20 +480,43 @@ impl Pool {
         !self.workers.is_empty() && count >= MIN_SHARED_BATCH
     }
 
-    /// Evaluates a wire-layout batch of model `model` (lengths checked) into `output`, helping
-    /// the workers until it is done. Returns whether every input was finite; where one was
-    /// not, the output is meaningless (`dynamics::batch::find_non_finite` tells which).
-    pub fn evaluate(&mut self, model: usize, op: Op, input: &[f64], output: &mut [f64]) -> bool {
+    /// Evaluates a wire-layout batch of model `model` into `output` (which need not be
+    /// initialised: every one of its values is written), helping the workers until it is
+    /// done. Returns whether every input was finite; where one was not, the output is
+    /// meaningless (`dynamics::batch::find_non_finite` tells which). Panics if `output` does
+    /// not hold `count · dof` values for the `count` configurations of `input`.
+    pub fn evaluate(
+        &mut self,
+        model: usize,
+        op: Op,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
         let n = self.shared.models[model].dof;
+        let stride = input_stride(op, n).max(1);
+        assert!(
+            input.len().is_multiple_of(stride) && output.len() == input.len() / stride * n,
+            "batch lengths"
+        );
         if n == 0 || input.is_empty() {
             return true;
         }
-        let count = input.len() / input_stride(op, n);
+        let count = input.len() / stride;
         if !self.shares(count) {
             return self.evaluate_here(model, op, input, output);
         }
-        // SAFETY: both buffers outlive the batch: this function returns only once it is done.
-        let ticket = unsafe { self.submit(model, op, input.as_ptr(), count, output.as_mut_ptr()) };
+        // SAFETY: both buffers outlive the batch and are not touched by this thread outside the
+        // pool until it is done: this function returns only then. Their lengths are asserted
+        // above.
+        let ticket = unsafe {
+            self.submit(
+                model,
+                op,
+                input.as_ptr(),
+                count,
+                output.as_mut_ptr().cast::<f64>(),
+            )
+        };
         match ticket {
             Some(ticket) => {
                 while !self.is_done(ticket) {
@@ -503,7 +537,7 @@ impl Pool {
         model: usize,
         op: Op,
         input: &[f64],
-        output: &mut [f64],
+        output: &mut [MaybeUninit<f64>],
     ) -> bool {
         let n = self.shared.models[model].dof;
         if n == 0 || input.is_empty() {
@@ -527,9 +561,10 @@ impl Pool {
     /// batches are already running.
     ///
     /// # Safety
-    /// `input` must point to `count · stride` readable values and `output` to `count · dof`
-    /// writable ones, both valid and not otherwise accessed until [`Pool::is_done`] returns true
-    /// for the ticket.
+    /// `input` must point to `count · stride` readable, initialised values and `output` to
+    /// `count · dof` writable ones (initialised or not: the pool only writes them, every one),
+    /// both valid and not otherwise accessed until [`Pool::is_done`] returns true for the
+    /// ticket.
     pub unsafe fn submit(
         &mut self,
         model: usize,
@@ -710,6 +745,6 @@ impl BatchEngine {
 
     /// See [`Pool::evaluate`].
     pub fn evaluate(&mut self, op: Op, input: &[f64], output: &mut [f64]) -> bool {
-        self.pool.evaluate(0, op, input, output)
+        self.pool.evaluate(0, op, input, as_output(output))
     }
 }

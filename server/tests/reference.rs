@@ -146,7 +146,10 @@ fn humanoid_tree_in_file_order_is_the_same_dynamics_permuted() {
             .collect()
     };
     let (pinocchio_order, file_order) = (names("joint_names"), names("file_order"));
-    assert_ne!(pinocchio_order, file_order, "the test tree must tell the orders apart");
+    assert_ne!(
+        pinocchio_order, file_order,
+        "the test tree must tell the orders apart"
+    );
     let options = LoadOptions {
         build: BuildOptions {
             dof_order: DofOrder::File,

@@ -190,3 +190,25 @@ fn every_kernel_reports_a_non_finite_input_anywhere_in_the_batch() {
         }
     }
 }
+
+/// The agreement tests above run every lane variant this processor supports. One it lacks is
+/// not tested here, and that is reported as a failure rather than skipped in silence; set
+/// `TORQUED_ALLOW_MISSING_ISA=1` to accept a machine without it knowingly.
+#[test]
+fn every_lane_variant_is_tested_on_this_machine() {
+    let missing: Vec<Isa> = [Isa::Avx512, Isa::Avx2, Isa::Portable]
+        .into_iter()
+        .filter(|i| !i.supported())
+        .collect();
+    if missing.is_empty() {
+        return;
+    }
+    let message = format!(
+        "this processor lacks {missing:?}: those lane kernels are NOT tested on this machine"
+    );
+    if std::env::var_os("TORQUED_ALLOW_MISSING_ISA").is_some() {
+        eprintln!("warning: {message} (accepted by TORQUED_ALLOW_MISSING_ISA)");
+    } else {
+        panic!("{message}; set TORQUED_ALLOW_MISSING_ISA=1 to accept that knowingly");
+    }
+}

@@ -186,6 +186,24 @@ pub fn reference(file: &str) -> serde_json::Value {
     serde_json::from_str(&text).expect("reference JSON")
 }
 
+/// Checks every row of `got` against `want` to `tolerance` relative, after checking that both
+/// have the same number of rows (a comparison over fewer rows than expected would pass).
+pub fn assert_rows_match(got: &[Vec<f64>], want: &[Vec<f64>], tolerance: f64, what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}: number of rows");
+    assert!(!want.is_empty(), "{what}: nothing to compare");
+    for (k, (g, w)) in got.iter().zip(want).enumerate() {
+        let e = relative_error(g, w);
+        assert!(e <= tolerance, "{what} row {k}: relative error {e:e}");
+    }
+}
+
+/// Path of a file shipped with the engine's tests.
+pub fn test_data_path(file: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../server/tests/data")
+        .join(file)
+}
+
 /// max |a − b| / max |b|.
 pub fn relative_error(got: &[f64], want: &[f64]) -> f64 {
     assert_eq!(got.len(), want.len(), "length");

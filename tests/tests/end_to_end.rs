@@ -8,7 +8,10 @@ use serde_json::{json, Value};
 use torqued_client::{ClientError, Operation, Status};
 use torqued_shared::protocol::{RequestHeader, ResponseHeader, PROTOCOL_VERSION};
 use torqued_shared::services::{iceoryx_config, model_service};
-use torqued_tests::{reference, relative_error, run_torquectl, wait_bounded, ServerProcess};
+use torqued_tests::{
+    assert_rows_match, reference, relative_error, run_torquectl, test_data_path, wait_bounded,
+    ServerProcess,
+};
 
 fn rows(value: &Value, key: &str) -> Vec<Vec<f64>> {
     serde_json::from_value(value["samples"][key].clone()).expect("rows of numbers")
@@ -53,20 +56,12 @@ fn client_processes_get_reference_torques() {
             &["eval", "--model", model, "--input", "-"],
             Some(&input.to_string()),
         );
-        let got = tau_rows(&out);
-        let want = rows(&data, tau_key);
-        assert_eq!(got.len(), want.len());
-        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
-            let e = relative_error(g, w);
-            assert!(e <= 1e-9, "{model} sample {k}: relative error {e:e}");
-        }
+        assert_rows_match(&tau_rows(&out), &rows(&data, tau_key), 1e-9, model);
         let out = server.torquectl(
             &["eval", "--model", model, "--op", "gravity", "--input", "-"],
             Some(&json!({"q": data["samples"][q_key]}).to_string()),
         );
-        for (g, w) in tau_rows(&out).iter().zip(&rows(&data, "g")) {
-            assert!(relative_error(g, w) <= 1e-9, "{model} gravity");
-        }
+        assert_rows_match(&tau_rows(&out), &rows(&data, "g"), 1e-9, model);
     }
     // The library from this (separate) process: single calls.
     let client = server.client();
@@ -370,9 +365,7 @@ fn eight_concurrent_client_processes_get_correct_answers() {
         .collect();
     for (child, data, path) in children {
         let out = wait_bounded(child, Duration::from_secs(60));
-        for (g, w) in tau_rows(&out).iter().zip(&rows(&data, "g")) {
-            assert!(relative_error(g, w) <= 1e-9);
-        }
+        assert_rows_match(&tau_rows(&out), &rows(&data, "g"), 1e-9, "gravity");
         let _ = std::fs::remove_file(path);
     }
 }
@@ -386,35 +379,32 @@ fn rand_suffix() -> u128 {
 
 #[test]
 fn a_crashing_client_does_not_take_the_server_down() {
-    let server = ServerProcess::start("crash", &["--model", "panda"]);
-    for _ in 0..3 {
-        // A client killed while its big batch is in flight.
-        let big = json!({"q": vec![vec![0.3; 7]; 20000]}).to_string();
-        let path = std::env::temp_dir().join(format!("{}_big.json", server.instance));
-        std::fs::write(&path, big).unwrap();
-        let mut child = std::process::Command::new(torqued_tests::binary("torquectl"))
-            .args([
-                "--instance",
-                &server.instance,
-                "eval",
-                "--model",
-                "panda",
-                "--op",
-                "gravity",
-                "--input",
-            ])
-            .arg(&path)
-            .stdout(std::process::Stdio::null())
+    use std::io::BufRead;
+    let server = ServerProcess::start("crash", &["--model", "panda", "--workers", "2"]);
+    for count in [20_000, 300_000, 1_000] {
+        // A client killed right after its batch was submitted, before it read the answer.
+        let mut child = std::process::Command::new(torqued_tests::binary("crash_client"))
+            .args([&server.instance, "panda", &count.to_string()])
+            .stdout(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        std::thread::sleep(Duration::from_millis(150));
-        let _ = child.kill();
+        let mut line = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        assert_eq!(
+            line.trim(),
+            "submitted",
+            "the client did not submit its batch"
+        );
+        child.kill().unwrap();
         let _ = child.wait();
     }
     let client = server.client();
     let panda = client.model("panda").unwrap();
     let mut tau = [0.0; 7];
     panda.gravity(&[0.0; 7], &mut tau).unwrap();
+    assert!(tau.iter().any(|t| *t != 0.0), "a real answer: {tau:?}");
 }
 
 #[test]
@@ -426,8 +416,28 @@ fn sigterm_stops_the_server_cleanly_and_removes_its_services() {
         let mut tau = [0.0; 7];
         panda.gravity(&[0.0; 7], &mut tau).unwrap();
     }
+    let config = iceoryx_config(&server.instance).unwrap();
+    let services = |config: &iceoryx2::config::Config| {
+        let mut names = Vec::new();
+        <ipc::Service as iceoryx2::service::Service>::list(config, |details| {
+            names.push(details.static_details.name().to_string());
+            CallbackProgression::Continue
+        })
+        .unwrap();
+        names
+    };
+    assert!(
+        services(&config).iter().any(|n| n == "torqued/model/panda"),
+        "the running server's services are listed: {:?}",
+        services(&config)
+    );
     let status = server.stop_with("TERM").expect("exited");
     assert!(status.success(), "exit status {status}");
+    assert_eq!(
+        services(&config),
+        Vec::<String>::new(),
+        "services left behind"
+    );
     let err = torqued_client::Client::connect(&server.instance).unwrap_err();
     assert!(
         matches!(err, ClientError::ServerUnavailable { .. }),
@@ -460,4 +470,189 @@ fn a_killed_server_is_reported_not_waited_for_forever() {
     );
     // Reported before the 20 s timeout would have fired.
     assert!(started.elapsed() < Duration::from_secs(20));
+}
+
+/// A tree whose sibling joints are declared out of name order, served from its URDF: columns in
+/// Pinocchio's order by default, or mapped by name with "joints"; the output names its joints.
+#[test]
+fn eval_maps_columns_by_joint_name_in_pinocchio_order() {
+    let urdf = test_data_path("humanoid_unsorted.urdf");
+    let spec = format!("humanoid={}", urdf.display());
+    let server = ServerProcess::start("joints", &["--model", &spec]);
+    let data = reference("humanoid_unsorted.json");
+    let names = |key: &str| -> Vec<String> { serde_json::from_value(data[key].clone()).unwrap() };
+    let (pinocchio_order, file_order) = (names("joint_names"), names("file_order"));
+    let samples = |key: &str| rows(&data, key);
+    let (q, qd, qdd, tau) = (
+        samples("q_angle"),
+        samples("v"),
+        samples("a"),
+        samples("tau"),
+    );
+
+    // Default: Pinocchio's order, and the output says so.
+    let input = json!({"q": q, "qd": qd, "qdd": qdd}).to_string();
+    let out = server.torquectl(
+        &["eval", "--model", "humanoid", "--input", "-"],
+        Some(&input),
+    );
+    let value: Value = serde_json::from_slice(&out.stdout).expect("JSON output");
+    let joints: Vec<String> = serde_json::from_value(value["joints"].clone()).unwrap();
+    assert_eq!(joints, pinocchio_order);
+    assert_rows_match(&tau_rows(&out), &tau, 1e-9, "humanoid, Pinocchio order");
+
+    // Columns in file order, named: mapped by name, answered in the same order.
+    let position: Vec<usize> = file_order
+        .iter()
+        .map(|name| pinocchio_order.iter().position(|p| p == name).unwrap())
+        .collect();
+    let permute = |rows: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        rows.iter()
+            .map(|row| position.iter().map(|&p| row[p]).collect())
+            .collect()
+    };
+    let input = json!({
+        "joints": file_order,
+        "q": permute(&q),
+        "qd": permute(&qd),
+        "qdd": permute(&qdd),
+    })
+    .to_string();
+    let out = server.torquectl(
+        &["eval", "--model", "humanoid", "--input", "-"],
+        Some(&input),
+    );
+    let value: Value = serde_json::from_slice(&out.stdout).expect("JSON output");
+    let joints: Vec<String> = serde_json::from_value(value["joints"].clone()).unwrap();
+    assert_eq!(joints, file_order);
+    assert_rows_match(
+        &tau_rows(&out),
+        &permute(&tau),
+        1e-9,
+        "humanoid, named columns",
+    );
+
+    // The in-process evaluation agrees, column for column.
+    let mut local = std::process::Command::new(torqued_tests::binary("torqued"))
+        .args(["eval", "--model", &spec, "--input", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        local
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(input.as_bytes())
+            .unwrap();
+    }
+    let local = wait_bounded(local, Duration::from_secs(60));
+    assert_rows_match(
+        &tau_rows(&local),
+        &permute(&tau),
+        1e-9,
+        "torqued eval, named columns",
+    );
+
+    // A name the model lacks, a missing one, a duplicate: errors that say which.
+    let mut wrong = file_order.clone();
+    wrong[3] = "no_such_joint".into();
+    let mut missing = file_order.clone();
+    missing.pop();
+    let mut twice = file_order.clone();
+    twice[1] = twice[0].clone();
+    for (joints, says) in [
+        (wrong, "no_such_joint"),
+        (missing, "missing"),
+        (twice, "twice"),
+    ] {
+        let input = json!({"joints": joints, "q": [vec![0.0; 14]], "qd": [vec![0.0; 14]], "qdd": [vec![0.0; 14]]});
+        let out = server.torquectl(
+            &["eval", "--model", "humanoid", "--input", "-"],
+            Some(&input.to_string()),
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains(says), "{stderr}");
+    }
+}
+
+/// `torqued eval` (in process) and `torquectl eval` (through the server) refuse an empty batch
+/// with the same message.
+#[test]
+fn both_evals_treat_an_empty_batch_the_same_way() {
+    let server = ServerProcess::start("empty", &["--model", "panda"]);
+    let input = json!({"q": [], "qd": [], "qdd": []}).to_string();
+    let remote = server.torquectl(&["eval", "--model", "panda", "--input", "-"], Some(&input));
+    let mut local = std::process::Command::new(torqued_tests::binary("torqued"))
+        .args(["eval", "--model", "panda", "--input", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        local
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(input.as_bytes())
+            .unwrap();
+    }
+    let local = wait_bounded(local, Duration::from_secs(60));
+    for out in [&remote, &local] {
+        assert!(!out.status.success());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("no configuration"));
+    }
+}
+
+/// A batch is sent only when every value was written by its writer: a partly written loan is
+/// refused before it leaves the process, and `values_mut` never shows unwritten memory.
+#[test]
+fn a_batch_with_unwritten_values_is_never_sent() {
+    let server = ServerProcess::start("unwritten", &["--model", "panda"]);
+    let client = server.client();
+    let panda = client.model("panda").unwrap();
+    let config = [0.2; 21];
+    let mut request = panda.batch(Operation::InverseDynamics, 3).unwrap();
+    request.push(&config).unwrap();
+    request.push(&config).unwrap();
+    assert!(matches!(
+        request.push(&config[..20]),
+        Err(ClientError::WrongBatchLength { .. })
+    ));
+    assert_eq!(request.configs_written(), 2);
+    let err = request.submit().unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ClientError::Unwritten {
+                written: 2,
+                count: 3
+            }
+        ),
+        "{err}"
+    );
+    // Pushed in full: sent, and every answer is the same configuration's.
+    let mut request = panda.batch(Operation::InverseDynamics, 3).unwrap();
+    for _ in 0..3 {
+        request.push(&config).unwrap();
+    }
+    assert!(matches!(
+        request.push(&config),
+        Err(ClientError::BatchFull { count: 3 })
+    ));
+    let response = request.send().unwrap();
+    assert_eq!(response.count(), 3);
+    assert_eq!(response.tau(0), response.tau(2));
+    // values_mut initialises what was not written: a fresh loan reads as zeros, whatever an
+    // earlier request left in the shared memory.
+    let mut request = panda.batch(Operation::InverseDynamics, 3).unwrap();
+    request.push(&config).unwrap();
+    let values = request.values_mut();
+    assert_eq!(&values[..21], &config);
+    assert!(values[21..].iter().all(|v| *v == 0.0));
 }

@@ -162,16 +162,18 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let client = connect(&cli)?;
             let model = client.model(&args.model)?;
             let n = model.dof();
-            let batch = parse_batch(&text, args.op, n).map_err(anyhow::Error::msg)?;
-            anyhow::ensure!(batch.count > 0, "the input has no configuration");
+            let joints: Vec<&str> = model.joint_names().collect();
+            let batch = parse_batch(&text, args.op, &joints).map_err(anyhow::Error::msg)?;
             let mut request = model.batch(args.op.into(), batch.count)?;
-            batch.write_wire(args.op, n, request.values_mut());
+            let mut wire = vec![0.0; batch.count * request.stride()];
+            batch.write_wire(args.op, n, &mut wire);
+            request.write_all(&wire)?;
             let response = request.send()?;
             let out = format_output(
                 model.name(),
-                model.joint_names().collect(),
+                joints,
                 response.as_slice(),
-                n,
+                batch.columns.as_deref(),
             );
             write_output(&args.output, &out)
                 .with_context(|| format!("cannot write {}", args.output))?;

@@ -18,14 +18,18 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let files = &args.files;
     let model = args.load.load(&files.model)?;
     let text = read_input(&files.input).with_context(|| format!("cannot read {}", files.input))?;
+    for warning in &model.warnings {
+        eprintln!("torqued: warning: model '{}': {warning}", model.name);
+    }
     let n = model.dof;
-    let batch = parse_batch(&text, files.op, n).map_err(anyhow::Error::msg)?;
+    let joints: Vec<&str> = model.joint_names().collect();
+    let batch = parse_batch(&text, files.op, &joints).map_err(anyhow::Error::msg)?;
     // The wire layout, the one path every batch takes.
     let mut wire = vec![0.0; batch.count * input_stride(files.op, n)];
     batch.write_wire(files.op, n, &mut wire);
     let mut tau = vec![0.0; batch.count * n];
     let mut data = Data::new(&model);
     evaluate_scalar(&model, &mut data, files.op, &wire, &mut tau);
-    let out = format_output(&model.name, model.joint_names().collect(), &tau, n);
+    let out = format_output(&model.name, joints, &tau, batch.columns.as_deref());
     write_output(&files.output, &out).with_context(|| format!("cannot write {}", files.output))
 }

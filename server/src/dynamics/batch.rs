@@ -2,6 +2,8 @@
 //! [q | q̇ | q̈] (inverse dynamics, stride 3·dof) or [q] (gravity, stride dof); τ for
 //! configuration k goes to `output[k*dof..(k+1)*dof]`.
 
+use std::mem::MaybeUninit;
+
 use super::data::Data;
 use super::gravity::gravity_unchecked;
 use super::rnea::rnea_unchecked;
@@ -57,19 +59,61 @@ pub fn all_finite(values: &[f64]) -> bool {
 /// Evaluates every configuration of a checked wire-layout batch with the scalar kernel.
 /// `input.len()` must be `count * input_stride` and `output.len()` `count * dof`.
 pub fn evaluate_scalar(model: &Model, data: &mut Data, op: Op, input: &[f64], output: &mut [f64]) {
+    evaluate_scalar_into(model, data, op, input, as_output(output));
+}
+
+/// [`evaluate_scalar`] into memory that need not be initialised (a loaned response): writes
+/// every one of the `count · dof` output values and reads none. Panics if the lengths do not
+/// match, so that no output value can be left unwritten.
+pub fn evaluate_scalar_into(
+    model: &Model,
+    data: &mut Data,
+    op: Op,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) {
     let n = model.dof;
+    let stride = input_stride(op, n);
     if n == 0 {
+        assert!(input.is_empty() && output.is_empty(), "batch lengths");
         return;
     }
-    let stride = input_stride(op, n);
-    for (config, tau) in input.chunks_exact(stride).zip(output.chunks_exact_mut(n)) {
+    assert!(
+        input.len().is_multiple_of(stride) && output.len() == input.len() / stride * n,
+        "batch lengths"
+    );
+    let mut tau = std::mem::take(&mut data.tau);
+    tau.resize(n, 0.0);
+    for (config, out) in input.chunks_exact(stride).zip(output.chunks_exact_mut(n)) {
         match op {
             Op::Rnea => {
                 let (q, rest) = config.split_at(n);
                 let (qd, qdd) = rest.split_at(n);
-                rnea_unchecked(model, data, q, qd, qdd, tau);
+                rnea_unchecked(model, data, q, qd, qdd, &mut tau);
             }
-            Op::Gravity => gravity_unchecked(model, data, config, tau),
+            Op::Gravity => gravity_unchecked(model, data, config, &mut tau),
         }
+        write_values(out, &tau);
     }
+    data.tau = tau;
+}
+
+/// Writes `values` into the (possibly uninitialised) `out` of the same length.
+#[inline(always)]
+pub fn write_values(out: &mut [MaybeUninit<f64>], values: &[f64]) {
+    debug_assert_eq!(out.len(), values.len());
+    for (slot, &value) in out.iter_mut().zip(values) {
+        slot.write(value);
+    }
+}
+
+/// Views initialised values as an output the batch kernels write (they only ever store
+/// initialised `f64` values into it and read nothing), so that one kernel serves both
+/// in-process buffers and loaned shared memory.
+pub(crate) fn as_output(values: &mut [f64]) -> &mut [MaybeUninit<f64>] {
+    // SAFETY: `MaybeUninit<f64>` has the size, alignment and layout of `f64`. The view could be
+    // used to de-initialise `values` by storing `MaybeUninit::uninit()`; it is crate-private and
+    // handed only to the batch kernels, which store initialised values only, so `values` is
+    // still fully initialised when the borrow ends.
+    unsafe { &mut *(values as *mut [f64] as *mut [MaybeUninit<f64>]) }
 }

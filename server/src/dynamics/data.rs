@@ -22,6 +22,9 @@ pub struct Data {
     pub(crate) force: Vec<DVec3>,
     /// Moment about the frame origin transmitted through the joint.
     pub(crate) moment: Vec<DVec3>,
+    /// One configuration's τ (`dof` values), where a batch evaluation computes it before
+    /// writing it to the batch's output.
+    pub(crate) tau: Vec<f64>,
 }
 
 impl Data {
@@ -35,6 +38,7 @@ impl Data {
             accel: vec![DVec3::ZERO; slots],
             force: vec![DVec3::ZERO; slots],
             moment: vec![DVec3::ZERO; slots],
+            tau: vec![0.0; model.dof],
         }
     }
 

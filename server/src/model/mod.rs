@@ -171,7 +171,12 @@ impl Model {
         }
         if options.dof_order == DofOrder::Pinocchio {
             for siblings in &mut children {
-                siblings.sort_by(|&a, &b| desc.joints[a].name.as_bytes().cmp(desc.joints[b].name.as_bytes()));
+                siblings.sort_by(|&a, &b| {
+                    desc.joints[a]
+                        .name
+                        .as_bytes()
+                        .cmp(desc.joints[b].name.as_bytes())
+                });
             }
         }
         let roots: Vec<usize> = (0..n_links)
@@ -297,7 +302,13 @@ impl Model {
         }
         let mut subtree_inertia: Vec<f64> = body_inertial
             .iter()
-            .map(|b| b.inertia_about_com.to_cols_array().iter().map(|v| v.abs()).sum())
+            .map(|b| {
+                b.inertia_about_com
+                    .to_cols_array()
+                    .iter()
+                    .map(|v| v.abs())
+                    .sum()
+            })
             .collect();
         for i in (0..model.dof).rev() {
             let p = model.parent_slot[i] as usize;

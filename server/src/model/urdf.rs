@@ -29,7 +29,11 @@ fn locate_error(text: &str, error: urdf_rs::UrdfError) -> ModelError {
         Ok(document) => document,
         Err(xml) => return ModelError::Urdf(format!("XML syntax: {xml}")),
     };
-    for element in document.root_element().children().filter(|n| n.is_element()) {
+    for element in document
+        .root_element()
+        .children()
+        .filter(|n| n.is_element())
+    {
         let tag = element.tag_name().name();
         if tag != "link" && tag != "joint" {
             continue;

@@ -31,11 +31,6 @@ pub fn validate(
     triangle: TriangleInequality,
 ) -> Result<Vec<String>, ModelError> {
     let mut warnings = Vec::new();
-    let triangle = if desc.declares_nonphysical_inertia {
-        TriangleInequality::Warn
-    } else {
-        triangle
-    };
     if !finite3(desc.gravity) {
         return Err(invalid(format!(
             "gravity {:?} is not finite",
@@ -63,6 +58,8 @@ pub fn validate(
         }
         if let Some(problem) = inertia_problem(&inertial.inertia_about_com) {
             match problem {
+                // The file itself declares its published, non-physical values: nothing to add.
+                InertiaProblem::Triangle(_) if desc.declares_nonphysical_inertia => {}
                 InertiaProblem::Triangle(text) if triangle == TriangleInequality::Warn => {
                     warnings.push(format!("link '{}': {text}", link.name));
                 }

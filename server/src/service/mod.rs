@@ -20,7 +20,7 @@ use tracing::{debug, info, warn};
 use crate::batch_json::Op;
 use crate::cli::ServeArgs;
 use crate::config::{Mode, Settings};
-use crate::dynamics::batch::input_stride;
+use crate::dynamics::batch::{input_stride, write_values};
 use crate::engine::{KernelChoice, Pool, Ticket, MAX_RUNNING};
 use crate::model::Model;
 use request::{check_request, Accepted};
@@ -107,7 +107,7 @@ impl InFlight {
         let len = HELP_CHUNK.min(*count - *next);
         let stride = input_stride(op, dof);
         let input = &self.request.payload()[*next * stride..(*next + len) * stride];
-        let out = &mut loaned_values(self.response.payload_mut())[*next * dof..(*next + len) * dof];
+        let out = &mut self.response.payload_mut()[*next * dof..(*next + len) * dof];
         *finite &= pool.evaluate_here(*model, op, input, out);
         *next += len;
         true
@@ -395,57 +395,69 @@ impl Server {
                 ),
                 Err(rejected) => (None, rejected),
             };
-        let len = accepted.map(|a| a.response_len).unwrap_or(0);
+        let Some(Accepted {
+            op,
+            count,
+            response_len: len,
+        }) = accepted
+        else {
+            send_header_only(&active, response_header);
+            return;
+        };
         let mut response = match active.loan_slice_uninit(len) {
-            Ok(response) => response,
-            Err(e) => {
-                warn!(len, "cannot loan a response: {e:?}");
-                response_header = ResponseHeader {
-                    status: Status::Internal as u32,
-                    request_id: header.request_id,
-                    ..ResponseHeader::default()
-                };
-                match active.loan_slice_uninit(0) {
-                    Ok(r) => r,
-                    Err(_) => return,
+            Ok(response) if response.payload().len() == len => response,
+            loaned => {
+                // Never an ok status over a payload that was not (or could not be) written.
+                match loaned {
+                    Ok(response) => warn!(
+                        len,
+                        got = response.payload().len(),
+                        "loaned response of the wrong size"
+                    ),
+                    Err(e) => warn!(len, "cannot loan a response: {e:?}"),
                 }
+                send_header_only(&active, request::rejection(&header, Status::Internal));
+                return;
             }
         };
-        if let Some(Accepted { op, count, .. }) =
-            accepted.filter(|_| response.payload().len() == len)
-        {
-            let out = loaned_values(response.payload_mut());
-            let started = Instant::now();
-            match op {
-                None => {
-                    // Echo: the same response size, no computation.
-                    let copied = payload.len().min(out.len());
-                    out[..copied].copy_from_slice(&payload[..copied]);
-                    out[copied..].fill(0.0);
-                }
-                Some(op) => {
-                    if let Some(progress) = self.start_batch(index, op, count, payload, out) {
-                        self.in_flight.push(InFlight {
-                            progress,
-                            header: response_header,
-                            response,
-                            started,
-                            op,
-                            dof,
-                            request: active,
-                        });
-                        return;
-                    }
-                    if !self.pool.evaluate(index, op, payload, out) {
-                        drop(response);
-                        reject_non_finite(&active, op, dof);
-                        return;
-                    }
+        let out = response.payload_mut();
+        let started = Instant::now();
+        match op {
+            None => {
+                // Echo: the same response size, no computation.
+                let copied = payload.len().min(out.len());
+                write_values(&mut out[..copied], &payload[..copied]);
+                for slot in &mut out[copied..] {
+                    slot.write(0.0);
                 }
             }
-            response_header.compute_ns = started.elapsed().as_nanos() as u64;
+            Some(op) => {
+                if let Some(progress) = self.start_batch(index, op, count, payload, out) {
+                    self.in_flight.push(InFlight {
+                        progress,
+                        header: response_header,
+                        response,
+                        started,
+                        op,
+                        dof,
+                        request: active,
+                    });
+                    return;
+                }
+                // Writes every one of the `len` values (or reports a non-finite input).
+                if !self.pool.evaluate(index, op, payload, out) {
+                    drop(response);
+                    reject_non_finite(&active, op, dof);
+                    return;
+                }
+            }
         }
-        send(response, response_header);
+        response_header.compute_ns = started.elapsed().as_nanos() as u64;
+        // SAFETY: the payload holds `len` values (checked at the loan), and every one was just
+        // written: by the echo's copy and fill, or by `Pool::evaluate`, which writes all
+        // `count · dof` = `len` of them when it returns (its kernels store every
+        // configuration of every claimed range, and the claims cover the batch).
+        unsafe { send_written(response, response_header) };
     }
 
     /// Starts a batch that is not to be evaluated at once: from `SHARE_FROM` configurations on
@@ -459,7 +471,7 @@ impl Server {
         op: Op,
         count: usize,
         input: &[f64],
-        output: &mut [f64],
+        output: &mut [std::mem::MaybeUninit<f64>],
     ) -> Option<Progress> {
         if count < HELP_CHUNK || self.in_flight.len() >= MAX_RUNNING {
             return None;
@@ -469,7 +481,7 @@ impl Server {
             // done (see above).
             let ticket = unsafe {
                 self.pool
-                    .submit(model, op, input.as_ptr(), count, output.as_mut_ptr())
+                    .submit(model, op, input.as_ptr(), count, output.as_mut_ptr().cast())
             };
             if let Some(ticket) = ticket {
                 return Some(Progress::Shared(ticket));
@@ -526,32 +538,41 @@ impl Server {
                 compute_ns: done.started.elapsed().as_nanos() as u64,
                 ..done.header
             };
-            send(done.response, header);
+            // SAFETY: the batch is complete: a service-thread batch evaluated bites covering
+            // 0..count (`next >= count`), each writing all its configurations' values; a shared
+            // batch is reported done by the pool only once every configuration was written.
+            // The payload was loaned with exactly count · dof values (checked in `answer`).
+            unsafe { send_written(done.response, header) };
         }
     }
-}
-
-/// The loaned response's values as f64.
-fn loaned_values(out: &mut [std::mem::MaybeUninit<f64>]) -> &mut [f64] {
-    // SAFETY: f64 has no invalid bit patterns, so viewing the loaned (mapped, possibly not yet
-    // written) shared memory as f64 is sound; every value is written before the response is
-    // marked initialised and sent.
-    unsafe { &mut *(out as *mut [std::mem::MaybeUninit<f64>] as *mut [f64]) }
 }
 
 /// Answers a request whose evaluation met a non-finite input with where it was (the loaned
 /// full-size response is dropped unsent).
 fn reject_non_finite(active: &ActiveRequest, op: Op, dof: usize) {
     let rejection = request::non_finite_rejection(active.user_header(), active.payload(), op, dof);
+    send_header_only(active, rejection);
+}
+
+/// Answers with a header and an empty payload (a rejection, or an internal error).
+fn send_header_only(active: &ActiveRequest, header: ResponseHeader) {
     match active.loan_slice_uninit(0) {
-        Ok(response) => send(response, rejection),
-        Err(e) => warn!("cannot loan a rejection: {e:?}"),
+        Ok(response) if response.payload().is_empty() => {
+            // SAFETY: an empty payload has no value to initialise.
+            unsafe { send_written(response, header) }
+        }
+        Ok(_) => warn!("loaned a non-empty response for a header-only answer"),
+        Err(e) => warn!("cannot loan a response: {e:?}"),
     }
 }
 
-fn send(mut response: LoanedResponse, header: ResponseHeader) {
+/// Sends a response under `header`.
+///
+/// # Safety
+/// Every value of the response's payload must have been written.
+unsafe fn send_written(mut response: LoanedResponse, header: ResponseHeader) {
     *response.user_header_mut() = header;
-    // SAFETY: callers write every payload value before handing the response over.
+    // SAFETY: the caller guarantees that the whole payload is initialised.
     let response = unsafe { response.assume_init() };
     if let Err(e) = response.send() {
         debug!("response not delivered (client gone?): {e:?}");

@@ -15,8 +15,10 @@ pub use data::SimdData;
 use lanes::Lanes;
 pub use lanes::W;
 
+use std::mem::MaybeUninit;
+
 use crate::batch_json::Op;
-use crate::dynamics::batch::input_stride;
+use crate::dynamics::batch::{as_output, input_stride};
 use crate::model::Model;
 
 /// The vector extension the lane kernels run on here.
@@ -82,7 +84,7 @@ pub fn evaluate_simd(
     input: &[f64],
     output: &mut [f64],
 ) -> bool {
-    evaluate_simd_on(detected_isa(), model, data, op, input, output)
+    evaluate_simd_into(detected_isa(), model, data, op, input, as_output(output))
 }
 
 /// [`evaluate_simd`] compiled for a chosen instruction set (one this processor supports; an
@@ -95,7 +97,31 @@ pub fn evaluate_simd_on(
     input: &[f64],
     output: &mut [f64],
 ) -> bool {
-    if model.dof == 0 || input.is_empty() {
+    evaluate_simd_into(isa, model, data, op, input, as_output(output))
+}
+
+/// [`evaluate_simd_on`] into memory that need not be initialised (a loaned response): every
+/// one of the `count · dof` output values is written (each block stores its `valid`
+/// configurations, and the blocks cover the batch), none is read. Panics if the lengths do
+/// not match, so that no output value can be left unwritten.
+pub fn evaluate_simd_into(
+    isa: Isa,
+    model: &Model,
+    data: &mut SimdData,
+    op: Op,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
+    let stride = input_stride(op, model.dof);
+    if model.dof == 0 {
+        assert!(input.is_empty() && output.is_empty(), "batch lengths");
+        return true;
+    }
+    assert!(
+        input.len().is_multiple_of(stride) && output.len() == input.len() / stride * model.dof,
+        "batch lengths"
+    );
+    if input.is_empty() {
         return true;
     }
     assert!(data.fits(model), "SimdData made for another model");
@@ -115,7 +141,12 @@ pub fn transpose_only(
         return;
     }
     assert!(data.fits(model), "SimdData made for another model");
-    dispatch::<true>(detected_isa(), model, data, op, input, output);
+    assert_eq!(
+        output.len(),
+        input.len() / input_stride(op, model.dof) * model.dof,
+        "batch lengths"
+    );
+    dispatch::<true>(detected_isa(), model, data, op, input, as_output(output));
 }
 
 fn dispatch<const LAYOUT_ONLY: bool>(
@@ -124,7 +155,7 @@ fn dispatch<const LAYOUT_ONLY: bool>(
     data: &mut SimdData,
     op: Op,
     input: &[f64],
-    output: &mut [f64],
+    output: &mut [MaybeUninit<f64>],
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -148,7 +179,7 @@ fn blocks_avx512<const LAYOUT_ONLY: bool>(
     data: &mut SimdData,
     op: Op,
     input: &[f64],
-    output: &mut [f64],
+    output: &mut [MaybeUninit<f64>],
 ) -> bool {
     blocks::<LAYOUT_ONLY, true>(model, data, op, input, output)
 }
@@ -160,7 +191,7 @@ fn blocks_avx2<const LAYOUT_ONLY: bool>(
     data: &mut SimdData,
     op: Op,
     input: &[f64],
-    output: &mut [f64],
+    output: &mut [MaybeUninit<f64>],
 ) -> bool {
     blocks::<LAYOUT_ONLY, false>(model, data, op, input, output)
 }
@@ -173,7 +204,7 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     data: &mut SimdData,
     op: Op,
     input: &[f64],
-    output: &mut [f64],
+    output: &mut [MaybeUninit<f64>],
 ) -> bool {
     let stride = input_stride(op, model.dof);
     let count = input.len() / stride;
@@ -271,7 +302,7 @@ fn load_block<const AVX512_LAYOUT: bool>(
 fn store_block<const AVX512_LAYOUT: bool>(
     model: &Model,
     data: &SimdData,
-    output: &mut [f64],
+    output: &mut [MaybeUninit<f64>],
     base: usize,
     valid: usize,
 ) {
@@ -286,7 +317,7 @@ fn store_block<const AVX512_LAYOUT: bool>(
     for l in 0..valid {
         let tau = &mut out[l * n..][..n];
         for j in 0..n {
-            tau[j] = data.tau[j].0[l];
+            tau[j].write(data.tau[j].0[l]);
         }
     }
 }

@@ -85,10 +85,16 @@ pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes], p
 }
 
 /// The inverse for results: `lanes[f]` (f < width) goes to field `f` of 8 rows of `width` in
-/// `out`, for the first `valid` rows only.
+/// `out`, for the first `valid` rows only; every one of those `valid · width` values is
+/// written (the masked stores cover fields 0..width of each row), and `out` is never read.
 #[inline]
 #[target_feature(enable = "avx512f")]
-pub(crate) fn lanes_to_rows(lanes: &[Lanes], width: usize, out: &mut [f64], valid: usize) {
+pub(crate) fn lanes_to_rows(
+    lanes: &[Lanes],
+    width: usize,
+    out: &mut [std::mem::MaybeUninit<f64>],
+    valid: usize,
+) {
     assert!(lanes.len() >= width && out.len() >= valid * width && valid <= W);
     let mut first = 0;
     while first < width {
@@ -101,8 +107,16 @@ pub(crate) fn lanes_to_rows(lanes: &[Lanes], width: usize, out: &mut [f64], vali
         transpose8(&mut rows);
         let mask = low_mask(count);
         for (l, row) in rows.iter().take(valid).enumerate() {
-            // SAFETY: the mask covers fields first..first + count of row l < valid, inside `out`.
-            unsafe { _mm512_mask_storeu_pd(out.as_mut_ptr().add(l * width + first), mask, *row) };
+            // SAFETY: the mask covers fields first..first + count of row l < valid, inside `out`
+            // (asserted above); a store of initialised values into `MaybeUninit<f64>` memory
+            // through a raw pointer is defined whatever the memory held.
+            unsafe {
+                _mm512_mask_storeu_pd(
+                    out.as_mut_ptr().add(l * width + first).cast::<f64>(),
+                    mask,
+                    *row,
+                )
+            };
         }
         first += 8;
     }

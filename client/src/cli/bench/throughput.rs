@@ -101,7 +101,7 @@ pub fn measure_server(
     let operation = if echo { Operation::Echo } else { op.into() };
     let submit = || -> anyhow::Result<_> {
         let mut request = handle.batch(operation, batch)?;
-        request.values_mut().copy_from_slice(inputs);
+        request.write_all(inputs)?;
         Ok(request.submit()?)
     };
     let mut pending = VecDeque::with_capacity(in_flight);
