@@ -178,12 +178,9 @@ fn fetch_catalog(
             Err(e) => return Err(transport("catalog receive", e)),
         }
         if Instant::now() > deadline {
-            return Err(ClientError::ServerUnavailable {
+            return Err(ClientError::ServerNotAnswering {
                 instance: instance.to_string(),
-                reason: format!(
-                    "the catalog did not answer within {} ms",
-                    timeout.as_millis()
-                ),
+                timeout_ms: timeout.as_millis(),
             });
         }
         // The request reached no server, or the server went away before answering (a killed

@@ -7,8 +7,10 @@ pub enum ClientError {
     ServerUnavailable { instance: String, reason: String },
     #[error("the server of instance '{instance}' went away")]
     ServerGone { instance: String },
-    #[error("no answer within {timeout_ms} ms")]
+    #[error("the server did not answer within {timeout_ms} ms (stopped or overloaded? --timeout sets the wait)")]
     Timeout { timeout_ms: u128 },
+    #[error("a torqued server exists on instance '{instance}' but did not answer within {timeout_ms} ms (stopped or overloaded?)")]
+    ServerNotAnswering { instance: String, timeout_ms: u128 },
     #[error("model '{name}' is not served (served: {served})")]
     ModelNotFound { name: String, served: String },
     #[error("{field} has {got} values, model '{model}' has {expected} degrees of freedom")]

@@ -7,6 +7,10 @@ use clap::Parser;
 fn main() {
     let args = cli::Cli::parse();
     if let Err(error) = cli::run(args) {
+        // `torquectl … | head` closing the pipe early is a normal end.
+        if torqued_server::cli::output::is_broken_pipe(error.as_ref()) {
+            std::process::exit(0);
+        }
         eprintln!("torquectl: {error:#}");
         std::process::exit(1);
     }

@@ -82,12 +82,10 @@ impl BatchInput {
     }
 }
 
-/// The command-line arguments of `torqued eval` and `torquectl eval`.
+/// The command-line arguments `torqued eval` and `torquectl eval` share (each adds its own
+/// `--model`: a file or built-in for the first, a served name for the second).
 #[derive(Debug, Clone, clap::Args)]
 pub struct EvalFiles {
-    /// Built-in name, path (.urdf, .toml, .json) or NAME=PATH (for torquectl: a served model).
-    #[arg(long, value_name = "M")]
-    pub model: String,
     /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]} (rad, rad/s, rad/s²; m, m/s,
     /// m/s² for prismatic joints), one row per configuration, columns in the model's dof order
     /// or in the order of an optional "joints": [names] list; `-` reads standard input.

@@ -10,8 +10,23 @@ fn main() {
         Some(Command::Inspect(args)) => cli::inspect::run(args),
         Some(Command::Eval(args)) => cli::eval::run(args),
         Some(Command::Bench(args)) => cli::bench::run(args),
+        Some(Command::Completions { shell }) => {
+            use clap::CommandFactory;
+            let mut command = Cli::command();
+            let mut script = Vec::new();
+            clap_complete::generate(*shell, &mut command, "torqued", &mut script);
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            if let Err(e) = out.write_all(&script).and_then(|_| out.flush()) {
+                cli::output::exit_on_write_error(&e);
+            }
+            Ok(())
+        }
     };
     if let Err(error) = result {
+        if cli::output::is_broken_pipe(error.as_ref()) {
+            std::process::exit(0);
+        }
         eprintln!("torqued: {error:#}");
         std::process::exit(1);
     }

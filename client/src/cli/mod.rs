@@ -7,35 +7,56 @@ use torqued_server::batch_json::{format_output, parse_batch, read_input, write_o
 
 /// torquectl: talk to a running torqued server: list its models, ask for torques, evaluate
 /// JSON batches, benchmark it.
+///
+/// Units are SI throughout: joint positions in rad (revolute) or m (prismatic), velocities in
+/// rad/s or m/s, accelerations in rad/s² or m/s², torques in N·m (forces in N for prismatic
+/// joints). Vectors are in the model's dof order, which `torquectl models` and
+/// `torqued inspect` list: for URDF models Pinocchio's order (depth-first over the tree,
+/// sibling joints sorted by name).
 #[derive(Debug, Parser)]
-#[command(name = "torquectl", version)]
+#[command(name = "torquectl", version, after_help = EXAMPLES)]
 pub struct Cli {
-    /// The torqued instance to talk to.
+    /// The torqued instance to talk to (the server's --instance).
     #[arg(long, global = true, env = torqued_shared::INSTANCE_ENV, default_value = torqued_shared::DEFAULT_INSTANCE)]
     pub instance: String,
     /// Seconds to wait for any answer.
-    #[arg(long, global = true, default_value_t = 5.0)]
+    #[arg(long, global = true, default_value_t = 5.0, value_name = "SECONDS")]
     pub timeout: f64,
     #[command(subcommand)]
     pub command: Command,
 }
 
+const EXAMPLES: &str = "Examples (with `torqued` serving the built-in models):
+  torquectl models
+  torquectl rnea --model panda --q 0,0.1,0.2,-1,0,1,0.3 --qdd 0,0,0,0,0,0,1
+  torquectl gravity --model ur5 --q 0,-1.57,0,0,0,0 --json
+  torquectl eval --model panda --input examples/panda_rnea.json
+  torquectl bench latency --model panda --n 20000
+  torquectl completions bash > ~/.local/share/bash-completion/completions/torquectl";
+
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// List the models the server holds.
+    /// List the models the server holds: dof, mass, joints.
     Models {
+        /// Print the server's whole catalog as JSON (joint names, types, limits, gravity).
         #[arg(long)]
         json: bool,
     },
-    /// Inverse dynamics for one configuration.
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) for one configuration (N·m / N).
     Rnea(RneaArgs),
-    /// Gravity torques for one configuration.
+    /// Gravity torques g(q) for one configuration (N·m / N).
     Gravity(GravityArgs),
     /// Evaluate a JSON batch on the server (same format as `torqued eval`).
-    Eval(EvalFiles),
+    Eval(EvalArgs),
     /// Benchmark the server against same-run baselines.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to standard output.
+    Completions {
+        /// The shell to complete for.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
 }
 
 /// A comma- or space-separated vector, e.g. `--q 0,0.1,0.2`.
@@ -51,28 +72,45 @@ fn parse_vector(text: &str) -> Result<Vector, String> {
 }
 
 #[derive(Debug, Args)]
-pub struct RneaArgs {
-    #[arg(long, value_name = "M")]
+pub struct EvalArgs {
+    /// A model the server serves, by name (`torquectl models` lists them; to use a file, serve
+    /// it: `torqued --model NAME=PATH`).
+    #[arg(long, value_name = "NAME")]
     pub model: String,
-    /// Joint positions, comma-separated, in the model's joint order.
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
+    #[command(flatten)]
+    pub files: EvalFiles,
+}
+
+#[derive(Debug, Args)]
+pub struct RneaArgs {
+    /// A model the server serves, by name (`torquectl models` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
+    /// order.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
     pub q: Vector,
-    /// Joint velocities (default zeros).
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
+    /// Joint velocities q̇ (rad/s or m/s), same order (default zeros).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "V1,V2,..")]
     pub qd: Option<Vector>,
-    /// Joint accelerations (default zeros).
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
+    /// Joint accelerations q̈ (rad/s² or m/s²), same order (default zeros).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "A1,A2,..")]
     pub qdd: Option<Vector>,
+    /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
     #[arg(long)]
     pub json: bool,
 }
 
 #[derive(Debug, Args)]
 pub struct GravityArgs {
-    #[arg(long, value_name = "M")]
+    /// A model the server serves, by name (`torquectl models` lists them).
+    #[arg(long, value_name = "NAME")]
     pub model: String,
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true)]
+    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
+    /// order.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
     pub q: Vector,
+    /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
     #[arg(long)]
     pub json: bool,
 }
@@ -93,13 +131,19 @@ pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
     Ok(Client::connect_with(&cli.instance, options(cli)?)?)
 }
 
-fn print_tau(names: Vec<&str>, tau: &[f64], json: bool) {
+/// Prints one configuration's τ: JSON at full precision, or a table of joint, type, τ and unit.
+fn print_tau(model: &torqued_client::ModelHandle, tau: &[f64], json: bool) {
+    let names: Vec<&str> = model.joint_names().collect();
     if json {
-        println!("{}", serde_json::json!({ "joints": names, "tau": tau }));
+        torqued_server::out!("{}", serde_json::json!({ "joints": names, "tau": tau }));
     } else {
-        for (n, t) in names.iter().zip(tau) {
-            println!("{n:<24} {t:>+.9e}");
-        }
+        let joints: Vec<(&str, &str)> = model
+            .info()
+            .joints
+            .iter()
+            .map(|j| (j.name.as_str(), j.kind.as_str()))
+            .collect();
+        torqued_server::cli::output::joint_table("tau", &joints, tau);
     }
 }
 
@@ -108,24 +152,44 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(command) => {
             bench::run(&cli.instance, options(&cli)?, command)?;
         }
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut command = Cli::command();
+            let mut script = Vec::new();
+            clap_complete::generate(*shell, &mut command, "torquectl", &mut script);
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            if let Err(e) = out.write_all(&script).and_then(|_| out.flush()) {
+                torqued_server::cli::output::exit_on_write_error(&e);
+            }
+        }
         Command::Models { json } => {
             let client = connect(&cli)?;
             let catalog = client.catalog();
             if *json {
-                println!("{}", serde_json::to_string_pretty(catalog)?);
+                torqued_server::out!("{}", serde_json::to_string_pretty(catalog)?);
             } else {
-                println!(
+                torqued_server::out!(
                     "instance {} ({} mode, {} workers, max batch {})",
                     client.instance(),
                     catalog.mode,
                     catalog.workers,
                     catalog.max_batch
                 );
-                println!("{:<16} {:>4} {:>10}  service", "model", "dof", "mass [kg]");
+                torqued_server::out!(
+                    "{:<16} {:>4} {:>10}  joints (dof order)",
+                    "model",
+                    "dof",
+                    "mass [kg]"
+                );
                 for m in &catalog.models {
-                    println!(
+                    let joints: Vec<&str> = m.joints.iter().map(|j| j.name.as_str()).collect();
+                    torqued_server::out!(
                         "{:<16} {:>4} {:>10.4}  {}",
-                        m.name, m.dof, m.total_mass, m.service
+                        m.name,
+                        m.dof,
+                        m.total_mass,
+                        joints.join(" ")
                     );
                 }
             }
@@ -147,20 +211,20 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 .unwrap_or_else(|| zeros.clone());
             let mut tau = vec![0.0; n];
             model.inverse_dynamics(&args.q.0, &qd, &qdd, &mut tau)?;
-            print_tau(model.joint_names().collect(), &tau, args.json);
+            print_tau(&model, &tau, args.json);
         }
         Command::Gravity(args) => {
             let client = connect(&cli)?;
             let model = client.model(&args.model)?;
             let mut tau = vec![0.0; model.dof()];
             model.gravity(&args.q.0, &mut tau)?;
-            print_tau(model.joint_names().collect(), &tau, args.json);
+            print_tau(&model, &tau, args.json);
         }
-        Command::Eval(args) => {
+        Command::Eval(EvalArgs { model, files: args }) => {
             let text =
                 read_input(&args.input).with_context(|| format!("cannot read {}", args.input))?;
             let client = connect(&cli)?;
-            let model = client.model(&args.model)?;
+            let model = client.model(model)?;
             let n = model.dof();
             let joints: Vec<&str> = model.joint_names().collect();
             let batch = parse_batch(&text, args.op, &joints).map_err(anyhow::Error::msg)?;
@@ -180,4 +244,37 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::Cli;
+
+    /// Every argument of every subcommand says what it is.
+    #[test]
+    fn every_flag_of_every_subcommand_has_help() {
+        let mut undocumented = Vec::new();
+        walk(&Cli::command(), "torquectl", &mut undocumented);
+        assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
+    }
+
+    fn walk(command: &clap::Command, path: &str, undocumented: &mut Vec<String>) {
+        for arg in command.get_arguments() {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            if arg.get_help().is_none() && arg.get_long_help().is_none() {
+                undocumented.push(format!("{path} {id}"));
+            }
+        }
+        for sub in command.get_subcommands() {
+            if sub.get_about().is_none() && sub.get_long_about().is_none() {
+                undocumented.push(format!("{path} {} (no about)", sub.get_name()));
+            }
+            walk(sub, &format!("{path} {}", sub.get_name()), undocumented);
+        }
+    }
 }

@@ -26,6 +26,7 @@ pub struct BenchArgs {
     /// batches of at least one lane block, scalar otherwise.
     #[arg(long, value_enum, default_value = "auto")]
     pub kernel: KernelChoice,
+    /// What to compute: rnea (inverse dynamics) or gravity.
     #[arg(long, value_enum, default_value = "rnea")]
     pub op: Op,
     /// Measuring time after a warm-up of a quarter of it.
@@ -69,9 +70,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let model = std::sync::Arc::new(args.load.load(&args.model)?);
     let report = measure(model, args)?;
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        crate::out!("{}", serde_json::to_string(&report)?);
     } else {
-        println!(
+        crate::out!(
             "{} {} (dof {}), batch {}, {} thread(s), {} kernel: {:.1} ns/config median (p10 {:.1}, p90 {:.1}), {:.3e} configs/s over {} samples",
             report.model,
             report.op,

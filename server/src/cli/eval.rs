@@ -7,7 +7,12 @@ use crate::dynamics::batch::{evaluate_scalar, input_stride};
 use crate::dynamics::Data;
 
 #[derive(Debug, Args)]
+#[command(after_help = "Example:\n  torqued eval --model panda --input examples/panda_rnea.json")]
 pub struct EvalArgs {
+    /// Built-in name (`torqued models`), a model file (.urdf, DH table .toml/.json) or
+    /// NAME=PATH.
+    #[arg(long, value_name = "M")]
+    pub model: String,
     #[command(flatten)]
     pub files: EvalFiles,
     #[command(flatten)]
@@ -16,7 +21,7 @@ pub struct EvalArgs {
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let files = &args.files;
-    let model = args.load.load(&files.model)?;
+    let model = args.load.load(&args.model)?;
     let text = read_input(&files.input).with_context(|| format!("cannot read {}", files.input))?;
     for warning in &model.warnings {
         eprintln!("torqued: warning: model '{}': {warning}", model.name);

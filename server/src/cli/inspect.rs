@@ -19,9 +19,9 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     let model = args.load.load(&args.model)?;
     let summary = ModelSummary::of(&model);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::out!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print!("{}", summary.to_text());
+        crate::out!("{}", summary.to_text().trim_end());
     }
     Ok(())
 }

@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod eval;
 pub mod inspect;
+pub mod output;
 
 use clap::{Args, Parser, Subcommand};
 
@@ -17,8 +18,19 @@ pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
 ///
 /// Run without a subcommand to serve every built-in model. Models are named by a built-in name
 /// (`torqued models`), a file path (.urdf, DH table .toml/.json), or NAME=PATH.
+///
+/// Units are SI throughout: q in rad (revolute) or m (prismatic), q̇ in rad/s or m/s, q̈ in
+/// rad/s² or m/s², τ in N·m (N for prismatic joints), masses in kg, lengths in m. The dofs of
+/// a URDF model are in Pinocchio's order — depth-first over the tree, sibling joints sorted by
+/// name byte-wise — unless --dof-order file is given. DH tables follow roboticstoolbox: a row's
+/// offset is added to its joint variable (θ for R rows, d for P rows).
 #[derive(Debug, Parser)]
-#[command(name = "torqued", version, subcommand_negates_reqs = true)]
+#[command(
+    name = "torqued",
+    version,
+    subcommand_negates_reqs = true,
+    after_help = EXAMPLES
+)]
 pub struct Cli {
     /// Isolated iceoryx2 instance to serve on (services, shared memory and sockets are
     /// prefixed by it), so that several servers or test runs never collide.
@@ -32,6 +44,13 @@ pub struct Cli {
     pub serve: ServeArgs,
 }
 
+const EXAMPLES: &str = "Examples:
+  torqued                                    serve every built-in model (instance \"torqued\")
+  torqued --model arm=examples/two_link_arm.urdf --mode wait
+  torqued inspect --model panda
+  torqued eval --model panda --input examples/panda_rnea.json
+  torqued bench --model panda --batch 4096 --kernel simd --threads 2";
+
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Serve models to other processes (the default).
@@ -44,6 +63,12 @@ pub enum Command {
     Eval(eval::EvalArgs),
     /// Time the dynamics kernels in this process.
     Bench(bench::BenchArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to standard output.
+    Completions {
+        /// The shell to complete for.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
 }
 
 #[derive(Debug, Clone, Args, Default)]
@@ -59,10 +84,10 @@ pub struct ServeArgs {
     pub mode: Option<crate::config::Mode>,
     /// Threads that evaluate large batches, the service thread included (default: available
     /// cores). The service thread works on large batches in small bites between requests.
-    #[arg(long)]
+    #[arg(long, value_name = "N")]
     pub workers: Option<usize>,
-    /// Largest batch (configurations per request) the server accepts.
-    #[arg(long)]
+    /// Largest batch (configurations per request) the server accepts (default 1048576).
+    #[arg(long, value_name = "N")]
     pub max_batch: Option<usize>,
     /// Pin the service thread to core 0 and worker w to core w.
     #[arg(long)]
@@ -157,13 +182,13 @@ pub fn run_models(args: &ModelsArgs) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&list)?);
+        crate::out!("{}", serde_json::to_string_pretty(&list)?);
     } else {
-        println!("{:<16} {:>4} {:>10}", "model", "dof", "mass [kg]");
+        crate::out!("{:<16} {:>4} {:>10}", "model", "dof", "mass [kg]");
         for s in &summaries {
-            println!("{:<16} {:>4} {:>10.4}", s.name, s.dof, s.total_mass);
+            crate::out!("{:<16} {:>4} {:>10.4}", s.name, s.dof, s.total_mass);
         }
-        println!(
+        crate::out!(
             "{:<16} {:>4}  synthetic N-link revolute chain, N = 1..{}",
             "chain<N>",
             "N",
@@ -171,4 +196,37 @@ pub fn run_models(args: &ModelsArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::Cli;
+
+    /// Every argument of every subcommand says what it is.
+    #[test]
+    fn every_flag_of_every_subcommand_has_help() {
+        let mut undocumented = Vec::new();
+        walk(&Cli::command(), "torqued", &mut undocumented);
+        assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
+    }
+
+    fn walk(command: &clap::Command, path: &str, undocumented: &mut Vec<String>) {
+        for arg in command.get_arguments() {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            if arg.get_help().is_none() && arg.get_long_help().is_none() {
+                undocumented.push(format!("{path} {id}"));
+            }
+        }
+        for sub in command.get_subcommands() {
+            if sub.get_about().is_none() && sub.get_long_about().is_none() {
+                undocumented.push(format!("{path} {} (no about)", sub.get_name()));
+            }
+            walk(sub, &format!("{path} {}", sub.get_name()), undocumented);
+        }
+    }
 }

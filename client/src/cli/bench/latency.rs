@@ -33,7 +33,8 @@ pub enum ClientMode {
 
 #[derive(Debug, Args)]
 pub struct LatencyArgs {
-    #[arg(long, value_name = "M", default_value = "panda")]
+    /// A model the server serves, by name.
+    #[arg(long, value_name = "NAME", default_value = "panda")]
     pub model: String,
     /// Timed requests per measurement.
     #[arg(long, default_value_t = 100_000)]
@@ -54,6 +55,7 @@ pub struct LatencyArgs {
     /// Leave out the Unix-socket baseline.
     #[arg(long)]
     pub no_uds: bool,
+    /// Print the figures as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
 }
@@ -265,7 +267,7 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
         "machine": Machine::detect(),
     });
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        torqued_server::out!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_table(
             &args.model,
@@ -277,12 +279,12 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
                 ("in-process", Some(&in_process_stats)),
             ],
         );
-        println!(
+        torqued_server::out!(
             "torqued p50 / echo p50 = {:.2}",
             torqued_stats.p50_us / echo_stats.p50_us
         );
         if let Some(s) = &torqued.schedule {
-            println!(
+            torqued_server::out!(
                 "schedule {:.0} Hz: {} deadline misses ({:.4}%), start jitter p99 {:.2} µs, max {:.2} µs",
                 s.rate_hz,
                 s.deadline_misses,
@@ -292,21 +294,21 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
             );
         }
         if let Some(path) = &args.plot {
-            println!("plot written to {}", path.display());
+            torqued_server::out!("plot written to {}", path.display());
         }
     }
     Ok(())
 }
 
 fn print_table(model: &str, server_mode: &str, rows: &[(&str, Option<&LatencyStats>)]) {
-    println!("{model}, one configuration per request (server in {server_mode} mode), µs:");
-    println!(
+    torqued_server::out!("{model}, one configuration per request (server in {server_mode} mode), µs:");
+    torqued_server::out!(
         "{:<12} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "", "p50", "p90", "p99", "p99.9", "max", "samples"
     );
     for (name, stats) in rows {
         if let Some(s) = stats {
-            println!(
+            torqued_server::out!(
                 "{:<12} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.1} {:>9}",
                 name, s.p50_us, s.p90_us, s.p99_us, s.p999_us, s.max_us, s.samples
             );

@@ -21,9 +21,11 @@ pub enum BenchCommand {
     /// (internal) the Unix-socket peer of `bench latency`.
     #[command(hide = true)]
     UdsServer {
-        #[arg(long)]
+        /// Path of the Unix-domain socket to listen on.
+        #[arg(long, value_name = "PATH")]
         socket: std::path::PathBuf,
-        #[arg(long)]
+        /// Built-in model to compute with, in this process.
+        #[arg(long, value_name = "NAME")]
         model: String,
     },
 }

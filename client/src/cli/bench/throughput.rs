@@ -21,7 +21,8 @@ use super::machine::Machine;
 
 #[derive(Debug, Args)]
 pub struct ThroughputArgs {
-    #[arg(long, value_name = "M", default_value = "panda")]
+    /// A model the server serves, by name.
+    #[arg(long, value_name = "NAME", default_value = "panda")]
     pub model: String,
     /// Configurations per request.
     #[arg(long, default_value_t = 4096)]
@@ -32,11 +33,13 @@ pub struct ThroughputArgs {
     /// Measuring time (after a warm-up of a quarter of it).
     #[arg(long, default_value_t = 3.0)]
     pub seconds: f64,
+    /// What to compute: rnea (inverse dynamics) or gravity.
     #[arg(long, value_enum, default_value = "rnea")]
     pub op: Op,
     /// Skip the in-process baseline.
     #[arg(long)]
     pub no_baseline: bool,
+    /// Print the figures as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
 }
@@ -55,11 +58,13 @@ pub struct SweepArgs {
     /// Seconds per point.
     #[arg(long, default_value_t = 1.0)]
     pub seconds: f64,
+    /// What to compute: rnea (inverse dynamics) or gravity.
     #[arg(long, value_enum, default_value = "rnea")]
     pub op: Op,
     /// Write throughput against batch size as an SVG plot.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Print the figures as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
 }
@@ -263,9 +268,9 @@ pub fn run_throughput(
         "machine": Machine::detect(),
     });
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        torqued_server::out!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!(
+        torqued_server::out!(
             "{} {} batch {} × {} in flight: {:.3e} configs/s ({:.1} ns/config, {:.1} MB/s)",
             point.model,
             point.op,
@@ -276,17 +281,17 @@ pub fn run_throughput(
             point.bytes_per_s / 1e6
         );
         if let Some(b) = baseline {
-            println!(
+            torqued_server::out!(
                 "in-process on {workers} thread(s): {b:.3e} configs/s; through the server: {:.0}% of it",
                 100.0 * point.configs_per_s / b
             );
         }
         if let Some(e) = &echo {
-            println!("echo of the same bytes: {:.3e} configs/s", e.configs_per_s);
+            torqued_server::out!("echo of the same bytes: {:.3e} configs/s", e.configs_per_s);
             if let (Some(b), 1) = (baseline, args.in_flight) {
                 let rt = point.ns_per_config * args.batch as f64 / 1e3;
                 let floor = (e.ns_per_config + 1e9 / b) * args.batch as f64 / 1e3;
-                println!(
+                torqued_server::out!(
                     "round trip {rt:.1} µs vs echo + in-process compute {floor:.1} µs: {:.2}×",
                     rt / floor
                 );
@@ -343,7 +348,7 @@ pub fn run_sweep(instance: &str, options: ClientOptions, args: &SweepArgs) -> an
         )?;
     }
     if args.json {
-        println!(
+        torqued_server::out!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "points": points,
@@ -353,12 +358,12 @@ pub fn run_sweep(instance: &str, options: ClientOptions, args: &SweepArgs) -> an
             }))?
         );
     } else {
-        println!(
+        torqued_server::out!(
             "{:<16} {:>8} {:>9} {:>14} {:>12} {:>10}",
             "model", "batch", "in-flight", "configs/s", "ns/config", "MB/s"
         );
         for p in &points {
-            println!(
+            torqued_server::out!(
                 "{:<16} {:>8} {:>9} {:>14.4e} {:>12.1} {:>10.1}",
                 p.model,
                 p.batch,
@@ -369,7 +374,7 @@ pub fn run_sweep(instance: &str, options: ClientOptions, args: &SweepArgs) -> an
             );
         }
         if let Some(path) = &args.plot {
-            println!("plot written to {}", path.display());
+            torqued_server::out!("plot written to {}", path.display());
         }
     }
     Ok(())
