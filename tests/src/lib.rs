@@ -50,6 +50,16 @@ impl ServerProcess {
     /// `args` choose a mode the server runs in wait mode, so that tests running side by side
     /// on a small machine do not each keep a core busy.
     pub fn start(tag: &str, args: &[&str]) -> ServerProcess {
+        Self::start_in(
+            tag,
+            args,
+            &std::env::current_dir().expect("current directory"),
+        )
+    }
+
+    /// [`ServerProcess::start`] with the server's working directory set (model paths in `args`
+    /// are relative to it).
+    pub fn start_in(tag: &str, args: &[&str], dir: &std::path::Path) -> ServerProcess {
         let mut args: Vec<&str> = args.to_vec();
         if !args.contains(&"--mode") {
             args.extend(["--mode", "wait"]);
@@ -60,6 +70,7 @@ impl ServerProcess {
             .arg(&instance)
             .arg("serve")
             .args(&args)
+            .current_dir(dir)
             .env("RUST_LOG", "warn")
             .stdin(Stdio::null())
             .stdout(Stdio::null())

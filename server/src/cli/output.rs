@@ -68,9 +68,19 @@ pub fn force_unit(joint_type: &str) -> &'static str {
 
 /// Prints `values` as a table of joint, type, value and unit, the column headed `label`.
 pub fn joint_table(label: &str, joints: &[(&str, &str)], values: &[f64]) {
-    let name_width = joints.iter().map(|(n, _)| n.len()).max().unwrap_or(5).max(5);
+    let name_width = joints
+        .iter()
+        .map(|(n, _)| n.len())
+        .max()
+        .unwrap_or(5)
+        .max(5);
     let numbers = fixed_column(values);
-    let width = numbers.iter().map(String::len).max().unwrap_or(0).max(label.len());
+    let width = numbers
+        .iter()
+        .map(String::len)
+        .max()
+        .unwrap_or(0)
+        .max(label.len());
     line(format_args!(
         "{:<name_width$}  {:<10}  {:>width$}  unit",
         "joint", "type", label

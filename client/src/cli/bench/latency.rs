@@ -301,16 +301,30 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
 }
 
 fn print_table(model: &str, server_mode: &str, rows: &[(&str, Option<&LatencyStats>)]) {
-    torqued_server::out!("{model}, one configuration per request (server in {server_mode} mode), µs:");
+    torqued_server::out!(
+        "{model}, one configuration per request (server in {server_mode} mode), µs:"
+    );
     torqued_server::out!(
         "{:<12} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "", "p50", "p90", "p99", "p99.9", "max", "samples"
+        "",
+        "p50",
+        "p90",
+        "p99",
+        "p99.9",
+        "max",
+        "samples"
     );
     for (name, stats) in rows {
         if let Some(s) = stats {
             torqued_server::out!(
                 "{:<12} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.1} {:>9}",
-                name, s.p50_us, s.p90_us, s.p99_us, s.p999_us, s.max_us, s.samples
+                name,
+                s.p50_us,
+                s.p90_us,
+                s.p99_us,
+                s.p999_us,
+                s.max_us,
+                s.samples
             );
         }
     }

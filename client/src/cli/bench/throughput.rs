@@ -360,7 +360,12 @@ pub fn run_sweep(instance: &str, options: ClientOptions, args: &SweepArgs) -> an
     } else {
         torqued_server::out!(
             "{:<16} {:>8} {:>9} {:>14} {:>12} {:>10}",
-            "model", "batch", "in-flight", "configs/s", "ns/config", "MB/s"
+            "model",
+            "batch",
+            "in-flight",
+            "configs/s",
+            "ns/config",
+            "MB/s"
         );
         for p in &points {
             torqued_server::out!(
