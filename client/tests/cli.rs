@@ -26,3 +26,22 @@ fn no_server_is_a_one_line_error() {
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     assert!(stderr.contains("no torqued server"), "{stderr}");
 }
+
+#[test]
+fn a_missing_input_file_gives_its_reason_once() {
+    let out = Command::new(env!("CARGO_BIN_EXE_torquectl"))
+        .args([
+            "--instance",
+            "cli_test_no_server_here",
+            "eval",
+            "--model",
+            "panda",
+            "--input",
+            "/nonexistent/batch.json",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("No such file").count(), 1, "{stderr}");
+}

@@ -656,3 +656,31 @@ fn a_batch_with_unwritten_values_is_never_sent() {
     assert_eq!(&values[..21], &config);
     assert!(values[21..].iter().all(|v| *v == 0.0));
 }
+
+/// A server that is there but stopped (SIGSTOP) is reported as such, not as "no server".
+#[test]
+fn a_stopped_server_is_reported_as_not_answering() {
+    let mut server = ServerProcess::start("stopped", &["--model", "panda"]);
+    let pid = server.pid().to_string();
+    let signal = |name: &str| {
+        let status = std::process::Command::new("kill")
+            .args([name, &pid])
+            .status()
+            .unwrap();
+        assert!(status.success());
+    };
+    signal("-STOP");
+    let out = std::process::Command::new(torqued_tests::binary("torquectl"))
+        .args(["--instance", &server.instance, "--timeout", "0.5", "models"])
+        .output()
+        .unwrap();
+    signal("-CONT");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("exists") && stderr.contains("did not answer within 500 ms"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("no torqued server"), "{stderr}");
+    server.stop_with("TERM");
+}
