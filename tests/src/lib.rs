@@ -190,7 +190,7 @@ pub fn wait_bounded(mut child: Child, limit: Duration) -> Output {
 /// Reference data shipped with the engine's tests.
 pub fn reference(file: &str) -> serde_json::Value {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../server/tests/data")
+        .join("../server/dynamics/tests/data")
         .join(file);
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("reference file {} is missing: {e}", path.display()));
@@ -211,7 +211,7 @@ pub fn assert_rows_match(got: &[Vec<f64>], want: &[Vec<f64>], tolerance: f64, wh
 /// Path of a file shipped with the engine's tests.
 pub fn test_data_path(file: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../server/tests/data")
+        .join("../server/dynamics/tests/data")
         .join(file)
 }
 
@@ -228,5 +228,77 @@ pub fn relative_error(got: &[f64], want: &[f64]) -> f64 {
         diff / scale
     } else {
         diff
+    }
+}
+
+/// A global allocator that counts allocations (and reallocations) while a measurement runs:
+/// on every thread, or only on threads marked with [`CountingAllocator::mark_current_thread`].
+/// A test binary installs it with `#[global_allocator] static A: CountingAllocator =
+/// CountingAllocator;` (its own binary, so that no other test's allocations are counted).
+#[derive(Debug)]
+pub struct CountingAllocator;
+
+/// 0: not measuring; 1: every thread; 2: marked threads only.
+static COUNTING_MODE: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static MARKED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+impl CountingAllocator {
+    fn count() {
+        match COUNTING_MODE.load(Ordering::Relaxed) {
+            1 => {
+                ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            }
+            2 if MARKED.with(|m| m.get()) => {
+                ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            }
+            _ => {}
+        }
+    }
+
+    /// Counts this thread's allocations in [`CountingAllocator::marked_threads_during`].
+    pub fn mark_current_thread() {
+        MARKED.with(|m| m.set(true));
+    }
+
+    /// Allocations on any thread while `f` runs.
+    pub fn during(f: impl FnOnce()) -> usize {
+        Self::measure(1, f)
+    }
+
+    /// Allocations on marked threads while `f` runs.
+    pub fn marked_threads_during(f: impl FnOnce()) -> usize {
+        Self::measure(2, f)
+    }
+
+    fn measure(mode: u8, f: impl FnOnce()) -> usize {
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        COUNTING_MODE.store(mode, Ordering::SeqCst);
+        f();
+        COUNTING_MODE.store(0, Ordering::SeqCst);
+        ALLOCATIONS.load(Ordering::SeqCst) - before
+    }
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator, which upholds the
+// `GlobalAlloc` contract; counting touches only atomics and a const-initialised thread-local
+// (neither allocates).
+unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        Self::count();
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        Self::count();
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
     }
 }

@@ -6,60 +6,22 @@
 //! the kernels and the hand-off to the worker pool must add nothing. (The pool's threads are
 //! covered by the engine's allocation test.)
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use torqued_client::{Client, ModelHandle, Operation};
-use torqued_server::cli::ModelLoadArgs;
+use torqued_dynamics::model::source::{load_model, LoadOptions};
 use torqued_server::config::{Mode, Settings};
-use torqued_server::model::source::{load_model, LoadOptions};
 use torqued_server::service::Server;
-
-struct Counting;
-
-static MEASURING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static SERVICE_THREAD: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if MEASURING.load(Ordering::Relaxed) && SERVICE_THREAD.with(|s| s.get()) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use torqued_tests::CountingAllocator;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 /// Allocations on the service thread while `f` runs.
 fn counted(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    MEASURING.store(true, Ordering::SeqCst);
-    f();
-    MEASURING.store(false, Ordering::SeqCst);
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    CountingAllocator::marked_threads_during(f)
 }
 
 fn batches(panda: &ModelHandle, operation: Operation, count: usize, times: usize) {
@@ -79,7 +41,7 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
         mode: Mode::Spin,
         workers: 2,
         max_batch: 1 << 16,
-        load: ModelLoadArgs::default(),
+        load: LoadOptions::default(),
         // Dead-client clean-up (which allocates) must not run during the measurement.
         housekeeping_period: Duration::from_secs(3600),
         pin_cores: false,
@@ -91,7 +53,7 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
     let thread = std::thread::spawn(move || {
         let model = Arc::new(load_model("panda", LoadOptions::default()).unwrap());
         let server = Server::new(&server_instance, vec![model], &settings).unwrap();
-        SERVICE_THREAD.with(|s| s.set(true));
+        CountingAllocator::mark_current_thread();
         server.serve(&stop).unwrap();
     });
 

@@ -1,0 +1,328 @@
+pub mod bench;
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use torqued_client::{Client, ClientOptions};
+use torqued_dynamics::batch_json::{format_output, parse_batch, read_input, write_output};
+use torqued_dynamics::Operation;
+
+/// torquectl: talk to a running torqued server: list its models, ask for torques, evaluate
+/// JSON batches, benchmark it.
+///
+/// Units are SI throughout: joint positions in rad (revolute) or m (prismatic), velocities in
+/// rad/s or m/s, accelerations in rad/s² or m/s², torques in N·m (forces in N for prismatic
+/// joints). Vectors are in the model's dof order, which `torquectl models` and
+/// `torqued inspect` list: for URDF models Pinocchio's order (depth-first over the tree,
+/// sibling joints sorted by name).
+#[derive(Debug, Parser)]
+#[command(name = "torquectl", version, after_help = EXAMPLES)]
+pub struct Cli {
+    /// The torqued instance to talk to (the server's --instance).
+    #[arg(long, global = true, env = torqued_shared::INSTANCE_ENV, default_value = torqued_shared::DEFAULT_INSTANCE)]
+    pub instance: String,
+    /// Seconds to wait for any answer.
+    #[arg(long, global = true, default_value_t = 5.0, value_name = "SECONDS")]
+    pub timeout: f64,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+const EXAMPLES: &str = "Examples (with `torqued` serving the built-in models):
+  torquectl models
+  torquectl rnea --model panda --q 0,0.1,0.2,-1,0,1,0.3 --qdd 0,0,0,0,0,0,1
+  torquectl gravity --model ur5 --q 0,-1.57,0,0,0,0 --json
+  torquectl eval --model panda --input examples/panda_rnea.json
+  torquectl bench latency --model panda --n 20000
+  torquectl completions bash > ~/.local/share/bash-completion/completions/torquectl";
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// List the models the server holds: dof, mass, joints.
+    Models {
+        /// Print the server's whole catalog as JSON (joint names, types, limits, gravity).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) for one configuration (N·m / N).
+    Rnea(RneaArgs),
+    /// Gravity torques g(q) for one configuration (N·m / N).
+    Gravity(GravityArgs),
+    /// Evaluate a JSON batch on the server (same format as `torqued eval`).
+    Eval(EvalArgs),
+    /// Benchmark the server against same-run baselines.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to standard output.
+    Completions {
+        /// The shell to complete for.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+}
+
+/// A comma- or space-separated vector, e.g. `--q 0,0.1,0.2`.
+#[derive(Debug, Clone)]
+pub struct Vector(pub Vec<f64>);
+
+fn parse_vector(text: &str) -> Result<Vector, String> {
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse::<f64>().map_err(|e| format!("'{s}': {e}")))
+        .collect::<Result<Vec<f64>, String>>()
+        .map(Vector)
+}
+
+/// What to compute (`--op`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OpArg {
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (RNEA).
+    Rnea,
+    /// Gravity torques g(q).
+    Gravity,
+}
+
+impl From<OpArg> for Operation {
+    fn from(arg: OpArg) -> Operation {
+        match arg {
+            OpArg::Rnea => Operation::InverseDynamics,
+            OpArg::Gravity => Operation::Gravity,
+        }
+    }
+}
+
+/// The protocol's code for an operation of the engine.
+pub fn wire_operation(op: Operation) -> torqued_client::Operation {
+    match op {
+        Operation::InverseDynamics => torqued_client::Operation::InverseDynamics,
+        Operation::Gravity => torqued_client::Operation::Gravity,
+    }
+}
+
+/// The files and operation of `eval` (the same flags as `torqued eval`).
+#[derive(Debug, Clone, Args)]
+pub struct EvalFiles {
+    /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]} (rad, rad/s, rad/s²; m, m/s,
+    /// m/s² for prismatic joints), one row per configuration, columns in the model's dof order
+    /// or in the order of an optional "joints": [names] list; `-` reads standard input.
+    #[arg(long, value_name = "IN.json")]
+    pub input: String,
+    /// Where to write {"model", "joints", "tau"} (τ in N·m, or N for prismatic joints);
+    /// `-` writes standard output.
+    #[arg(long, value_name = "OUT.json", default_value = "-")]
+    pub output: String,
+    /// What to compute.
+    #[arg(long, value_enum, default_value = "rnea")]
+    pub op: OpArg,
+}
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// A model the server serves, by name (`torquectl models` lists them; to use a file, serve
+    /// it: `torqued --model NAME=PATH`).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    #[command(flatten)]
+    pub files: EvalFiles,
+}
+
+#[derive(Debug, Args)]
+pub struct RneaArgs {
+    /// A model the server serves, by name (`torquectl models` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
+    /// order.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
+    pub q: Vector,
+    /// Joint velocities q̇ (rad/s or m/s), same order (default zeros).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "V1,V2,..")]
+    pub qd: Option<Vector>,
+    /// Joint accelerations q̈ (rad/s² or m/s²), same order (default zeros).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "A1,A2,..")]
+    pub qdd: Option<Vector>,
+    /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct GravityArgs {
+    /// A model the server serves, by name (`torquectl models` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
+    /// order.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
+    pub q: Vector,
+    /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The connection options the global flags ask for.
+pub fn options(cli: &Cli) -> anyhow::Result<ClientOptions> {
+    anyhow::ensure!(
+        cli.timeout > 0.0 && cli.timeout.is_finite(),
+        "--timeout must be positive"
+    );
+    Ok(ClientOptions {
+        timeout: std::time::Duration::from_secs_f64(cli.timeout),
+        ..ClientOptions::default()
+    })
+}
+
+pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
+    Ok(Client::connect_with(&cli.instance, options(cli)?)?)
+}
+
+/// Prints one configuration's τ: JSON at full precision, or a table of joint, type, τ and unit.
+fn print_tau(model: &torqued_client::ModelHandle, tau: &[f64], json: bool) {
+    let names: Vec<&str> = model.joint_names().collect();
+    if json {
+        crate::out!("{}", serde_json::json!({ "joints": names, "tau": tau }));
+    } else {
+        let joints: Vec<(&str, &str)> = model
+            .info()
+            .joints
+            .iter()
+            .map(|j| (j.name.as_str(), j.kind.as_str()))
+            .collect();
+        crate::out!(
+            "{}",
+            torqued_dynamics::report::joint_table("tau", &joints, tau).trim_end()
+        );
+    }
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match &cli.command {
+        Command::Bench(command) => {
+            bench::run(&cli.instance, options(&cli)?, command)?;
+        }
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut command = Cli::command();
+            let mut script = Vec::new();
+            clap_complete::generate(*shell, &mut command, "torquectl", &mut script);
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            if let Err(e) = out.write_all(&script).and_then(|_| out.flush()) {
+                crate::stdout::exit_on_write_error(&e);
+            }
+        }
+        Command::Models { json } => {
+            let client = connect(&cli)?;
+            let catalog = client.catalog();
+            if *json {
+                crate::out!("{}", serde_json::to_string_pretty(catalog)?);
+            } else {
+                crate::out!(
+                    "instance {} ({} mode, {} workers, max batch {})",
+                    client.instance(),
+                    catalog.mode,
+                    catalog.workers,
+                    catalog.max_batch
+                );
+                crate::out!(
+                    "{:<16} {:>4} {:>10}  joints (dof order)",
+                    "model",
+                    "dof",
+                    "mass [kg]"
+                );
+                for m in &catalog.models {
+                    let joints: Vec<&str> = m.joints.iter().map(|j| j.name.as_str()).collect();
+                    crate::out!(
+                        "{:<16} {:>4} {:>10.4}  {}",
+                        m.name,
+                        m.dof,
+                        m.total_mass,
+                        joints.join(" ")
+                    );
+                }
+            }
+        }
+        Command::Rnea(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let n = model.dof();
+            let zeros = vec![0.0; n];
+            let qd = args
+                .qd
+                .clone()
+                .map(|v| v.0)
+                .unwrap_or_else(|| zeros.clone());
+            let qdd = args
+                .qdd
+                .clone()
+                .map(|v| v.0)
+                .unwrap_or_else(|| zeros.clone());
+            let mut tau = vec![0.0; n];
+            model.inverse_dynamics(&args.q.0, &qd, &qdd, &mut tau)?;
+            print_tau(&model, &tau, args.json);
+        }
+        Command::Gravity(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let mut tau = vec![0.0; model.dof()];
+            model.gravity(&args.q.0, &mut tau)?;
+            print_tau(&model, &tau, args.json);
+        }
+        Command::Eval(EvalArgs { model, files: args }) => {
+            let text =
+                read_input(&args.input).with_context(|| format!("cannot read {}", args.input))?;
+            let client = connect(&cli)?;
+            let model = client.model(model)?;
+            let n = model.dof();
+            let joints: Vec<&str> = model.joint_names().collect();
+            let op = Operation::from(args.op);
+            let batch = parse_batch(&text, op, &joints).map_err(anyhow::Error::msg)?;
+            let mut request = model.batch(wire_operation(op), batch.count)?;
+            let mut wire = vec![0.0; batch.count * request.stride()];
+            batch.write_wire(op, n, &mut wire);
+            request.write_all(&wire)?;
+            let response = request.send()?;
+            let out = format_output(
+                model.name(),
+                joints,
+                response.as_slice(),
+                batch.columns.as_deref(),
+            );
+            write_output(&args.output, &out)
+                .with_context(|| format!("cannot write {}", args.output))?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::Cli;
+
+    /// Every argument of every subcommand says what it is.
+    #[test]
+    fn every_flag_of_every_subcommand_has_help() {
+        let mut undocumented = Vec::new();
+        walk(&Cli::command(), "torquectl", &mut undocumented);
+        assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
+    }
+
+    fn walk(command: &clap::Command, path: &str, undocumented: &mut Vec<String>) {
+        for arg in command.get_arguments() {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            if arg.get_help().is_none() && arg.get_long_help().is_none() {
+                undocumented.push(format!("{path} {id}"));
+            }
+        }
+        for sub in command.get_subcommands() {
+            if sub.get_about().is_none() && sub.get_long_about().is_none() {
+                undocumented.push(format!("{path} {} (no about)", sub.get_name()));
+            }
+            walk(sub, &format!("{path} {}", sub.get_name()), undocumented);
+        }
+    }
+}

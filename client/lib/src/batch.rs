@@ -1,0 +1,229 @@
+//! Zero-copy batches: a request loaned in shared memory and written in place by a writer that
+//! initialises as it goes, and the answer read in place.
+
+use std::mem::MaybeUninit;
+use std::time::Duration;
+
+use torqued_shared::protocol::Operation;
+
+use crate::error::{transport, ClientError};
+use crate::model::ModelHandle;
+use crate::ports::{Pending, RequestUninit, Response};
+use crate::wait::{wait_for, BATCH_SPIN_BEFORE_YIELD, SPIN_BEFORE_YIELD};
+
+impl ModelHandle {
+    /// Loans a request for `count` configurations in shared memory; fill it in place, then send.
+    /// (`Operation::Echo` batches carry 3·dof values per configuration, like inverse dynamics.)
+    pub fn batch(
+        &self,
+        operation: Operation,
+        count: usize,
+    ) -> Result<BatchRequest<'_>, ClientError> {
+        let max = self.connection.catalog.max_batch;
+        if count == 0 || count > max {
+            return Err(ClientError::BatchSize { got: count, max });
+        }
+        // An echo carries an inverse-dynamics-sized payload: the same bytes, no computation.
+        let stride = operation.input_stride(self.dof()).unwrap_or(3 * self.dof());
+        let request = self.loan(operation, count, count * stride)?;
+        Ok(BatchRequest {
+            handle: self,
+            request,
+            stride,
+            count,
+            written: 0,
+        })
+    }
+}
+
+/// A batch request being written in shared memory.
+///
+/// The loan starts unwritten (it may hold an earlier request's bytes). Write it front to back
+/// with [`push`](Self::push) / [`write_all`](Self::write_all), which initialise as they go, or
+/// take the whole payload with [`values_mut`](Self::values_mut), which first sets every value
+/// not yet written to 0.0. [`submit`](Self::submit) refuses a batch with unwritten values, so
+/// safe code can neither read nor send memory this request did not write.
+pub struct BatchRequest<'h> {
+    handle: &'h ModelHandle,
+    request: RequestUninit,
+    stride: usize,
+    count: usize,
+    /// The payload's first `written` values have been written by this request.
+    written: usize,
+}
+
+impl std::fmt::Debug for BatchRequest<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BatchRequest")
+            .field("count", &self.count)
+            .field("stride", &self.stride)
+            .field("written", &self.written)
+            .finish()
+    }
+}
+
+impl<'h> BatchRequest<'h> {
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Values per configuration: 3·dof for inverse dynamics ([q | q̇ | q̈]), dof for gravity.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Configurations written so far (front to back).
+    pub fn configs_written(&self) -> usize {
+        self.written / self.stride.max(1)
+    }
+
+    /// Writes the next configuration (`stride` values: [q | q̇ | q̈] or [q]).
+    pub fn push(&mut self, config: &[f64]) -> Result<(), ClientError> {
+        if config.len() != self.stride {
+            return Err(ClientError::WrongBatchLength {
+                what: "the configuration",
+                expected: self.stride,
+                got: config.len(),
+            });
+        }
+        let payload = self.request.payload_mut();
+        let Some(slots) = payload.get_mut(self.written..self.written + config.len()) else {
+            return Err(ClientError::BatchFull { count: self.count });
+        };
+        for (slot, &value) in slots.iter_mut().zip(config) {
+            slot.write(value);
+        }
+        self.written += config.len();
+        Ok(())
+    }
+
+    /// Writes every configuration at once: `values` holds count · stride values,
+    /// configuration-major.
+    pub fn write_all(&mut self, values: &[f64]) -> Result<(), ClientError> {
+        let len = self.count * self.stride;
+        if values.len() != len {
+            return Err(ClientError::WrongBatchLength {
+                what: "the batch",
+                expected: len,
+                got: values.len(),
+            });
+        }
+        for (slot, &value) in self.request.payload_mut().iter_mut().zip(values) {
+            slot.write(value);
+        }
+        self.written = len;
+        Ok(())
+    }
+
+    /// The whole payload, configuration-major, to fill in place. Values not yet written are set
+    /// to 0.0 first (a pass over the rest of the loan), so the slice never shows memory this
+    /// request did not write.
+    pub fn values_mut(&mut self) -> &mut [f64] {
+        let payload = self.request.payload_mut();
+        for slot in &mut payload[self.written..] {
+            slot.write(0.0);
+        }
+        self.written = payload.len();
+        // SAFETY: every element of `payload` is initialised: the first `written` values by
+        // `push`/`write_all`/an earlier call (the invariant of `written`), the rest just above.
+        // `MaybeUninit<f64>` has the layout of `f64`, and the slice borrows `self` mutably, so
+        // nothing else touches the loan while it lives.
+        unsafe { &mut *(payload as *mut [MaybeUninit<f64>] as *mut [f64]) }
+    }
+
+    /// Configuration k's values (see [`values_mut`](Self::values_mut)).
+    pub fn config_mut(&mut self, k: usize) -> &mut [f64] {
+        let stride = self.stride;
+        &mut self.values_mut()[k * stride..(k + 1) * stride]
+    }
+
+    /// Sends the batch; the answer is collected with [`PendingBatch::wait`]. Refused with
+    /// [`ClientError::Unwritten`] unless every value was written.
+    pub fn submit(mut self) -> Result<PendingBatch<'h>, ClientError> {
+        let len = self.request.payload_mut().len();
+        if self.written != len {
+            return Err(ClientError::Unwritten {
+                written: self.configs_written(),
+                count: self.count,
+            });
+        }
+        // SAFETY: all `len` payload values were written by this request (`written == len`,
+        // the invariant of `written`), so the payload is initialised.
+        let request = unsafe { self.request.assume_init() };
+        let pending = request.send().map_err(|e| transport("send", e))?;
+        self.handle.wake_server();
+        Ok(PendingBatch {
+            handle: self.handle,
+            pending,
+            count: self.count,
+        })
+    }
+
+    /// Sends the batch and waits for its answer.
+    pub fn send(self) -> Result<BatchResponse, ClientError> {
+        self.submit()?.wait()
+    }
+}
+
+/// A batch on its way.
+pub struct PendingBatch<'h> {
+    handle: &'h ModelHandle,
+    pending: Pending,
+    count: usize,
+}
+
+impl std::fmt::Debug for PendingBatch<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PendingBatch").finish()
+    }
+}
+
+impl PendingBatch<'_> {
+    pub fn wait(self) -> Result<BatchResponse, ClientError> {
+        let spin = if self.count > 16 {
+            BATCH_SPIN_BEFORE_YIELD
+        } else {
+            SPIN_BEFORE_YIELD
+        };
+        let response = wait_for(&self.handle.connection, &self.pending, spin)?;
+        Ok(BatchResponse {
+            dof: self.handle.dof(),
+            response,
+        })
+    }
+}
+
+/// τ for every configuration of a batch, read in place from shared memory.
+pub struct BatchResponse {
+    dof: usize,
+    response: Response,
+}
+
+impl std::fmt::Debug for BatchResponse {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BatchResponse")
+            .field("count", &self.count())
+            .finish()
+    }
+}
+
+impl BatchResponse {
+    pub fn count(&self) -> usize {
+        self.response.payload().len() / self.dof.max(1)
+    }
+
+    /// All torques, configuration-major.
+    pub fn as_slice(&self) -> &[f64] {
+        self.response.payload()
+    }
+
+    /// Configuration k's torques.
+    pub fn tau(&self, k: usize) -> &[f64] {
+        &self.as_slice()[k * self.dof..(k + 1) * self.dof]
+    }
+
+    /// Time the server spent computing.
+    pub fn compute_time(&self) -> Duration {
+        Duration::from_nanos(self.response.user_header().compute_ns)
+    }
+}

@@ -1,0 +1,34 @@
+//! torqued-client: ask a running torqued server for robot dynamics over iceoryx2 shared memory.
+//!
+//! ```no_run
+//! use torqued_client::Client;
+//! let client = Client::connect("torqued")?;
+//! let panda = client.model("panda")?;
+//! let (q, qd, qdd) = ([0.1; 7], [0.0; 7], [0.0; 7]);
+//! let mut tau = [0.0; 7];
+//! panda.inverse_dynamics(&q, &qd, &qdd, &mut tau)?;
+//! # Ok::<(), torqued_client::ClientError>(())
+//! ```
+//!
+//! Handles are single-threaded (iceoryx2 ports are not `Send`): open one [`Client`] per thread.
+
+//! Modules: [`client`] (connect, open models), [`model`] (one model: single calls), [`batch`]
+//! (zero-copy batches), [`options`], [`error`]; the connection, ports and the wait loop are
+//! internal.
+
+pub mod batch;
+pub mod client;
+mod connection;
+pub mod error;
+pub mod model;
+pub mod options;
+mod ports;
+mod wait;
+
+pub use batch::{BatchRequest, BatchResponse, PendingBatch};
+pub use client::Client;
+pub use error::ClientError;
+pub use model::ModelHandle;
+pub use options::{ClientOptions, Polling};
+pub use torqued_shared::protocol::{Operation, Status};
+pub use torqued_shared::{Catalog, CatalogModel};

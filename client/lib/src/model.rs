@@ -1,0 +1,187 @@
+//! A handle on one served model: its description and single-configuration calls.
+
+use std::cell::Cell;
+use std::rc::Rc;
+
+use iceoryx2::prelude::*;
+use torqued_shared::catalog::CatalogModel;
+use torqued_shared::protocol::{Operation, RequestHeader};
+use torqued_shared::services::{model_service, ModelServiceFactory};
+
+use crate::connection::Connection;
+use crate::error::{transport, ClientError};
+use crate::ports::{Port, RequestUninit};
+use crate::wait::{wait_for, SPIN_BEFORE_YIELD};
+
+/// Requests for one model of a connected server.
+pub struct ModelHandle {
+    pub(crate) connection: Rc<Connection>,
+    pub(crate) info: CatalogModel,
+    port: Port,
+    next_id: Cell<u64>,
+    _service: ModelServiceFactory<ipc::Service>,
+}
+
+impl std::fmt::Debug for ModelHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ModelHandle")
+            .field("model", &self.info.name)
+            .field("dof", &self.info.dof)
+            .finish()
+    }
+}
+
+impl ModelHandle {
+    pub(crate) fn open(
+        connection: Rc<Connection>,
+        info: CatalogModel,
+    ) -> Result<Self, ClientError> {
+        let service = model_service(&connection.node, &info.name, false).map_err(|e| {
+            ClientError::ServerUnavailable {
+                instance: connection.instance.clone(),
+                reason: e,
+            }
+        })?;
+        let port = service
+            .client_builder()
+            .initial_max_slice_len(3 * info.dof.max(1) * 1024)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| transport("client port", e))?;
+        let handle = ModelHandle {
+            connection,
+            info,
+            port,
+            next_id: Cell::new(1),
+            _service: service,
+        };
+        let q = vec![0.0; handle.dof()];
+        let mut tau = vec![0.0; handle.dof()];
+        for _ in 0..handle.connection.options.warmup_round_trips {
+            handle.echo(&q, &mut tau)?;
+        }
+        Ok(handle)
+    }
+
+    pub fn name(&self) -> &str {
+        &self.info.name
+    }
+
+    pub fn dof(&self) -> usize {
+        self.info.dof
+    }
+
+    /// Joint names in the order of every vector.
+    pub fn joint_names(&self) -> impl Iterator<Item = &str> {
+        self.info.joints.iter().map(|j| j.name.as_str())
+    }
+
+    /// Everything the server said about this model (limits, gravity, mass).
+    pub fn info(&self) -> &CatalogModel {
+        &self.info
+    }
+
+    /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q) for one configuration.
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.single(
+            Operation::InverseDynamics,
+            &[("q", q), ("qd", qd), ("qdd", qdd)],
+            tau,
+        )
+    }
+
+    /// τ = g(q) for one configuration.
+    pub fn gravity(&self, q: &[f64], tau: &mut [f64]) -> Result<(), ClientError> {
+        self.single(Operation::Gravity, &[("q", q)], tau)
+    }
+
+    /// A round trip with no computation: the transport's own cost.
+    pub fn echo(&self, q: &[f64], tau: &mut [f64]) -> Result<(), ClientError> {
+        self.single(Operation::Echo, &[("q", q)], tau)
+    }
+
+    fn single(
+        &self,
+        operation: Operation,
+        fields: &[(&'static str, &[f64])],
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        let n = self.dof();
+        for &(field, values) in fields.iter().chain(std::iter::once(&("tau", &*tau))) {
+            self.check_len(field, values.len())?;
+        }
+        let mut request = self.loan(operation, 1, fields.len() * n)?;
+        let payload = request.payload_mut();
+        if payload.len() != fields.len() * n {
+            return Err(ClientError::Transport(format!(
+                "loaned {} values for a request of {}",
+                payload.len(),
+                fields.len() * n
+            )));
+        }
+        let mut written = 0;
+        for (slot, &(_, values)) in payload.chunks_exact_mut(n.max(1)).zip(fields) {
+            for (dst, &src) in slot.iter_mut().zip(values) {
+                dst.write(src);
+                written += 1;
+            }
+        }
+        debug_assert_eq!(written, payload.len());
+        // SAFETY: the payload holds exactly fields.len() · n values (checked above), and the
+        // loop wrote each of them: `fields` has fields.len() slices of n values each (every
+        // length checked against dof at the top), one per chunk of n.
+        let request = unsafe { request.assume_init() };
+        let pending = request.send().map_err(|e| transport("send", e))?;
+        self.wake_server();
+        let response = wait_for(&self.connection, &pending, SPIN_BEFORE_YIELD)?;
+        tau.copy_from_slice(&response.payload()[..n]);
+        Ok(())
+    }
+
+    fn check_len(&self, field: &'static str, got: usize) -> Result<(), ClientError> {
+        if got == self.dof() {
+            Ok(())
+        } else {
+            Err(ClientError::WrongLength {
+                model: self.info.name.clone(),
+                field,
+                expected: self.dof(),
+                got,
+            })
+        }
+    }
+
+    pub(crate) fn loan(
+        &self,
+        operation: Operation,
+        count: usize,
+        len: usize,
+    ) -> Result<RequestUninit, ClientError> {
+        let mut request = self
+            .port
+            .loan_slice_uninit(len)
+            .map_err(|e| transport("loan request", e))?;
+        let id = self.next_id.get();
+        self.next_id.set(id.wrapping_add(1));
+        *request.user_header_mut() = RequestHeader {
+            operation: operation as u32,
+            count: count as u32,
+            dof: self.dof() as u32,
+            request_id: id,
+            ..RequestHeader::default()
+        };
+        Ok(request)
+    }
+
+    pub(crate) fn wake_server(&self) {
+        if let Some(notifier) = &self.connection.wake {
+            let _ = notifier.notify();
+        }
+    }
+}

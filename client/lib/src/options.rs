@@ -1,0 +1,36 @@
+//! How a client connects and waits.
+
+use std::time::Duration;
+
+/// How a client waits for its answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Polling {
+    /// Busy-poll for up to 200 µs (10 µs for batches), then poll between yields of the core
+    /// for 300 µs, then sleep between polls: lowest latency.
+    #[default]
+    Spin,
+    /// Sleep between polls from the start: frees the core, costs latency.
+    Sleep,
+}
+
+/// Options of a connection.
+#[derive(Debug, Clone, Copy)]
+pub struct ClientOptions {
+    /// How to wait for an answer.
+    pub polling: Polling,
+    /// How long to wait for any answer.
+    pub timeout: Duration,
+    /// Round trips made when a model handle is opened, so that the first real request does
+    /// not pay for setting up the connection.
+    pub warmup_round_trips: usize,
+}
+
+impl Default for ClientOptions {
+    fn default() -> Self {
+        ClientOptions {
+            polling: Polling::Spin,
+            timeout: Duration::from_secs(5),
+            warmup_round_trips: 8,
+        }
+    }
+}

@@ -1,0 +1,49 @@
+use glam::{DMat3, DVec3};
+
+use crate::model::Model;
+
+/// Preallocated workspace for one worker: the kernels write here and never allocate.
+///
+/// Every array has `dof + 1` slots: slot 0 is the fixed world (root) body, slot `i + 1` is
+/// body `i`, so the recursions need no branch for bodies attached to the world.
+#[derive(Debug, Clone)]
+pub struct Data {
+    /// Rotation `parent_from_joint` at the current q.
+    pub(crate) rotation: Vec<DMat3>,
+    /// Joint origin in the parent frame at the current q.
+    pub(crate) translation: Vec<DVec3>,
+    /// Angular velocity of each body, in its own frame.
+    pub(crate) omega: Vec<DVec3>,
+    /// Angular acceleration, own frame.
+    pub(crate) omega_dot: Vec<DVec3>,
+    /// Linear acceleration of the frame origin (gravity included as a base acceleration).
+    pub(crate) accel: Vec<DVec3>,
+    /// Net force transmitted through the joint onto the body, in its own frame.
+    pub(crate) force: Vec<DVec3>,
+    /// Moment about the frame origin transmitted through the joint.
+    pub(crate) moment: Vec<DVec3>,
+    /// One configuration's τ (`dof` values), where a batch evaluation computes it before
+    /// writing it to the batch's output.
+    pub(crate) tau: Vec<f64>,
+}
+
+impl Data {
+    pub fn new(model: &Model) -> Data {
+        let slots = model.dof() + 1;
+        Data {
+            rotation: vec![DMat3::IDENTITY; slots],
+            translation: vec![DVec3::ZERO; slots],
+            omega: vec![DVec3::ZERO; slots],
+            omega_dot: vec![DVec3::ZERO; slots],
+            accel: vec![DVec3::ZERO; slots],
+            force: vec![DVec3::ZERO; slots],
+            moment: vec![DVec3::ZERO; slots],
+            tau: vec![0.0; model.dof()],
+        }
+    }
+
+    /// Whether this workspace was made for a model of this size.
+    pub fn fits(&self, model: &Model) -> bool {
+        self.omega.len() == model.dof() + 1
+    }
+}

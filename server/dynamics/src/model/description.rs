@@ -1,0 +1,180 @@
+//! A robot as read from a file, before fixed joints are merged: links with their inertials and
+//! joints with their placements. URDF and DH readers both produce this; `Model::build` consumes it.
+
+use glam::{DMat3, DVec3};
+
+/// A rigid transform `parent_from_child`: `x_parent = rotation * x_child + translation`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    pub rotation: DMat3,
+    pub translation: DVec3,
+}
+
+impl Transform {
+    pub const IDENTITY: Self = Self {
+        rotation: DMat3::IDENTITY,
+        translation: DVec3::ZERO,
+    };
+
+    pub fn new(rotation: DMat3, translation: DVec3) -> Self {
+        Self {
+            rotation,
+            translation,
+        }
+    }
+
+    pub fn from_rotation(rotation: DMat3) -> Self {
+        Self::new(rotation, DVec3::ZERO)
+    }
+
+    pub fn from_translation(translation: DVec3) -> Self {
+        Self::new(DMat3::IDENTITY, translation)
+    }
+
+    /// URDF `origin`: translation `xyz`, rotation from fixed-axis roll, pitch, yaw
+    /// (R = Rz(yaw) · Ry(pitch) · Rx(roll)).
+    pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        let rotation = DMat3::from_rotation_z(rpy[2])
+            * DMat3::from_rotation_y(rpy[1])
+            * DMat3::from_rotation_x(rpy[0]);
+        Self::new(rotation, DVec3::from_array(xyz))
+    }
+
+    /// Reads a row-major 4×4 homogeneous matrix (the last row is ignored).
+    pub fn from_homogeneous_rows(rows: &[[f64; 4]; 4]) -> Self {
+        let rotation = DMat3::from_cols(
+            DVec3::new(rows[0][0], rows[1][0], rows[2][0]),
+            DVec3::new(rows[0][1], rows[1][1], rows[2][1]),
+            DVec3::new(rows[0][2], rows[1][2], rows[2][2]),
+        );
+        Self::new(rotation, DVec3::new(rows[0][3], rows[1][3], rows[2][3]))
+    }
+
+    /// `self ∘ child_from_x` = `parent_from_x`.
+    pub fn then(&self, child: &Transform) -> Transform {
+        Transform::new(
+            self.rotation * child.rotation,
+            self.rotation * child.translation + self.translation,
+        )
+    }
+
+    pub fn apply_point(&self, point_child: DVec3) -> DVec3 {
+        self.rotation * point_child + self.translation
+    }
+}
+
+/// Mass properties of a body: the inertia tensor is about the centre of mass, in the axes of
+/// the frame the centre of mass is expressed in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertial {
+    pub mass: f64,
+    pub com: DVec3,
+    pub inertia_about_com: DMat3,
+}
+
+impl Inertial {
+    pub const ZERO: Self = Self {
+        mass: 0.0,
+        com: DVec3::ZERO,
+        inertia_about_com: DMat3::ZERO,
+    };
+
+    /// The same body expressed in another frame: `parent_from_self` maps this frame into it.
+    /// The tensor turns with the axes (R I Rᵀ); the centre of mass moves with the frame.
+    pub fn transformed(&self, parent_from_self: &Transform) -> Inertial {
+        let r = parent_from_self.rotation;
+        Inertial {
+            mass: self.mass,
+            com: parent_from_self.apply_point(self.com),
+            inertia_about_com: r * self.inertia_about_com * r.transpose(),
+        }
+    }
+
+    /// The inertia about `point` (same frame and axes) instead of the centre of mass.
+    pub fn inertia_about_point(&self, point: DVec3) -> DMat3 {
+        self.inertia_about_com + parallel_axis(self.mass, self.com - point)
+    }
+
+    /// Lumps two bodies expressed in the same frame into one (parallel-axis theorem).
+    pub fn combined(&self, other: &Inertial) -> Inertial {
+        let mass = self.mass + other.mass;
+        // Massless parts may still carry rotational inertia (e.g. a motor rotor).
+        let com = if mass > 0.0 {
+            (self.com * self.mass + other.com * other.mass) / mass
+        } else {
+            DVec3::ZERO
+        };
+        let inertia_about_com = self.inertia_about_point(com) + other.inertia_about_point(com);
+        Inertial {
+            mass,
+            com,
+            inertia_about_com,
+        }
+    }
+}
+
+/// The parallel-axis term m ((d·d) 1 − d dᵀ): what a mass m at offset d adds to an inertia.
+pub fn parallel_axis(mass: f64, d: DVec3) -> DMat3 {
+    let outer = DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+    (DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer) * mass
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    /// Revolute without position limits; one angle per dof.
+    Continuous,
+    Prismatic,
+    Fixed,
+}
+
+impl JointKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+            JointKind::Fixed => "fixed",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    pub lower: f64,
+    pub upper: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct LinkDesc {
+    pub name: String,
+    /// In the link's own frame.
+    pub inertial: Inertial,
+}
+
+#[derive(Debug, Clone)]
+pub struct JointDesc {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent_link: usize,
+    pub child_link: usize,
+    /// Pose of the joint frame (at q = 0) in the parent link's frame.
+    pub parent_from_joint: Transform,
+    /// Unit axis in the joint frame (ignored for fixed joints).
+    pub axis: DVec3,
+    pub limits: Option<Limits>,
+}
+
+/// A kinematic tree as a file describes it. Joints are listed in file order.
+#[derive(Debug, Clone)]
+pub struct RobotDescription {
+    pub name: String,
+    pub links: Vec<LinkDesc>,
+    pub joints: Vec<JointDesc>,
+    pub gravity: DVec3,
+    /// The file declares that its inertias are published values known to break the triangle
+    /// inequality (`allow_nonphysical_inertia = true` in a DH table): loaded with warnings.
+    pub declares_nonphysical_inertia: bool,
+}
+
+pub const DEFAULT_GRAVITY: DVec3 = DVec3::new(0.0, 0.0, -9.81);

@@ -1,0 +1,102 @@
+//! A model's public description (what `torqued inspect --json` prints and what the server's
+//! catalog sends to clients).
+
+use serde::{Deserialize, Serialize};
+
+use super::Model;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointSummary {
+    pub name: String,
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Position limits; absent for continuous joints or when the file gives none.
+    pub lower: Option<f64>,
+    pub upper: Option<f64>,
+    pub child_link: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelSummary {
+    pub name: String,
+    pub dof: usize,
+    pub root_link: String,
+    pub gravity: [f64; 3],
+    pub total_mass: f64,
+    pub moving_mass: f64,
+    pub links: usize,
+    /// "pinocchio" (sibling joints sorted by name) or "file": the order of `joints`, which is
+    /// the order of every q, q̇, q̈ and τ vector.
+    pub dof_order: String,
+    pub joints: Vec<JointSummary>,
+    /// What the load checks found suspicious but computable.
+    #[serde(default)]
+    pub warnings: Vec<String>,
+}
+
+impl ModelSummary {
+    pub fn of(model: &Model) -> ModelSummary {
+        ModelSummary {
+            name: model.name().to_string(),
+            dof: model.dof(),
+            root_link: model.root_link().to_string(),
+            gravity: model.gravity().to_array(),
+            total_mass: model.total_mass(),
+            moving_mass: model.moving_mass(),
+            links: model.link_names().len(),
+            dof_order: model.dof_order().name().to_string(),
+            warnings: model.warnings().to_vec(),
+            joints: model
+                .joints
+                .iter()
+                .map(|j| JointSummary {
+                    name: j.name.clone(),
+                    kind: j.kind.name().to_string(),
+                    lower: j.limits.map(|l| l.lower),
+                    upper: j.limits.map(|l| l.upper),
+                    child_link: j.child_link.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    /// A human-readable table.
+    pub fn to_text(&self) -> String {
+        let mut out = format!(
+            "model {}: {} dof, {} links (root '{}'), total mass {:.4} kg (moving {:.4} kg), gravity [{}, {}, {}]\n",
+            self.name,
+            self.dof,
+            self.links,
+            self.root_link,
+            self.total_mass,
+            self.moving_mass,
+            self.gravity[0],
+            self.gravity[1],
+            self.gravity[2]
+        );
+        out.push_str(&format!(
+            "dof order: {} (the order of every q, q̇, q̈ and τ vector); limits in rad (revolute) or m (prismatic)\n",
+            self.dof_order
+        ));
+        out.push_str(&format!(
+            "{:>3}  {:<24} {:<11} {:>10} {:>10}  {}\n",
+            "#", "joint", "type", "lower", "upper", "moves link"
+        ));
+        for (i, j) in self.joints.iter().enumerate() {
+            let limit = |v: Option<f64>| v.map(|v| format!("{v:.4}")).unwrap_or_else(|| "-".into());
+            out.push_str(&format!(
+                "{:>3}  {:<24} {:<11} {:>10} {:>10}  {}\n",
+                i,
+                j.name,
+                j.kind,
+                limit(j.lower),
+                limit(j.upper),
+                j.child_link
+            ));
+        }
+        for warning in &self.warnings {
+            out.push_str(&format!("warning: {warning}\n"));
+        }
+        out
+    }
+}

@@ -1,0 +1,196 @@
+//! The immutable robot model the dynamics kernels run on.
+//!
+//! Fixed joints are merged at build time, so the model holds one body per degree of freedom,
+//! in depth-first order over the tree with the child joints of each link sorted by name, byte
+//! by byte — Pinocchio's and KDL's order (urdfdom keeps joints in a name-sorted map). File
+//! order is available as an explicit option ([`DofOrder::File`]). Every joint frame is turned so that the joint
+//! axis is its local z axis; the kernels then never multiply by a general axis. Everything the
+//! kernels read of a dof sits in one record ([`JointConstants`]), built once; the model is
+//! immutable after [`Model::build`] and read through accessors.
+
+pub mod axes;
+mod build;
+pub mod builtin;
+pub mod description;
+pub mod dh;
+pub mod error;
+pub mod info;
+pub mod source;
+pub mod urdf;
+pub mod validate;
+
+use glam::{DMat3, DVec3};
+
+pub use axes::JointAxes;
+pub use description::{Inertial, JointKind, Limits, RobotDescription, Transform};
+pub use error::ModelError;
+pub use validate::TriangleInequality;
+
+/// The order of the degrees of freedom, i.e. of every q, q̇, q̈ and τ vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DofOrder {
+    /// Depth-first over the tree, sibling joints sorted by name byte-wise (Pinocchio, KDL,
+    /// ROS tools). The default.
+    #[default]
+    Pinocchio,
+    /// Depth-first over the tree, sibling joints in the order the file declares them.
+    File,
+}
+
+impl DofOrder {
+    /// `pinocchio` or `file`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DofOrder::Pinocchio => "pinocchio",
+            DofOrder::File => "file",
+        }
+    }
+}
+
+/// Choices made when a model is built from its description.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BuildOptions {
+    /// The order of the degrees of freedom (URDF trees).
+    pub dof_order: DofOrder,
+    /// Whether an inertia that breaks the triangle inequality is refused or a warning.
+    pub triangle_inequality: TriangleInequality,
+}
+
+/// How a degree of freedom moves its body along/about the local z axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    /// A turn about z by q (rad).
+    Revolute,
+    /// A slide along z by q (m).
+    Prismatic,
+}
+
+/// Descriptive data of a degree of freedom (not used by the kernels).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointInfo {
+    /// The joint's name in its file.
+    pub name: String,
+    /// Revolute, continuous or prismatic.
+    pub kind: JointKind,
+    /// Position limits (rad or m), if the file gives usable ones.
+    pub limits: Option<Limits>,
+    /// The link the joint moves (the first link of the merged body).
+    pub child_link: String,
+}
+
+/// An immutable, thread-shareable robot model: one record of constants per degree of freedom,
+/// read by every kernel, and the joints' descriptions.
+#[derive(Debug, Clone)]
+pub struct Model {
+    name: String,
+    gravity: DVec3,
+    /// One per dof, in dof order.
+    joints: Vec<JointInfo>,
+    /// One per dof, in dof order: the only copy of what the kernels read.
+    constants: Vec<JointConstants>,
+    root_link: String,
+    link_names: Vec<String>,
+    total_mass: f64,
+    dof_order: DofOrder,
+    warnings: Vec<String>,
+}
+
+/// What the kernels read of one degree of freedom, built once from the description.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointConstants {
+    /// The parent body's slot, shifted by one: 0 is the fixed world (root) body, `i + 1` is
+    /// body `i`. Always smaller than the body's own slot `i + 1`.
+    pub parent_slot: usize,
+    /// How the joint moves its body along or about the local z axis.
+    pub motion: Motion,
+    /// `parent_from_joint_rotation` as a signed axis permutation where it is one.
+    pub axes: JointAxes,
+    /// Rotation of the joint frame at q = 0 in the parent body's frame.
+    pub parent_from_joint_rotation: DMat3,
+    /// Origin of the joint frame at q = 0 in the parent body's frame (m).
+    pub parent_from_joint_translation: DVec3,
+    /// The joint origin in the joint frame's own axes (rotationᵀ · translation).
+    pub lever_in_joint_axes: DVec3,
+    /// Revolute with its origin at the parent's origin (no lever arm at any q).
+    pub at_parent_origin: bool,
+    /// Mass of the body (kg).
+    pub mass: f64,
+    /// Centre of mass in the body frame (m).
+    pub com: DVec3,
+    /// mass · com, the body's first mass moment about its frame origin.
+    pub mass_com: DVec3,
+    /// Inertia about the centre of mass, body-frame axes (kg·m²).
+    pub inertia_about_com: DMat3,
+    /// Inertia about the body-frame origin (parallel-axis theorem), body-frame axes.
+    pub inertia_about_origin: DMat3,
+    /// Mass of the body and everything it carries (kg).
+    pub subtree_mass: f64,
+}
+
+impl Model {
+    /// The name it is served under.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The same model under another name.
+    pub fn renamed(mut self, name: &str) -> Model {
+        self.name = name.to_string();
+        self
+    }
+
+    /// Degrees of freedom (= moving bodies).
+    pub fn dof(&self) -> usize {
+        self.constants.len()
+    }
+
+    /// Gravitational acceleration in the world (root) frame, m/s².
+    pub fn gravity(&self) -> DVec3 {
+        self.gravity
+    }
+
+    /// The joints, in dof order.
+    pub fn joints(&self) -> &[JointInfo] {
+        &self.joints
+    }
+
+    /// Joint names in dof order.
+    pub fn joint_names(&self) -> impl Iterator<Item = &str> {
+        self.joints.iter().map(|j| j.name.as_str())
+    }
+
+    /// What the kernels read, one record per dof, in dof order.
+    pub fn constants(&self) -> &[JointConstants] {
+        &self.constants
+    }
+
+    /// The root (fixed) link's name.
+    pub fn root_link(&self) -> &str {
+        &self.root_link
+    }
+
+    /// Every link of the file, merged ones included.
+    pub fn link_names(&self) -> &[String] {
+        &self.link_names
+    }
+
+    /// Mass of all links, the root's included (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+
+    /// Mass of the bodies that move (the root link excluded), kg.
+    pub fn moving_mass(&self) -> f64 {
+        self.constants.iter().map(|c| c.mass).sum()
+    }
+
+    /// The order of the degrees of freedom.
+    pub fn dof_order(&self) -> DofOrder {
+        self.dof_order
+    }
+
+    /// What the load checks found suspicious but computable.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+}

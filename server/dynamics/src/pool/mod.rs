@@ -1,0 +1,335 @@
+//! Batch evaluation on a persistent worker pool.
+//!
+//! A batch is published in one of a few fixed slots; every thread — the pool's workers and the
+//! owner of the pool, which helps — claims ranges of configurations from the slot with one
+//! compare-and-swap and writes its own part of the output in place. The owner can also leave a
+//! batch running ([`Pool::submit`]) and keep doing other work (the server answers small
+//! requests meanwhile), checking back with [`Pool::is_done`]. No thread is spawned and nothing
+//! is allocated per batch.
+
+mod kernel;
+mod pinning;
+mod shared;
+mod slot;
+mod worker;
+
+use std::mem::MaybeUninit;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+
+use kernel::Workspace;
+pub use kernel::{Kernel, KernelChoice};
+pub use pinning::pin_current_thread;
+use shared::{encode_op, Shared};
+use slot::{Slot, CLOSED};
+use worker::worker_loop;
+
+use crate::model::Model;
+use crate::operation::Operation;
+use crate::routing;
+
+/// Batches that can run at once.
+pub const MAX_RUNNING: usize = 8;
+
+/// The owner's record of a batch it submitted; what the owner evaluates itself is counted
+/// here and never published.
+#[derive(Debug, Clone, Copy)]
+struct Running {
+    count: usize,
+    done_here: usize,
+}
+
+/// A running batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Ticket {
+    slot: usize,
+}
+
+/// Evaluates batches for a fixed set of models on `threads` threads, the owner included.
+pub struct Pool {
+    shared: Arc<Shared>,
+    local: Vec<Workspace>,
+    running: [Option<Running>; MAX_RUNNING],
+    /// Whether the inputs the owner evaluated itself were finite, per slot, since its last
+    /// submission there.
+    finite_here: [bool; MAX_RUNNING],
+    generation: u64,
+    workers: Vec<JoinHandle<()>>,
+    choice: KernelChoice,
+}
+
+impl std::fmt::Debug for Pool {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Pool")
+            .field("models", &self.shared.models.len())
+            .field("threads", &self.threads())
+            .finish()
+    }
+}
+
+impl Pool {
+    /// A pool of `threads` threads (the caller included) over `models`.
+    pub fn new(models: Vec<Arc<Model>>, threads: usize, choice: KernelChoice) -> Pool {
+        Pool::with_pinning(models, threads, choice, false)
+    }
+
+    /// Like [`Pool::new`]; with `pin`, worker w runs on core w only (the owner is expected to
+    /// pin itself to core 0).
+    pub fn with_pinning(
+        models: Vec<Arc<Model>>,
+        threads: usize,
+        choice: KernelChoice,
+        pin: bool,
+    ) -> Pool {
+        let shared = Arc::new(Shared {
+            slots: (0..MAX_RUNNING)
+                .map(|_| Slot::new(threads.max(1)))
+                .collect(),
+            models,
+            publications: AtomicU64::new(0),
+            sleepers: AtomicUsize::new(0),
+            sleep_lock: Mutex::new(()),
+            published: Condvar::new(),
+            sleeps: AtomicU64::new(0),
+            stop: AtomicBool::new(false),
+        });
+        // Workers are up (their start-up allocations done) before `new` returns.
+        let started = Arc::new(std::sync::Barrier::new(threads.max(1)));
+        let workers = (1..threads.max(1))
+            .map(|w| {
+                let workspaces: Vec<Workspace> =
+                    shared.models.iter().map(|m| Workspace::new(m)).collect();
+                let (shared, started) = (shared.clone(), started.clone());
+                std::thread::Builder::new()
+                    .name(format!("torqued-worker-{w}"))
+                    .spawn(move || {
+                        if pin && !pin_current_thread(w) {
+                            eprintln!("torqued: warning: could not pin worker {w} to a core");
+                        }
+                        started.wait();
+                        worker_loop(&shared, w, workspaces)
+                    })
+                    .expect("spawn worker thread")
+            })
+            .collect();
+        started.wait();
+        let local = shared.models.iter().map(|m| Workspace::new(m)).collect();
+        Pool {
+            shared,
+            local,
+            running: [None; MAX_RUNNING],
+            finite_here: [true; MAX_RUNNING],
+            generation: 0,
+            workers,
+            choice,
+        }
+    }
+
+    /// Threads that evaluate batches, the owner included.
+    pub fn threads(&self) -> usize {
+        self.workers.len() + 1
+    }
+
+    /// The models, by index.
+    pub fn models(&self) -> &[Arc<Model>] {
+        &self.shared.models
+    }
+
+    /// How many times a worker has gone to sleep for want of work since the pool started.
+    pub fn worker_sleeps(&self) -> u64 {
+        self.shared.sleeps.load(Ordering::Relaxed)
+    }
+
+    /// The kernel a batch of `count` configurations will run on.
+    pub fn kernel_for(&self, count: usize) -> Kernel {
+        match self.choice {
+            KernelChoice::Scalar => Kernel::Scalar,
+            KernelChoice::Simd => Kernel::Simd,
+            KernelChoice::Auto if count >= routing::SIMD_FROM => Kernel::Simd,
+            KernelChoice::Auto => Kernel::Scalar,
+        }
+    }
+
+    /// Whether a batch of `count` configurations is worth sharing with the workers.
+    pub fn shares(&self, count: usize) -> bool {
+        !self.workers.is_empty() && count >= routing::POOL_SHARES_FROM
+    }
+
+    /// Evaluates a wire-layout batch of model `model` into `output` (which need not be
+    /// initialised: every one of its values is written), helping the workers until it is
+    /// done. Returns whether every input was finite; where one was not, the output is
+    /// meaningless (`dynamics::batch::find_non_finite` tells which). Panics if `output` does
+    /// not hold `count · dof` values for the `count` configurations of `input`.
+    pub fn evaluate(
+        &mut self,
+        model: usize,
+        op: Operation,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
+        let n = self.shared.models[model].dof();
+        let stride = op.input_stride(n).max(1);
+        assert!(
+            input.len().is_multiple_of(stride) && output.len() == input.len() / stride * n,
+            "batch lengths"
+        );
+        if n == 0 || input.is_empty() {
+            return true;
+        }
+        let count = input.len() / stride;
+        if !self.shares(count) {
+            return self.evaluate_here(model, op, input, output);
+        }
+        // SAFETY: both buffers outlive the batch and are not touched by this thread outside the
+        // pool until it is done: this function returns only then. Their lengths are asserted
+        // above.
+        let ticket = unsafe {
+            self.submit(
+                model,
+                op,
+                input.as_ptr(),
+                count,
+                output.as_mut_ptr().cast::<f64>(),
+            )
+        };
+        match ticket {
+            Some(ticket) => {
+                while !self.is_done(ticket) {
+                    if !self.help(usize::MAX) {
+                        std::hint::spin_loop();
+                    }
+                }
+                self.inputs_finite(ticket)
+            }
+            None => self.evaluate_here(model, op, input, output),
+        }
+    }
+
+    /// Evaluates on the calling thread alone, whatever the size (for example one bite of a
+    /// batch the caller interleaves with other work). Returns whether every input was finite.
+    pub fn evaluate_here(
+        &mut self,
+        model: usize,
+        op: Operation,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
+        let n = self.shared.models[model].dof();
+        if n == 0 || input.is_empty() {
+            return true;
+        }
+        let kernel = self.kernel_for(input.len() / op.input_stride(n));
+        self.local[model].run(&self.shared.models[model], kernel, op, input, output)
+    }
+
+    /// Whether every input of a batch was finite; meaningful once [`Pool::is_done`] returned
+    /// true for the ticket, until the next [`Pool::submit`].
+    pub fn inputs_finite(&self, ticket: Ticket) -> bool {
+        self.finite_here[ticket.slot]
+            && self.shared.slots[ticket.slot]
+                .reported
+                .finite
+                .load(Ordering::Acquire)
+    }
+
+    /// Publishes a batch for the workers and returns at once; `None` when `MAX_RUNNING`
+    /// batches are already running.
+    ///
+    /// # Safety
+    /// `input` must point to `count · stride` readable, initialised values and `output` to
+    /// `count · dof` writable ones (initialised or not: the pool only writes them, every one),
+    /// both valid and not otherwise accessed until [`Pool::is_done`] returns true for the
+    /// ticket.
+    pub unsafe fn submit(
+        &mut self,
+        model: usize,
+        op: Operation,
+        input: *const f64,
+        count: usize,
+        output: *mut f64,
+    ) -> Option<Ticket> {
+        let index = self.running.iter().position(|r| r.is_none())?;
+        if count as u64 >= CLOSED {
+            return None;
+        }
+        let kernel = self.kernel_for(count);
+        let slot = &self.shared.slots[index];
+        self.generation += 1;
+        // Closed first, so that no claim can race with the fields of the new batch.
+        slot.close(self.generation);
+        let batch = &slot.batch;
+        batch.count.store(count, Ordering::Relaxed);
+        batch.model.store(model, Ordering::Relaxed);
+        batch.op.store(encode_op(op), Ordering::Relaxed);
+        batch
+            .kernel
+            .store(u8::from(kernel == Kernel::Simd), Ordering::Relaxed);
+        batch.input.store(input as *mut f64, Ordering::Relaxed);
+        batch.output.store(output, Ordering::Relaxed);
+        slot.reported.done.store(0, Ordering::Relaxed);
+        slot.reported.finite.store(true, Ordering::Relaxed);
+        for (index, segment) in slot.segments.iter().enumerate() {
+            let start = slot.segment_start(index, count) as u64;
+            segment
+                .cursor
+                .store((self.generation << 32) | start, Ordering::Release);
+        }
+        self.running[index] = Some(Running {
+            count,
+            done_here: 0,
+        });
+        self.finite_here[index] = true;
+        self.shared.announce();
+        Some(Ticket { slot: index })
+    }
+
+    /// Whether the batch is complete (its output fully written); frees its slot when it is.
+    pub fn is_done(&mut self, ticket: Ticket) -> bool {
+        let Some(running) = self.running[ticket.slot] else {
+            return true;
+        };
+        let slot = &self.shared.slots[ticket.slot];
+        if running.done_here + slot.reported.done.load(Ordering::Acquire) < running.count {
+            return false;
+        }
+        slot.close(self.generation);
+        self.running[ticket.slot] = None;
+        true
+    }
+
+    /// Whether any submitted batch is still running.
+    pub fn busy(&self) -> bool {
+        self.running.iter().any(|r| r.is_some())
+    }
+
+    /// Works on running batches, at most `limit` configurations at a time; returns whether
+    /// there was anything to do.
+    pub fn help(&mut self, limit: usize) -> bool {
+        let Some(claim) = self.shared.claim(0, limit) else {
+            return false;
+        };
+        let finite = self.shared.work(&claim, &mut self.local);
+        self.finite_here[claim.slot] &= finite;
+        if let Some(running) = &mut self.running[claim.slot] {
+            running.done_here += claim.len;
+        }
+        true
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        // Running batches borrow memory of our owner: finish them first.
+        for index in 0..MAX_RUNNING {
+            while !self.is_done(Ticket { slot: index }) {
+                self.help(usize::MAX);
+            }
+        }
+        self.shared.stop.store(true, Ordering::Relaxed);
+        self.shared.announce();
+        for worker in self.workers.drain(..) {
+            let _ = worker.join();
+        }
+    }
+}

@@ -1,0 +1,72 @@
+//! Results for people: numbers in one readable fixed-point format, with units.
+
+/// Formats a column of numbers for people: fixed point, with as many decimals as give the
+/// largest magnitude six significant digits (at least one, at most nine), so that the column
+/// aligns on its decimal point when right-aligned.
+pub fn fixed_column(values: &[f64]) -> Vec<String> {
+    let largest = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let integer_digits = if largest >= 1.0 {
+        largest.log10().floor() as i32 + 1
+    } else {
+        1
+    };
+    let decimals = (6 - integer_digits).clamp(1, 9) as usize;
+    values.iter().map(|v| format!("{v:.decimals$}")).collect()
+}
+
+/// The unit of a generalised force for a joint type ("prismatic" → N, otherwise N·m).
+pub fn force_unit(joint_type: &str) -> &'static str {
+    if joint_type == "prismatic" {
+        "N"
+    } else {
+        "N·m"
+    }
+}
+
+/// `values` as a table of joint, type, value and unit (one line per joint, a header first),
+/// the value column headed `label`.
+pub fn joint_table(label: &str, joints: &[(&str, &str)], values: &[f64]) -> String {
+    let name_width = joints
+        .iter()
+        .map(|(n, _)| n.len())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    let numbers = fixed_column(values);
+    let width = numbers
+        .iter()
+        .map(String::len)
+        .max()
+        .unwrap_or(0)
+        .max(label.len());
+    let mut text = format!(
+        "{:<name_width$}  {:<10}  {:>width$}  unit\n",
+        "joint", "type", label
+    );
+    for ((name, kind), number) in joints.iter().zip(&numbers) {
+        text.push_str(&format!(
+            "{name:<name_width$}  {kind:<10}  {number:>width$}  {}\n",
+            force_unit(kind)
+        ));
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_align_on_six_significant_digits_of_the_largest() {
+        assert_eq!(
+            fixed_column(&[-27.08498677, 0.5, 1e-4]),
+            ["-27.0850", "0.5000", "0.0001"]
+        );
+        assert_eq!(fixed_column(&[0.001234567]), ["0.00123"]);
+        assert_eq!(fixed_column(&[123456789.0]), ["123456789.0"]);
+        assert_eq!(fixed_column(&[0.0, 0.0]), ["0.00000", "0.00000"]);
+    }
+}

@@ -1,0 +1,31 @@
+//! Where a batch is evaluated, by its size: every threshold of the routing in one place.
+//!
+//! From smallest to largest, for a server with workers:
+//! - below [`SIMD_FROM`] configurations: the scalar kernel, at once;
+//! - below [`SERVICE_BITE`]: the lane kernels, at once, on the service thread;
+//! - below [`SERVICE_SHARES_FROM`]: the service thread alone, in bites of [`SERVICE_BITE`]
+//!   between which it answers other requests;
+//! - from [`SERVICE_SHARES_FROM`] on: shared with the pool's workers (the service thread helps
+//!   in bites of [`SERVICE_BITE`]).
+//!
+//! In process, [`crate::pool::Pool::evaluate`] shares a batch from [`POOL_SHARES_FROM`] on.
+
+use crate::simd::W;
+
+/// The lane kernels run from one full lane block on (`KernelChoice::Auto`).
+pub const SIMD_FROM: usize = W;
+
+/// An in-process pool shares batches of at least this many configurations with its workers.
+pub const POOL_SHARES_FROM: usize = 256;
+
+/// Configurations the service thread evaluates at a time while a large batch is in progress,
+/// so that a control loop's request waits at most that long; batches from this size on are
+/// not evaluated at once.
+pub const SERVICE_BITE: usize = 256;
+
+/// The server shares batches from this size on with the pool's workers; smaller ones of at
+/// least [`SERVICE_BITE`] are evaluated by the service thread alone, bite by bite. On a small
+/// machine a worker woken for a few tens of microseconds of work competes with the service
+/// thread and the waiting client for the cores (measured: 1024-batch round trips 85–90 µs
+/// shared, 68–70 µs on the service thread alone).
+pub const SERVICE_SHARES_FROM: usize = 2048;

@@ -1,0 +1,322 @@
+//! Lane-per-configuration kernels: blocks of `W` configurations run through the recursion at
+//! once. The block loop is compiled three times — for AVX-512, for AVX2+FMA and as portable
+//! code — and the variant is picked at run time from what the processor reports, so a binary
+//! built on one x86-64 machine runs correctly on another.
+
+pub mod data;
+mod gravity;
+mod joint;
+mod lanes;
+mod rnea;
+mod transpose;
+
+pub use data::SimdData;
+use lanes::Lanes;
+pub use lanes::W;
+
+use std::mem::MaybeUninit;
+
+use crate::model::Model;
+use crate::operation::Operation;
+use crate::output::as_output;
+
+/// The vector extension the lane kernels run on here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    Avx512,
+    Avx2,
+    Portable,
+}
+
+impl Isa {
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Avx512 => "avx512",
+            Isa::Avx2 => "avx2",
+            Isa::Portable => "portable",
+        }
+    }
+}
+
+impl Isa {
+    /// Whether this processor can run code built for `self`.
+    pub fn supported(self) -> bool {
+        match self {
+            Isa::Portable => true,
+            Isa::Avx2 => matches!(detected_isa(), Isa::Avx2 | Isa::Avx512),
+            Isa::Avx512 => detected_isa() == Isa::Avx512,
+        }
+    }
+}
+
+/// The widest instruction set this processor offers.
+pub fn detected_isa() -> Isa {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            return Isa::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return Isa::Avx2;
+        }
+    }
+    Isa::Portable
+}
+
+/// Evaluates a wire-layout batch (see `dynamics::batch`) block by block, with the widest
+/// instruction set this processor has. A last block with fewer than `W` configurations
+/// repeats its last configuration in the spare lanes and writes back only the real ones.
+///
+/// Returns whether every input was finite. The test rides on the transposition, while the
+/// values are in registers anyway, instead of a separate pass over the batch before it (which
+/// for a batch just written by another core costs as much as the memory traffic). Where it
+/// returns false the output is meaningless and the caller reports the input.
+pub fn evaluate_simd(
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    output: &mut [f64],
+) -> bool {
+    evaluate_simd_into(detected_isa(), model, data, op, input, as_output(output))
+}
+
+/// [`evaluate_simd`] compiled for a chosen instruction set (one this processor supports; an
+/// unsupported choice falls back to portable code).
+pub fn evaluate_simd_on(
+    isa: Isa,
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    output: &mut [f64],
+) -> bool {
+    evaluate_simd_into(isa, model, data, op, input, as_output(output))
+}
+
+/// [`evaluate_simd_on`] into memory that need not be initialised (a loaned response): every
+/// one of the `count · dof` output values is written (each block stores its `valid`
+/// configurations, and the blocks cover the batch), none is read. Panics if the lengths do
+/// not match, so that no output value can be left unwritten.
+pub fn evaluate_simd_into(
+    isa: Isa,
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
+    let stride = op.input_stride(model.dof());
+    if model.dof() == 0 {
+        assert!(input.is_empty() && output.is_empty(), "batch lengths");
+        return true;
+    }
+    assert!(
+        input.len().is_multiple_of(stride) && output.len() == input.len() / stride * model.dof(),
+        "batch lengths"
+    );
+    if input.is_empty() {
+        return true;
+    }
+    assert!(data.fits(model), "SimdData made for another model");
+    dispatch::<false>(isa, model, data, op, input, output)
+}
+
+/// Only the layout work of [`evaluate_simd`]: wire layout into lanes and lanes back out, no
+/// dynamics (τ = q + q̇ lane-wise). For measuring what the transposition costs.
+pub fn transpose_only(
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    output: &mut [f64],
+) {
+    if model.dof() == 0 || input.is_empty() {
+        return;
+    }
+    assert!(data.fits(model), "SimdData made for another model");
+    assert_eq!(
+        output.len(),
+        input.len() / op.input_stride(model.dof()) * model.dof(),
+        "batch lengths"
+    );
+    dispatch::<true>(detected_isa(), model, data, op, input, as_output(output));
+}
+
+fn dispatch<const LAYOUT_ONLY: bool>(
+    isa: Isa,
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if isa == Isa::Avx512 && isa.supported() {
+            // SAFETY: the processor has every feature the function is compiled for.
+            return unsafe { blocks_avx512::<LAYOUT_ONLY>(model, data, op, input, output) };
+        }
+        if isa != Isa::Portable && Isa::Avx2.supported() {
+            // SAFETY: as above.
+            return unsafe { blocks_avx2::<LAYOUT_ONLY>(model, data, op, input, output) };
+        }
+    }
+    let _ = isa;
+    blocks::<LAYOUT_ONLY, false>(model, data, op, input, output)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,fma,avx2,avx")]
+fn blocks_avx512<const LAYOUT_ONLY: bool>(
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
+    blocks::<LAYOUT_ONLY, true>(model, data, op, input, output)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx")]
+fn blocks_avx2<const LAYOUT_ONLY: bool>(
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
+    blocks::<LAYOUT_ONLY, false>(model, data, op, input, output)
+}
+
+/// The block loop; inlined into each instruction-set variant above. `AVX512_LAYOUT` selects the
+/// shuffle transposition (only from the AVX-512 variant).
+#[inline(always)]
+fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
+    let stride = op.input_stride(model.dof());
+    let count = input.len() / stride;
+    let mut base = 0;
+    // v · 0 is 0 for every finite v and NaN for NaN or ±∞; NaN then stays: one fused
+    // operation per field vector marks any non-finite input.
+    let mut poison = Lanes::ZERO;
+    while base < count {
+        prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
+        let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count, &mut poison);
+        if LAYOUT_ONLY {
+            for j in 0..model.dof() {
+                data.tau[j] = data.q(j) + data.qd(j);
+            }
+        } else {
+            match op {
+                Operation::InverseDynamics => rnea::rnea_block(model, data),
+                Operation::Gravity => gravity::gravity_block(model, data),
+            }
+        }
+        store_block::<AVX512_LAYOUT>(model, data, output, base, valid);
+        base += W;
+    }
+    poison.0.iter().all(|v| *v == 0.0)
+}
+
+/// Blocks ahead whose input is fetched into the cache while the current block computes: a
+/// batch in shared memory was just written by another core, so it is not in this one's caches.
+const PREFETCH_BLOCKS: usize = 4;
+
+/// Asks for the cache lines of `input[start..start + len]` (what exists of it).
+#[inline(always)]
+fn prefetch_ahead(input: &[f64], start: usize, len: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let end = (start + len).min(input.len());
+        let mut at = start;
+        while at < end {
+            // SAFETY: a prefetch is only a hint; it never faults and the address is in `input`.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                    input.as_ptr().add(at).cast(),
+                )
+            };
+            at += 8; // one 64-byte line
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (input, start, len);
+}
+
+/// Wire layout → lanes for the block starting at configuration `base`; returns how many lanes
+/// hold real configurations (the rest repeat the last one).
+#[inline(always)]
+fn load_block<const AVX512_LAYOUT: bool>(
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    input: &[f64],
+    base: usize,
+    count: usize,
+    poison: &mut Lanes,
+) -> usize {
+    let stride = op.input_stride(model.dof());
+    let valid = (count - base).min(W);
+    if valid == W {
+        let block = &input[base * stride..(base + W) * stride];
+        #[cfg(target_arch = "x86_64")]
+        if AVX512_LAYOUT {
+            // SAFETY: only the AVX-512 variant, run after the processor reported AVX-512,
+            // instantiates this with AVX512_LAYOUT.
+            unsafe { transpose::rows_to_lanes(block, stride, &mut data.input, poison) };
+            return valid;
+        }
+        // A full block: gather each field's lanes and store them as one vector.
+        for f in 0..stride {
+            data.input[f] = Lanes(std::array::from_fn(|l| block[l * stride + f]));
+        }
+    } else {
+        for l in 0..W {
+            let config = &input[(base + l.min(valid - 1)) * stride..][..stride];
+            for (f, &value) in config.iter().enumerate() {
+                data.input[f].0[l] = value;
+            }
+        }
+    }
+    for field in &data.input[..stride] {
+        *poison = field.mul_add(Lanes::ZERO, *poison);
+    }
+    valid
+}
+
+/// Lanes → wire layout for the `valid` real configurations of the block at `base`.
+#[inline(always)]
+fn store_block<const AVX512_LAYOUT: bool>(
+    model: &Model,
+    data: &SimdData,
+    output: &mut [MaybeUninit<f64>],
+    base: usize,
+    valid: usize,
+) {
+    let n = model.dof();
+    let out = &mut output[base * n..(base + valid) * n];
+    #[cfg(target_arch = "x86_64")]
+    if AVX512_LAYOUT {
+        // SAFETY: as in `load_block`.
+        unsafe { transpose::lanes_to_rows(&data.tau, n, out, valid) };
+        return;
+    }
+    for l in 0..valid {
+        let tau = &mut out[l * n..][..n];
+        for j in 0..n {
+            tau[j].write(data.tau[j].0[l]);
+        }
+    }
+}

@@ -1,0 +1,128 @@
+//! Behaviour of the worker pool between batches.
+
+use std::sync::Arc;
+
+use torqued_dynamics::inputs::random_wire_batch;
+use torqued_dynamics::model::builtin::builtin;
+use torqued_dynamics::Operation;
+use torqued_dynamics::{BatchEngine, KernelChoice};
+
+/// Workers kept busy by batch after batch must not go to sleep in the short gaps between
+/// them: each sleep costs a wake-up (tens of microseconds on a virtual machine) at the start
+/// of the next batch. A sleep is allowed where the test thread loses its core for a while,
+/// hence the margin.
+#[test]
+fn workers_stay_awake_between_back_to_back_batches() {
+    let model = Arc::new(builtin("panda", Default::default()).unwrap().unwrap());
+    let count = 4096;
+    let input = random_wire_batch(&model, Operation::InverseDynamics, count, 3);
+    let mut output = vec![0.0; count * model.dof()];
+    let mut engine = BatchEngine::new(model.clone(), 2, KernelChoice::Simd);
+    // Longer than the idle spin of a worker, so that a worker that measured its idle time
+    // from the moment it woke up would fall asleep after every batch.
+    let batches = 400;
+    let before = engine.worker_sleeps();
+    for _ in 0..batches {
+        assert!(engine.evaluate(Operation::InverseDynamics, &input, &mut output));
+    }
+    let sleeps = engine.worker_sleeps() - before;
+    assert!(
+        sleeps < batches / 4,
+        "workers fell asleep {sleeps} times in {batches} back-to-back batches"
+    );
+}
+
+/// Several batches running at once on more threads than there are cores (so that threads
+/// are descheduled and others take over their segments): every batch gets exactly its own
+/// results, and a non-finite input is reported for its batch only, wherever it lies.
+#[test]
+fn concurrent_batches_on_many_threads_are_complete_and_separate() {
+    use torqued_dynamics::algorithm::batch::evaluate_scalar;
+    use torqued_dynamics::pool::Pool;
+    use torqued_dynamics::Data;
+
+    let models: Vec<Arc<_>> = ["panda", "chain17", "ur5"]
+        .iter()
+        .map(|name| Arc::new(builtin(name, Default::default()).unwrap().unwrap()))
+        .collect();
+    let mut pool = Pool::new(models.clone(), 4, KernelChoice::Auto);
+    for round in 0..6u64 {
+        // Sizes with uneven and empty segments, and one above the largest claim.
+        let sizes = [257usize, 1000, 4099, 300, 2050];
+        let batches: Vec<(usize, Vec<f64>)> = sizes
+            .iter()
+            .enumerate()
+            .map(|(k, &count)| {
+                let model = k % models.len();
+                let mut input = random_wire_batch(
+                    &models[model],
+                    Operation::InverseDynamics,
+                    count,
+                    round * 10 + k as u64,
+                );
+                if (k as u64 + round).is_multiple_of(3) {
+                    // Somewhere in a different segment each round.
+                    let at = (input.len() / 7) * (round as usize % 7) + k;
+                    input[at] = f64::NAN;
+                }
+                (model, input)
+            })
+            .collect();
+        let mut outputs: Vec<Vec<f64>> = batches
+            .iter()
+            .zip(sizes)
+            .map(|((model, _), count)| vec![f64::NAN; count * models[*model].dof()])
+            .collect();
+        let tickets: Vec<_> = batches
+            .iter()
+            .zip(outputs.iter_mut())
+            .zip(sizes)
+            .map(|(((model, input), output), count)| {
+                // SAFETY: inputs and outputs outlive the batches, which are all waited for
+                // below before either is touched.
+                unsafe {
+                    pool.submit(
+                        *model,
+                        Operation::InverseDynamics,
+                        input.as_ptr(),
+                        count,
+                        output.as_mut_ptr(),
+                    )
+                    .expect("a free slot")
+                }
+            })
+            .collect();
+        while tickets.iter().any(|&t| !pool.is_done(t)) {
+            pool.help(64);
+        }
+        for (k, (((model, input), output), ticket)) in
+            batches.iter().zip(&outputs).zip(&tickets).enumerate()
+        {
+            let finite = input.iter().all(|v| v.is_finite());
+            assert_eq!(
+                pool.inputs_finite(*ticket),
+                finite,
+                "round {round} batch {k}"
+            );
+            if !finite {
+                continue;
+            }
+            let model = &models[*model];
+            let mut expected = vec![0.0; output.len()];
+            evaluate_scalar(
+                model,
+                &mut Data::new(model),
+                Operation::InverseDynamics,
+                input,
+                &mut expected,
+            );
+            let scale = expected.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for (i, (a, b)) in expected.iter().zip(output).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-12 * scale,
+                    "round {round} batch {k} value {i}: {a} vs {b}"
+                );
+            }
+        }
+    }
+}

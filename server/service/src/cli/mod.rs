@@ -1,0 +1,306 @@
+//! The `torqued` command line.
+
+pub mod bench;
+pub mod eval;
+pub mod inspect;
+pub mod stdout;
+
+use clap::{Args, Parser, Subcommand};
+
+use torqued_dynamics::model::source::{load_model, LoadOptions};
+use torqued_dynamics::model::urdf::UrdfOptions;
+use torqued_dynamics::model::{BuildOptions, DofOrder, Model, ModelError, TriangleInequality};
+use torqued_dynamics::{KernelChoice, Operation};
+use torqued_server::config::{Mode, Overrides, Settings};
+
+pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
+
+/// torqued: a robot-dynamics server. Holds robot models in memory and answers inverse-dynamics
+/// and gravity requests from other processes over iceoryx2 shared memory.
+///
+/// Run without a subcommand to serve every built-in model. Models are named by a built-in name
+/// (`torqued models`), a file path (.urdf, DH table .toml/.json), or NAME=PATH.
+///
+/// Units are SI throughout: q in rad (revolute) or m (prismatic), q̇ in rad/s or m/s, q̈ in
+/// rad/s² or m/s², τ in N·m (N for prismatic joints), masses in kg, lengths in m. The dofs of
+/// a URDF model are in Pinocchio's order — depth-first over the tree, sibling joints sorted by
+/// name byte-wise — unless --dof-order file is given. DH tables follow roboticstoolbox: a row's
+/// offset is added to its joint variable (θ for R rows, d for P rows).
+#[derive(Debug, Parser)]
+#[command(
+    name = "torqued",
+    version,
+    subcommand_negates_reqs = true,
+    after_help = EXAMPLES
+)]
+pub struct Cli {
+    /// Isolated iceoryx2 instance to serve on (services, shared memory and sockets are
+    /// prefixed by it), so that several servers or test runs never collide.
+    #[arg(long, global = true, env = INSTANCE_ENV, default_value = "torqued")]
+    pub instance: String,
+
+    #[command(subcommand)]
+    pub command: Option<Command>,
+
+    #[command(flatten)]
+    pub serve: ServeArgs,
+}
+
+const EXAMPLES: &str = "Examples:
+  torqued                                    serve every built-in model (instance \"torqued\")
+  torqued --model arm=examples/two_link_arm.urdf --mode wait
+  torqued inspect --model panda
+  torqued eval --model panda --input examples/panda_rnea.json
+  torqued bench --model panda --batch 4096 --kernel simd --threads 2";
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Serve models to other processes (the default).
+    Serve(ServeArgs),
+    /// List the built-in models.
+    Models(ModelsArgs),
+    /// Print a model's degrees of freedom, joints, limits and mass.
+    Inspect(inspect::InspectArgs),
+    /// Evaluate a JSON batch in this process (no server needed).
+    Eval(eval::EvalArgs),
+    /// Time the dynamics kernels in this process.
+    Bench(bench::BenchArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to standard output.
+    Completions {
+        /// The shell to complete for.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+}
+
+#[derive(Debug, Clone, Args, Default)]
+pub struct ServeArgs {
+    /// Model to serve (repeatable): built-in name, path, or NAME=PATH. Default: all built-ins.
+    #[arg(long = "model", value_name = "M")]
+    pub models: Vec<String>,
+    /// TOML file with the same settings (`models = [..]`, `mode`, `workers`, ...); flags win.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<std::path::PathBuf>,
+    /// spin: busy-poll a core for the lowest latency; wait: sleep on iceoryx2 events (~0% CPU idle).
+    #[arg(long, value_enum)]
+    pub mode: Option<ModeArg>,
+    /// Threads that evaluate large batches, the service thread included (default: available
+    /// cores). The service thread works on large batches in small bites between requests.
+    #[arg(long, value_name = "N")]
+    pub workers: Option<usize>,
+    /// Largest batch (configurations per request) the server accepts (default 1048576).
+    #[arg(long, value_name = "N")]
+    pub max_batch: Option<usize>,
+    /// Pin the service thread to core 0 and worker w to core w.
+    #[arg(long)]
+    pub pin_cores: bool,
+    #[command(flatten)]
+    pub load: ModelLoadArgs,
+}
+
+/// How the server waits for requests (`--mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Busy-poll for requests: lowest latency, one core at 100%.
+    Spin,
+    /// Sleep on iceoryx2 events between requests: ~0% CPU when idle, a wake-up per request.
+    Wait,
+}
+
+impl From<ModeArg> for Mode {
+    fn from(arg: ModeArg) -> Mode {
+        match arg {
+            ModeArg::Spin => Mode::Spin,
+            ModeArg::Wait => Mode::Wait,
+        }
+    }
+}
+
+/// What to compute (`--op`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OpArg {
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (RNEA).
+    Rnea,
+    /// Gravity torques g(q).
+    Gravity,
+}
+
+impl From<OpArg> for Operation {
+    fn from(arg: OpArg) -> Operation {
+        match arg {
+            OpArg::Rnea => Operation::InverseDynamics,
+            OpArg::Gravity => Operation::Gravity,
+        }
+    }
+}
+
+/// Which kernel evaluates a batch (`--kernel`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum KernelArg {
+    /// One configuration at a time.
+    Scalar,
+    /// Lanes across configurations.
+    Simd,
+    /// SIMD for batches of at least one lane block, scalar otherwise.
+    Auto,
+}
+
+impl From<KernelArg> for KernelChoice {
+    fn from(arg: KernelArg) -> KernelChoice {
+        match arg {
+            KernelArg::Scalar => KernelChoice::Scalar,
+            KernelArg::Simd => KernelChoice::Simd,
+            KernelArg::Auto => KernelChoice::Auto,
+        }
+    }
+}
+
+/// The order of the degrees of freedom of URDF models (`--dof-order`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum DofOrderArg {
+    /// Depth-first, sibling joints sorted by name byte-wise: Pinocchio's, KDL's and ROS
+    /// tools' order.
+    #[default]
+    Pinocchio,
+    /// Depth-first, sibling joints in the order the URDF file declares them.
+    File,
+}
+
+impl From<DofOrderArg> for DofOrder {
+    fn from(arg: DofOrderArg) -> DofOrder {
+        match arg {
+            DofOrderArg::Pinocchio => DofOrder::Pinocchio,
+            DofOrderArg::File => DofOrder::File,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Args, Default)]
+pub struct ModelLoadArgs {
+    /// Treat URDF <mimic> joints as independent degrees of freedom instead of refusing them.
+    #[arg(long, global = true)]
+    pub mimic_independent: bool,
+    /// Order of the degrees of freedom of URDF models, i.e. of every q, q̇, q̈ and τ vector.
+    /// The default is Pinocchio's: depth-first over the tree, sibling joints sorted by name.
+    #[arg(long, global = true, value_enum, value_name = "ORDER")]
+    pub dof_order: Option<DofOrderArg>,
+    /// Load links whose inertia breaks the triangle inequality (Ixx + Iyy ≥ Izz, … on the
+    /// principal moments) with a warning instead of refusing them.
+    #[arg(long, global = true)]
+    pub allow_nonphysical_inertia: bool,
+}
+
+impl ModelLoadArgs {
+    pub fn options(self) -> LoadOptions {
+        LoadOptions {
+            urdf: UrdfOptions {
+                mimic_as_independent: self.mimic_independent,
+            },
+            build: BuildOptions {
+                dof_order: self.dof_order.unwrap_or_default().into(),
+                triangle_inequality: if self.allow_nonphysical_inertia {
+                    TriangleInequality::Warn
+                } else {
+                    TriangleInequality::Enforce
+                },
+            },
+        }
+    }
+
+    pub fn load(self, spec: &str) -> Result<Model, ModelError> {
+        load_model(spec, self.options())
+    }
+}
+
+/// `torqued serve`: the command line's choices resolved into settings, then the service.
+pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
+    let settings = Settings::resolve(&Overrides {
+        models: args.models.clone(),
+        config: args.config.clone(),
+        mode: args.mode.map(Mode::from),
+        workers: args.workers,
+        max_batch: args.max_batch,
+        pin_cores: args.pin_cores,
+        mimic_independent: args.load.mimic_independent,
+        dof_order: args.load.dof_order.map(DofOrder::from),
+        allow_nonphysical_inertia: args.load.allow_nonphysical_inertia,
+    })?;
+    torqued_server::service::run(instance, &settings)
+}
+
+#[derive(Debug, Args)]
+pub struct ModelsArgs {
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `torqued models`.
+pub fn run_models(args: &ModelsArgs) -> anyhow::Result<()> {
+    use torqued_dynamics::model::builtin::{builtin, default_model_names};
+    use torqued_dynamics::model::info::ModelSummary;
+    let mut summaries = Vec::new();
+    for name in default_model_names() {
+        let model = builtin(name, BuildOptions::default()).expect("listed built-in exists")?;
+        summaries.push(ModelSummary::of(&model));
+    }
+    if args.json {
+        let list: Vec<serde_json::Value> = summaries
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "name": s.name,
+                    "dof": s.dof,
+                    "total_mass": s.total_mass,
+                    "joints": s.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        crate::out!("{}", serde_json::to_string_pretty(&list)?);
+    } else {
+        crate::out!("{:<16} {:>4} {:>10}", "model", "dof", "mass [kg]");
+        for s in &summaries {
+            crate::out!("{:<16} {:>4} {:>10.4}", s.name, s.dof, s.total_mass);
+        }
+        crate::out!(
+            "{:<16} {:>4}  synthetic N-link revolute chain, N = 1..{}",
+            "chain<N>",
+            "N",
+            torqued_dynamics::model::builtin::MAX_CHAIN_LINKS
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::Cli;
+
+    /// Every argument of every subcommand says what it is.
+    #[test]
+    fn every_flag_of_every_subcommand_has_help() {
+        let mut undocumented = Vec::new();
+        walk(&Cli::command(), "torqued", &mut undocumented);
+        assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
+    }
+
+    fn walk(command: &clap::Command, path: &str, undocumented: &mut Vec<String>) {
+        for arg in command.get_arguments() {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            if arg.get_help().is_none() && arg.get_long_help().is_none() {
+                undocumented.push(format!("{path} {id}"));
+            }
+        }
+        for sub in command.get_subcommands() {
+            if sub.get_about().is_none() && sub.get_long_about().is_none() {
+                undocumented.push(format!("{path} {} (no about)", sub.get_name()));
+            }
+            walk(sub, &format!("{path} {}", sub.get_name()), undocumented);
+        }
+    }
+}

@@ -1,0 +1,188 @@
+//! Server settings: command-line choices over an optional TOML file over defaults. Plain data:
+//! the command line (clap) lives in the binary and hands its choices over as [`Overrides`].
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::Context;
+use serde::Deserialize;
+use torqued_dynamics::model::builtin::default_model_names;
+use torqued_dynamics::model::source::LoadOptions;
+use torqued_dynamics::model::urdf::UrdfOptions;
+use torqued_dynamics::model::{BuildOptions, DofOrder, TriangleInequality};
+
+/// Default largest batch a request may carry.
+pub const DEFAULT_MAX_BATCH: usize = 1 << 20;
+
+/// Default of [`Settings::housekeeping_period`].
+pub const DEFAULT_HOUSEKEEPING: Duration = Duration::from_millis(200);
+
+/// How the server waits for requests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Busy-poll for requests: lowest latency, one core at 100%.
+    #[default]
+    Spin,
+    /// Sleep on iceoryx2 events between requests: ~0% CPU when idle, a wake-up per request.
+    Wait,
+}
+
+impl Mode {
+    /// `spin` or `wait`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Spin => "spin",
+            Mode::Wait => "wait",
+        }
+    }
+}
+
+/// The dof order as the config file spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DofOrderSetting {
+    /// Pinocchio's order (the default).
+    Pinocchio,
+    /// The file's order.
+    File,
+}
+
+impl From<DofOrderSetting> for DofOrder {
+    fn from(setting: DofOrderSetting) -> DofOrder {
+        match setting {
+            DofOrderSetting::Pinocchio => DofOrder::Pinocchio,
+            DofOrderSetting::File => DofOrder::File,
+        }
+    }
+}
+
+/// The `--config` file. Unknown keys are errors that name them.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigFile {
+    /// Models to serve: built-in names, paths or NAME=PATH.
+    pub models: Option<Vec<String>>,
+    /// `spin` or `wait`.
+    pub mode: Option<Mode>,
+    /// Threads that evaluate large batches, the service thread included.
+    pub workers: Option<usize>,
+    /// Largest batch a request may carry.
+    pub max_batch: Option<usize>,
+    /// Treat URDF mimic joints as independent dofs.
+    pub mimic_independent: Option<bool>,
+    /// "pinocchio" (default) or "file": the order of URDF models' degrees of freedom.
+    pub dof_order: Option<DofOrderSetting>,
+    /// Load inertias that break the triangle inequality, with warnings.
+    pub allow_nonphysical_inertia: Option<bool>,
+    /// How often the server cleans up after crashed clients, in milliseconds.
+    pub housekeeping_ms: Option<u64>,
+    /// Pin the service thread and the workers to cores.
+    pub pin_cores: Option<bool>,
+}
+
+impl ConfigFile {
+    /// Reads and parses a config file.
+    pub fn read(path: &Path) -> anyhow::Result<ConfigFile> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read config {}", path.display()))?;
+        toml::from_str(&text).with_context(|| format!("config {}", path.display()))
+    }
+}
+
+/// What the command line chose; `None`/`false`/empty leave the choice to the file or the
+/// default.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub models: Vec<String>,
+    pub config: Option<PathBuf>,
+    pub mode: Option<Mode>,
+    pub workers: Option<usize>,
+    pub max_batch: Option<usize>,
+    pub pin_cores: bool,
+    pub mimic_independent: bool,
+    pub dof_order: Option<DofOrder>,
+    pub allow_nonphysical_inertia: bool,
+}
+
+/// Resolved settings of `torqued serve`.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Model specifications: built-in names, paths or NAME=PATH.
+    pub models: Vec<String>,
+    pub mode: Mode,
+    pub workers: usize,
+    pub max_batch: usize,
+    /// How model files are read and built.
+    pub load: LoadOptions,
+    /// How often the idle server cleans up resources of crashed clients.
+    pub housekeeping_period: Duration,
+    /// Pin the service thread and the workers to cores.
+    pub pin_cores: bool,
+}
+
+impl Settings {
+    /// The command line's choices over the config file's over the defaults.
+    pub fn resolve(choices: &Overrides) -> anyhow::Result<Settings> {
+        let file = match &choices.config {
+            Some(path) => ConfigFile::read(path)?,
+            None => ConfigFile::default(),
+        };
+        let models = if !choices.models.is_empty() {
+            choices.models.clone()
+        } else if let Some(models) = file.models {
+            models
+        } else {
+            default_model_names()
+                .iter()
+                .map(|s| s.to_string())
+                .collect()
+        };
+        anyhow::ensure!(!models.is_empty(), "no model to serve");
+        let workers = choices.workers.or(file.workers).unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        });
+        anyhow::ensure!(workers >= 1, "--workers must be at least 1");
+        let max_batch = choices
+            .max_batch
+            .or(file.max_batch)
+            .unwrap_or(DEFAULT_MAX_BATCH);
+        anyhow::ensure!(
+            (1..=u32::MAX as usize).contains(&max_batch),
+            "--max-batch must be between 1 and {}",
+            u32::MAX
+        );
+        let allow_nonphysical =
+            choices.allow_nonphysical_inertia || file.allow_nonphysical_inertia.unwrap_or(false);
+        Ok(Settings {
+            models,
+            mode: choices.mode.or(file.mode).unwrap_or_default(),
+            workers,
+            max_batch,
+            load: LoadOptions {
+                urdf: UrdfOptions {
+                    mimic_as_independent: choices.mimic_independent
+                        || file.mimic_independent.unwrap_or(false),
+                },
+                build: BuildOptions {
+                    dof_order: choices
+                        .dof_order
+                        .or(file.dof_order.map(DofOrder::from))
+                        .unwrap_or_default(),
+                    triangle_inequality: if allow_nonphysical {
+                        TriangleInequality::Warn
+                    } else {
+                        TriangleInequality::Enforce
+                    },
+                },
+            },
+            housekeeping_period: file
+                .housekeeping_ms
+                .map(Duration::from_millis)
+                .unwrap_or(DEFAULT_HOUSEKEEPING),
+            pin_cores: choices.pin_cores || file.pin_cores.unwrap_or(false),
+        })
+    }
+}

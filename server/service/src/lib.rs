@@ -1,0 +1,10 @@
+//! torqued-server: the iceoryx2 service over the dynamics library (`torqued-dynamics`) and its
+//! settings. The `torqued` binary (its command line in `src/cli/`) is a thin layer over this.
+//!
+//! - [`config`]: settings from the command line, a TOML file and defaults (plain data).
+//! - [`service`]: the service — ports, the loop, answering requests, large batches.
+//! - [`logging`]: the server's log.
+
+pub mod config;
+pub mod logging;
+pub mod service;

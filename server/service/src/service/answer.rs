@@ -1,0 +1,172 @@
+//! Answering one request: check it, loan a response of the size it implies, evaluate (or hand
+//! a large batch over to [`super::batches`]) and send; every answer writes its whole payload.
+
+use std::time::Instant;
+
+use torqued_dynamics::output::write_values;
+use torqued_shared::protocol::{ResponseHeader, Status};
+use tracing::{debug, warn};
+
+use super::batches::InFlight;
+use super::ports::{ActiveRequest, LoanedResponse};
+use super::request::{self, check_request, Accepted};
+use super::Server;
+use torqued_dynamics::operation::Operation;
+
+impl Server {
+    /// Answers every request waiting on any port; returns how many there were.
+    pub(crate) fn serve_pending(&mut self) -> usize {
+        let mut served = 0;
+        for index in 0..self.model_servers.len() {
+            loop {
+                let active = match self.model_servers[index].receive() {
+                    Ok(Some(active)) => active,
+                    Ok(None) => break,
+                    Err(e) => {
+                        warn!(model = %self.pool.models()[index].name(), "receive failed: {e:?}");
+                        break;
+                    }
+                };
+                served += 1;
+                self.answer(index, active);
+            }
+        }
+        loop {
+            match self.catalog_server.receive() {
+                Ok(Some(active)) => {
+                    served += 1;
+                    let json = &self.catalog_json;
+                    match active.loan_slice_uninit(json.len()) {
+                        Ok(response) => {
+                            let response = response.write_from_slice(json);
+                            if let Err(e) = response.send() {
+                                debug!("catalog response not sent: {e:?}");
+                            }
+                        }
+                        Err(e) => warn!("catalog response not loaned: {e:?}"),
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    warn!("catalog receive failed: {e:?}");
+                    break;
+                }
+            }
+        }
+        served
+    }
+
+    fn answer(&mut self, index: usize, active: ActiveRequest) {
+        let header = *active.user_header();
+        let dof = self.pool.models()[index].dof();
+        let payload: &[f64] = active.payload();
+        let (accepted, mut response_header) =
+            match check_request(&header, payload, dof, self.max_batch) {
+                Ok(accepted) => (
+                    Some(accepted),
+                    ResponseHeader {
+                        request_id: header.request_id,
+                        count: header.count,
+                        dof: dof as u32,
+                        ..ResponseHeader::default()
+                    },
+                ),
+                Err(rejected) => (None, rejected),
+            };
+        let Some(Accepted {
+            op,
+            count,
+            response_len: len,
+        }) = accepted
+        else {
+            send_header_only(&active, response_header);
+            return;
+        };
+        let mut response = match active.loan_slice_uninit(len) {
+            Ok(response) if response.payload().len() == len => response,
+            loaned => {
+                // Never an ok status over a payload that was not (or could not be) written.
+                match loaned {
+                    Ok(response) => warn!(
+                        len,
+                        got = response.payload().len(),
+                        "loaned response of the wrong size"
+                    ),
+                    Err(e) => warn!(len, "cannot loan a response: {e:?}"),
+                }
+                send_header_only(&active, request::rejection(&header, Status::Internal));
+                return;
+            }
+        };
+        let out = response.payload_mut();
+        let started = Instant::now();
+        match op {
+            None => {
+                // Echo: the same response size, no computation.
+                let copied = payload.len().min(out.len());
+                write_values(&mut out[..copied], &payload[..copied]);
+                for slot in &mut out[copied..] {
+                    slot.write(0.0);
+                }
+            }
+            Some(op) => {
+                if let Some(progress) = self.start_batch(index, op, count, payload, out) {
+                    self.in_flight.push(InFlight {
+                        progress,
+                        header: response_header,
+                        response,
+                        started,
+                        op,
+                        dof,
+                        request: active,
+                    });
+                    return;
+                }
+                // Writes every one of the `len` values (or reports a non-finite input).
+                if !self.pool.evaluate(index, op, payload, out) {
+                    drop(response);
+                    reject_non_finite(&active, op, dof);
+                    return;
+                }
+            }
+        }
+        response_header.compute_ns = started.elapsed().as_nanos() as u64;
+        // SAFETY: the payload holds `len` values (checked at the loan), and every one was just
+        // written: by the echo's copy and fill, or by `Pool::evaluate`, which writes all
+        // `count · dof` = `len` of them when it returns (its kernels store every
+        // configuration of every claimed range, and the claims cover the batch).
+        unsafe { send_written(response, response_header) };
+    }
+}
+
+/// Answers a request whose evaluation met a non-finite input with where it was (the loaned
+/// full-size response is dropped unsent).
+pub(crate) fn reject_non_finite(active: &ActiveRequest, op: Operation, dof: usize) {
+    let rejection = request::non_finite_rejection(active.user_header(), active.payload(), op, dof);
+    send_header_only(active, rejection);
+}
+
+/// Answers with a header and an empty payload (a rejection, or an internal error).
+fn send_header_only(active: &ActiveRequest, header: ResponseHeader) {
+    match active.loan_slice_uninit(0) {
+        Ok(response) if response.payload().is_empty() => {
+            // SAFETY: an empty payload has no value to initialise.
+            unsafe { send_written(response, header) }
+        }
+        Ok(_) => warn!("loaned a non-empty response for a header-only answer"),
+        Err(e) => warn!("cannot loan a response: {e:?}"),
+    }
+}
+
+/// Sends a response under `header`.
+///
+/// # Safety
+/// Every value of the response's payload must have been written.
+pub(crate) unsafe fn send_written(mut response: LoanedResponse, header: ResponseHeader) {
+    *response.user_header_mut() = header;
+    // SAFETY: the caller guarantees that the whole payload is initialised.
+    let response = unsafe { response.assume_init() };
+    if let Err(e) = response.send() {
+        debug!("response not delivered (client gone?): {e:?}");
+    }
+}

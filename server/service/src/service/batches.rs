@@ -1,0 +1,153 @@
+//! Large batches in progress: evaluated on the pool or by the service thread in bites, while
+//! the service thread keeps answering other requests; sent once complete.
+
+use std::time::Instant;
+
+use torqued_dynamics::operation::Operation;
+use torqued_dynamics::pool::{Pool, Ticket, MAX_RUNNING};
+use torqued_dynamics::routing::{SERVICE_BITE, SERVICE_SHARES_FROM};
+use torqued_shared::protocol::ResponseHeader;
+
+use super::answer::{reject_non_finite, send_written};
+use super::ports::{ActiveRequest, LoanedResponse};
+use super::Server;
+
+/// How a large batch is being evaluated.
+pub(crate) enum Progress {
+    /// Published to the pool; its workers and the service thread claim parts of it.
+    Shared(Ticket),
+    /// Evaluated by the service thread alone, one bite per turn of the loop.
+    Here {
+        model: usize,
+        count: usize,
+        next: usize,
+        finite: bool,
+    },
+}
+
+/// A large batch in progress while the service thread keeps answering.
+pub(crate) struct InFlight {
+    pub(crate) progress: Progress,
+    pub(crate) header: ResponseHeader,
+    pub(crate) response: LoanedResponse,
+    pub(crate) started: Instant,
+    pub(crate) op: Operation,
+    pub(crate) dof: usize,
+    /// Owns the request's shared memory, which the workers are reading.
+    pub(crate) request: ActiveRequest,
+}
+
+impl InFlight {
+    /// Evaluates the next bite of a batch the service thread runs alone; false if this batch
+    /// is not one, or has nothing left.
+    pub(crate) fn bite(&mut self, pool: &mut Pool) -> bool {
+        let Progress::Here {
+            model,
+            count,
+            next,
+            finite,
+        } = &mut self.progress
+        else {
+            return false;
+        };
+        if *next >= *count {
+            return false;
+        }
+        let (op, dof) = (self.op, self.dof);
+        let len = SERVICE_BITE.min(*count - *next);
+        let stride = op.input_stride(dof);
+        let input = &self.request.payload()[*next * stride..(*next + len) * stride];
+        let out = &mut self.response.payload_mut()[*next * dof..(*next + len) * dof];
+        *finite &= pool.evaluate_here(*model, op, input, out);
+        *next += len;
+        true
+    }
+}
+
+impl Server {
+    /// Starts a batch that is not to be evaluated at once: from `SERVICE_SHARES_FROM` configurations on
+    /// on the pool (where it has workers), from `SERVICE_BITE` on by the service thread alone,
+    /// bite by bite. `None`: evaluate it now (small, or `MAX_RUNNING` batches in progress).
+    /// The caller keeps the request and the response, which own `input` and `output`, in
+    /// `in_flight` until the batch is done.
+    pub(crate) fn start_batch(
+        &mut self,
+        model: usize,
+        op: Operation,
+        count: usize,
+        input: &[f64],
+        output: &mut [std::mem::MaybeUninit<f64>],
+    ) -> Option<Progress> {
+        if count < SERVICE_BITE || self.in_flight.len() >= MAX_RUNNING {
+            return None;
+        }
+        if count >= SERVICE_SHARES_FROM && self.pool.shares(count) {
+            // SAFETY: both buffers stay alive and untouched until the pool reports the batch
+            // done (see above).
+            let ticket = unsafe {
+                self.pool
+                    .submit(model, op, input.as_ptr(), count, output.as_mut_ptr().cast())
+            };
+            if let Some(ticket) = ticket {
+                return Some(Progress::Shared(ticket));
+            }
+        }
+        Some(Progress::Here {
+            model,
+            count,
+            next: 0,
+            finite: true,
+        })
+    }
+
+    /// One bite of work on the large batches: of a batch the service thread runs alone if
+    /// there is one, otherwise of the batches shared with the pool.
+    pub(crate) fn advance_batches(&mut self) {
+        let pool = &mut self.pool;
+        if self.in_flight.iter_mut().any(|flight| flight.bite(pool)) {
+            return;
+        }
+        if !self.pool.help(SERVICE_BITE) {
+            // Nothing left to claim: the rest is held by workers. Where they share the cores
+            // with other threads (clients, on a small machine), let them run.
+            std::thread::yield_now();
+        }
+    }
+
+    /// Sends the responses of the large batches that are complete.
+    pub(crate) fn finish_batches(&mut self) {
+        let mut k = 0;
+        while k < self.in_flight.len() {
+            let finite = match self.in_flight[k].progress {
+                Progress::Shared(ticket) if self.pool.is_done(ticket) => {
+                    self.pool.inputs_finite(ticket)
+                }
+                Progress::Here {
+                    count,
+                    next,
+                    finite,
+                    ..
+                } if next >= count => finite,
+                _ => {
+                    k += 1;
+                    continue;
+                }
+            };
+            let done = self.in_flight.swap_remove(k);
+            if !finite {
+                drop(done.response);
+                reject_non_finite(&done.request, done.op, done.dof);
+                continue;
+            }
+            let header = ResponseHeader {
+                compute_ns: done.started.elapsed().as_nanos() as u64,
+                ..done.header
+            };
+            // SAFETY: the batch is complete: a service-thread batch evaluated bites covering
+            // 0..count (`next >= count`), each writing all its configurations' values; a shared
+            // batch is reported done by the pool only once every configuration was written.
+            // The payload was loaned with exactly count · dof values (checked in `answer`).
+            unsafe { send_written(done.response, header) };
+        }
+    }
+}

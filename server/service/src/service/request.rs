@@ -1,0 +1,179 @@
+//! Checking a request against the model: everything a client can get wrong becomes a status in
+//! the response header, never a panic. The header and sizes are checked before any work; the
+//! values' finiteness is reported by the evaluation itself (it costs nothing there, while a
+//! separate pass over a large batch costs as much as reading it), and located afterwards only
+//! when something was wrong.
+
+use torqued_dynamics::algorithm::batch::find_non_finite;
+use torqued_dynamics::Operation;
+use torqued_shared::protocol::{
+    self as wire, RequestHeader, ResponseHeader, Status, PROTOCOL_VERSION,
+};
+
+/// The computation a protocol operation asks for (`None` for echo, which computes nothing).
+pub fn computation(operation: wire::Operation) -> Option<Operation> {
+    match operation {
+        wire::Operation::InverseDynamics => Some(Operation::InverseDynamics),
+        wire::Operation::Gravity => Some(Operation::Gravity),
+        wire::Operation::Echo => None,
+    }
+}
+
+/// A request that passed every check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Accepted {
+    /// What to compute; `None` for echo.
+    pub op: Option<Operation>,
+    pub count: usize,
+    /// Values in the response payload: count · dof.
+    pub response_len: usize,
+}
+
+/// The response header for a rejected request.
+pub fn rejection(request: &RequestHeader, status: Status) -> ResponseHeader {
+    ResponseHeader {
+        status: status as u32,
+        request_id: request.request_id,
+        ..ResponseHeader::default()
+    }
+}
+
+/// Checks header and payload of a request for a `dof`-joint model.
+pub fn check_request(
+    header: &RequestHeader,
+    payload: &[f64],
+    dof: usize,
+    max_batch: usize,
+) -> Result<Accepted, ResponseHeader> {
+    let reject = |status: Status, expected: usize| ResponseHeader {
+        detail_expected: expected.min(u32::MAX as usize) as u32,
+        ..rejection(header, status)
+    };
+    if header.version != PROTOCOL_VERSION {
+        return Err(reject(Status::VersionMismatch, PROTOCOL_VERSION as usize));
+    }
+    let Some(operation) = wire::Operation::from_u32(header.operation) else {
+        return Err(reject(Status::UnknownOperation, 0));
+    };
+    if header.dof as usize != dof {
+        return Err(reject(Status::DofMismatch, dof));
+    }
+    let count = header.count as usize;
+    if count == 0 {
+        return Err(reject(Status::EmptyBatch, 0));
+    }
+    if count > max_batch {
+        return Err(reject(Status::BatchTooLarge, max_batch));
+    }
+    let op = computation(operation);
+    if let Some(stride) = operation.input_stride(dof) {
+        if payload.len() != count * stride {
+            return Err(reject(Status::PayloadSizeMismatch, count * stride));
+        }
+    }
+    Ok(Accepted {
+        op,
+        count,
+        response_len: count * dof,
+    })
+}
+
+/// The rejection of a request whose evaluation reported a non-finite input: where it is.
+pub fn non_finite_rejection(
+    header: &RequestHeader,
+    payload: &[f64],
+    op: Operation,
+    dof: usize,
+) -> ResponseHeader {
+    let bad = find_non_finite(payload, op, dof);
+    ResponseHeader {
+        detail_config: bad.map_or(0, |b| b.config as u32),
+        detail_field: bad.map_or(0, |b| b.field as u32),
+        detail_index: bad.map_or(0, |b| b.index as u32),
+        ..rejection(header, Status::NonFiniteInput)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The protocol's input layout and the engine's are the same.
+    #[test]
+    fn wire_and_engine_input_strides_agree() {
+        for wire_op in [wire::Operation::InverseDynamics, wire::Operation::Gravity] {
+            let op = computation(wire_op).unwrap();
+            for dof in [0, 1, 7, 256] {
+                assert_eq!(wire_op.input_stride(dof), Some(op.input_stride(dof)));
+            }
+        }
+        assert_eq!(computation(wire::Operation::Echo), None);
+    }
+
+    fn header(operation: wire::Operation, count: u32, dof: u32) -> RequestHeader {
+        RequestHeader {
+            operation: operation as u32,
+            count,
+            dof,
+            request_id: 42,
+            ..RequestHeader::default()
+        }
+    }
+
+    fn status(result: Result<Accepted, ResponseHeader>) -> Status {
+        match result {
+            Ok(_) => Status::Ok,
+            Err(h) => {
+                assert_eq!(h.request_id, 42);
+                Status::from_u32(h.status)
+            }
+        }
+    }
+
+    #[test]
+    fn every_client_mistake_has_its_status() {
+        let ok = vec![0.1; 2 * 3 * 7];
+        let id = wire::Operation::InverseDynamics;
+        assert_eq!(
+            status(check_request(&header(id, 2, 7), &ok, 7, 10)),
+            Status::Ok
+        );
+        assert_eq!(
+            status(check_request(&header(id, 2, 6), &ok, 7, 10)),
+            Status::DofMismatch
+        );
+        assert_eq!(
+            status(check_request(&header(id, 0, 7), &[], 7, 10)),
+            Status::EmptyBatch
+        );
+        assert_eq!(
+            status(check_request(&header(id, 11, 7), &ok, 7, 10)),
+            Status::BatchTooLarge
+        );
+        assert_eq!(
+            status(check_request(&header(id, 3, 7), &ok, 7, 10)),
+            Status::PayloadSizeMismatch
+        );
+        let mut unknown = header(id, 2, 7);
+        unknown.operation = 99;
+        assert_eq!(
+            status(check_request(&unknown, &ok, 7, 10)),
+            Status::UnknownOperation
+        );
+        let mut old = header(id, 2, 7);
+        old.version = 0;
+        assert_eq!(
+            status(check_request(&old, &ok, 7, 10)),
+            Status::VersionMismatch
+        );
+        let mut nan = ok.clone();
+        nan[21 + 7 + 3] = f64::NAN; // configuration 1, qd[3]
+        assert!(check_request(&header(id, 2, 7), &nan, 7, 10).is_ok());
+        let h = non_finite_rejection(&header(id, 2, 7), &nan, Operation::InverseDynamics, 7);
+        assert_eq!(Status::from_u32(h.status), Status::NonFiniteInput);
+        assert_eq!((h.detail_config, h.detail_field, h.detail_index), (1, 1, 3));
+        // Echo takes any payload and answers count · dof values.
+        let echo = check_request(&header(wire::Operation::Echo, 4, 7), &[1.0], 7, 10).unwrap();
+        assert_eq!(echo.response_len, 28);
+    }
+}

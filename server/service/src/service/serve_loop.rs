@@ -1,0 +1,76 @@
+//! The service loop: poll every port, advance the large batches a bite at a time, clean up
+//! after dead clients when idle, and in wait mode sleep on the wake-up event.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use tracing::info;
+
+use super::Server;
+use crate::config::Mode;
+
+/// Longest sleep in wait mode between checks of the shutdown flag.
+const WAIT_PERIOD: Duration = Duration::from_millis(100);
+/// In wait mode, how long after its last request or batch the service thread polls before it
+/// sleeps on the wake-up event.
+const WAIT_MODE_POLL: Duration = Duration::from_micros(300);
+
+impl Server {
+    /// Serves until `shutdown` is set, then answers what was received and returns.
+    pub fn serve(mut self, shutdown: &AtomicBool) -> anyhow::Result<()> {
+        let mut last_housekeeping = Instant::now();
+        let mut idle_spins = 0u32;
+        // When the loop last found nothing to do after having had work; read only when idle, so
+        // that the busy paths read no clock for it.
+        let mut idle_since: Option<Instant> = None;
+        while !shutdown.load(Ordering::Relaxed) {
+            if let Some(listener) = &self.wake_listener {
+                // Drain wake-ups first, then serve: a request sent after the drain comes with
+                // a notification that ends the next wait.
+                let _ = listener.try_wait(|_| {});
+            }
+            let served = self.serve_pending();
+            if !self.in_flight.is_empty() {
+                // Work on the large batches a little at a time, answering between bites.
+                self.advance_batches();
+                self.finish_batches();
+                idle_since = None;
+                continue;
+            }
+            if served > 0 {
+                idle_spins = 0;
+                idle_since = None;
+                continue;
+            }
+            idle_spins = idle_spins.wrapping_add(1);
+            if (idle_spins.is_multiple_of(4096) || self.mode == Mode::Wait)
+                && last_housekeeping.elapsed() >= self.housekeeping_period
+            {
+                self.node.try_cleanup_dead_nodes();
+                last_housekeeping = Instant::now();
+            }
+            match &self.wake_listener {
+                // Just busy: keep polling a while, yielding the core, so that a client streaming
+                // batches does not pay for a wake-up per batch.
+                Some(_)
+                    if idle_since.get_or_insert_with(Instant::now).elapsed() < WAIT_MODE_POLL =>
+                {
+                    std::thread::yield_now()
+                }
+                Some(listener) => {
+                    let _ = listener.timed_wait(|_| {}, WAIT_PERIOD);
+                    // The events were consumed; serve whatever they announced.
+                }
+                None => std::hint::spin_loop(),
+            }
+        }
+        info!("shutting down: answering requests already received");
+        self.serve_pending();
+        while !self.in_flight.is_empty() {
+            self.advance_batches();
+            self.finish_batches();
+        }
+        info!("torqued stopped");
+        Ok(())
+    }
+}
