@@ -9,9 +9,9 @@ pub const PROTOCOL_VERSION: u32 = 1;
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Operation {
-    /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q); payload [q | q̇ | q̈] per configuration.
+    /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q); payload `[q | q̇ | q̈]` per configuration.
     InverseDynamics = 1,
-    /// τ = g(q); payload [q] per configuration.
+    /// τ = g(q); payload `[q]` per configuration.
     Gravity = 2,
     /// No computation: the reply has `count·dof` values copied from the request.
     Echo = 3,

@@ -67,7 +67,7 @@ impl<'h> BatchRequest<'h> {
         self.count
     }
 
-    /// Values per configuration: 3·dof for inverse dynamics ([q | q̇ | q̈]), dof for gravity.
+    /// Values per configuration: 3·dof for inverse dynamics (`[q | q̇ | q̈]`), dof for gravity.
     pub fn stride(&self) -> usize {
         self.stride
     }
@@ -77,7 +77,7 @@ impl<'h> BatchRequest<'h> {
         self.written / self.stride.max(1)
     }
 
-    /// Writes the next configuration (`stride` values: [q | q̇ | q̈] or [q]).
+    /// Writes the next configuration (`stride` values: `[q | q̇ | q̈]` or `[q]`).
     pub fn push(&mut self, config: &[f64]) -> Result<(), ClientError> {
         if config.len() != self.stride {
             return Err(ClientError::WrongBatchLength {

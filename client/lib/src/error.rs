@@ -1,3 +1,6 @@
+//! [`ClientError`]: everything that can go wrong talking to torqued, and the server's
+//! rejections described with the configuration, field and index at fault.
+
 use torqued_shared::protocol::{ResponseHeader, Status, FIELD_NAMES};
 
 /// Everything that can go wrong talking to torqued. Never a panic.

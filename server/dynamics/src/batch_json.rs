@@ -2,9 +2,9 @@
 //!
 //! Input: `{"q": [[..], ..], "qd": [[..], ..], "qdd": [[..], ..]}`, one row per configuration
 //! (rad or m, rad/s or m/s, rad/s² or m/s²), columns in the model's dof order — or, with
-//! `"joints": [names]`, in the order those names give (every joint of the model exactly once).
+//! `"joints": \[names\]`, in the order those names give (every joint of the model exactly once).
 //! `qd`/`qdd` are not read for gravity. A batch needs at least one configuration.
-//! Output: `{"model": NAME, "joints": [names], "tau": [[..], ..]}` (N·m or N), columns in the
+//! Output: `{"model": NAME, "joints": \[names\], "tau": [[..], ..]}` (N·m or N), columns in the
 //! order of `joints`: the input's order when it named its joints, the model's otherwise.
 
 use serde::Serialize;
@@ -25,7 +25,7 @@ pub struct BatchInput {
 }
 
 impl BatchInput {
-    /// Writes the batch in the wire layout ([q | q̇ | q̈] or [q] per configuration) into `wire`,
+    /// Writes the batch in the wire layout (`[q | q̇ | q̈]` or `[q]` per configuration) into `wire`,
     /// which must hold `count · stride` values.
     pub fn write_wire(&self, op: Operation, dof: usize, wire: &mut [f64]) {
         let stride = match op {

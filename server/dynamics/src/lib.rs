@@ -2,7 +2,7 @@
 //!
 //! - [`model`]: robot models from URDF (Pinocchio's dof order), DH tables (roboticstoolbox
 //!   semantics) and built-ins, checked and built into the immutable [`Model`].
-//! - [`algorithm`]: Craig's Newton–Euler recursion ([`rnea`]) and gravity ([`gravity`]) on one
+//! - [`algorithm`]: Craig's Newton–Euler recursion ([`rnea()`]) and gravity ([`gravity()`]) on one
 //!   configuration, each writing into a per-worker [`Data`] workspace; batches in the wire
 //!   layout ([`algorithm::batch`]).
 //! - [`simd`]: the same recursions on lanes of 8 configurations (AVX-512, AVX2+FMA, portable).

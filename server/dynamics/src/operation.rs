@@ -7,9 +7,9 @@ use std::str::FromStr;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Operation {
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q), by the recursive Newton–Euler
-    /// algorithm (RNEA); input per configuration [q | q̇ | q̈].
+    /// algorithm (RNEA); input per configuration `[q | q̇ | q̈]`.
     InverseDynamics,
-    /// Gravity torques g(q); input per configuration [q].
+    /// Gravity torques g(q); input per configuration `[q]`.
     Gravity,
 }
 
@@ -26,7 +26,7 @@ impl Operation {
     }
 
     /// Values per configuration in a batch's input (the wire layout): 3·dof for
-    /// [q | q̇ | q̈], dof for [q]. The one place this layout is decided on the engine's side
+    /// `[q | q̇ | q̈]`, dof for `[q]`. The one place this layout is decided on the engine's side
     /// (the protocol's `Operation::input_stride` is checked against it by a test).
     pub fn input_stride(self, dof: usize) -> usize {
         match self {

@@ -1,6 +1,6 @@
 //! Writing batch results into memory that may be uninitialised (a response loaned from shared
 //! memory): the kernels take `&mut [MaybeUninit<f64>]`, only ever store into it, and write
-//! every value; in-process callers hand them initialised buffers through [`as_output`].
+//! every value; in-process callers hand them initialised buffers through `as_output`.
 
 use std::mem::MaybeUninit;
 

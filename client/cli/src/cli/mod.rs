@@ -1,3 +1,5 @@
+//! torquectl's command line: the subcommands and their flags, and what each one does.
+
 pub mod bench;
 
 use anyhow::Context;
@@ -101,9 +103,9 @@ pub fn wire_operation(op: Operation) -> torqued_client::Operation {
 /// The files and operation of `eval` (the same flags as `torqued eval`).
 #[derive(Debug, Clone, Args)]
 pub struct EvalFiles {
-    /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]} (rad, rad/s, rad/s²; m, m/s,
+    /// JSON batch `{"q": [[..]], "qd": [[..]], "qdd": [[..]]}` (rad, rad/s, rad/s²; m, m/s,
     /// m/s² for prismatic joints), one row per configuration, columns in the model's dof order
-    /// or in the order of an optional "joints": [names] list; `-` reads standard input.
+    /// or in the order of an optional "joints": \[names\] list; `-` reads standard input.
     #[arg(long, value_name = "IN.json")]
     pub input: String,
     /// Where to write {"model", "joints", "tau"} (τ in N·m, or N for prismatic joints);

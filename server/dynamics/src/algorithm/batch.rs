@@ -1,5 +1,5 @@
 //! Batches in the wire layout: configuration k occupies `input[k*stride..(k+1)*stride]` as
-//! [q | q̇ | q̈] (inverse dynamics, stride 3·dof) or [q] (gravity, stride dof); τ for
+//! `[q | q̇ | q̈]` (inverse dynamics, stride 3·dof) or `[q]` (gravity, stride dof); τ for
 //! configuration k goes to `output[k*dof..(k+1)*dof]`.
 
 use std::mem::MaybeUninit;

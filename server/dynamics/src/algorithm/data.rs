@@ -1,3 +1,5 @@
+//! [`Data`]: the preallocated per-worker workspace of the scalar algorithms.
+
 use glam::{DMat3, DVec3};
 
 use crate::model::Model;

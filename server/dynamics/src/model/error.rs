@@ -1,3 +1,5 @@
+//! [`ModelError`]: why a model could not be loaded.
+
 use std::path::PathBuf;
 
 /// Why a model could not be loaded.

@@ -1,3 +1,5 @@
+//! [`SimdData`]: the preallocated per-worker workspace of the lane kernels.
+
 use super::lanes::{Lanes, V3};
 use crate::model::Model;
 

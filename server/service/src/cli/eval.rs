@@ -1,3 +1,5 @@
+//! `torqued eval`: a JSON batch evaluated in this process (no server needed).
+
 use anyhow::Context;
 use clap::Args;
 
@@ -12,9 +14,9 @@ use super::OpArg;
 /// The files and operation of `eval` (torquectl has the same flags).
 #[derive(Debug, Clone, Args)]
 pub struct EvalFiles {
-    /// JSON batch {"q": [[..]], "qd": [[..]], "qdd": [[..]]} (rad, rad/s, rad/s²; m, m/s,
+    /// JSON batch `{"q": [[..]], "qd": [[..]], "qdd": [[..]]}` (rad, rad/s, rad/s²; m, m/s,
     /// m/s² for prismatic joints), one row per configuration, columns in the model's dof order
-    /// or in the order of an optional "joints": [names] list; `-` reads standard input.
+    /// or in the order of an optional "joints": \[names\] list; `-` reads standard input.
     #[arg(long, value_name = "IN.json")]
     pub input: String,
     /// Where to write {"model", "joints", "tau"} (τ in N·m, or N for prismatic joints);

@@ -1,3 +1,5 @@
+//! `torqued inspect`: a model's dofs in order, joints, limits and mass.
+
 use clap::Args;
 
 use super::ModelLoadArgs;

@@ -177,7 +177,7 @@ impl From<DofOrderArg> for DofOrder {
 
 #[derive(Debug, Clone, Copy, Args, Default)]
 pub struct ModelLoadArgs {
-    /// Treat URDF <mimic> joints as independent degrees of freedom instead of refusing them.
+    /// Treat URDF `<mimic>` joints as independent degrees of freedom instead of refusing them.
     #[arg(long, global = true)]
     pub mimic_independent: bool,
     /// Order of the degrees of freedom of URDF models, i.e. of every q, q̇, q̈ and τ vector.

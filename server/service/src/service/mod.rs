@@ -2,8 +2,8 @@
 //! one thread that owns every port; batches are evaluated on the worker pool, reading the
 //! request's shared memory and writing the loaned response's shared memory in place.
 //!
-//! - [`ports`]: the port and sample types; [`serve_loop`]: the loop; [`answer`]: one request;
-//! - [`batches`]: large batches in progress; [`request`]: checks; [`catalog`]: the catalog.
+//! - `ports`: the port and sample types; `serve_loop`: the loop; `answer`: one request;
+//! - `batches`: large batches in progress; [`request`]: checks; `catalog`: the catalog.
 
 mod answer;
 mod batches;

@@ -12,7 +12,7 @@ use torqued_dynamics::algorithm::rnea::rnea_unchecked;
 use torqued_dynamics::model::source::{load_model, LoadOptions};
 use torqued_dynamics::Data;
 
-/// `torquectl bench uds-server`: answers [q | q̇ | q̈] with τ until the peer hangs up.
+/// `torquectl bench uds-server`: answers `[q | q̇ | q̈]` with τ until the peer hangs up.
 pub fn serve(socket: &Path, model: &str) -> anyhow::Result<()> {
     let model = load_model(model, LoadOptions::default())?;
     let n = model.dof();
@@ -87,7 +87,7 @@ impl UdsPeer {
         })
     }
 
-    /// One round trip of [q | q̇ | q̈] → τ.
+    /// One round trip of `[q | q̇ | q̈]` → τ.
     pub fn round_trip(&mut self, config: &[f64], tau: &mut [f64]) -> anyhow::Result<()> {
         for (bytes, v) in self.request.chunks_exact_mut(8).zip(config) {
             bytes.copy_from_slice(&v.to_le_bytes());
