@@ -684,3 +684,81 @@ fn a_stopped_server_is_reported_as_not_answering() {
     assert!(!stderr.contains("no torqued server"), "{stderr}");
     server.stop_with("TERM");
 }
+
+/// `torquectl bench` works on a served model that is not a built-in: through the server from
+/// the catalog alone, and with its in-process baselines when given the file.
+#[test]
+fn bench_works_on_any_served_model() {
+    let urdf = test_data_path("humanoid_unsorted.urdf");
+    let spec = format!("humanoid={}", urdf.display());
+    let server = ServerProcess::start("benchany", &["--model", &spec]);
+    let path = urdf.display().to_string();
+    let throughput = |extra: &[&str]| -> Value {
+        let mut args = vec![
+            "bench",
+            "throughput",
+            "--model",
+            "humanoid",
+            "--batch",
+            "64",
+            "--seconds",
+            "0.2",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let out = server.torquectl(&args, None);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let without = throughput(&[]);
+    assert!(without["configs_per_s"].as_f64().unwrap() > 0.0);
+    assert!(without["in_process_configs_per_s"].is_null());
+    let with = throughput(&["--model-file", &path]);
+    assert!(with["in_process_configs_per_s"].as_f64().unwrap() > 0.0);
+    let out = server.torquectl(
+        &[
+            "bench",
+            "latency",
+            "--model",
+            "humanoid",
+            "--n",
+            "300",
+            "--warmup",
+            "50",
+            "--model-file",
+            &path,
+            "--json",
+        ],
+        None,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let latency: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(latency["in_process"]["p50_us"].as_f64().unwrap() > 0.0);
+    // A file that is not the served model is refused.
+    let other = test_data_path("../../models/ur5.urdf");
+    let out = server.torquectl(
+        &[
+            "bench",
+            "throughput",
+            "--model",
+            "humanoid",
+            "--batch",
+            "64",
+            "--seconds",
+            "0.2",
+            "--model-file",
+            &other.display().to_string(),
+        ],
+        None,
+    );
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is not the served model"));
+}

@@ -11,11 +11,10 @@ use serde::Serialize;
 use serde_json::json;
 use torqued_client::{Client, ClientOptions, ModelHandle, Polling};
 use torqued_dynamics::algorithm::rnea::rnea_unchecked;
-use torqued_dynamics::inputs::random_wire_batch;
-use torqued_dynamics::model::source::{load_model, LoadOptions};
 use torqued_dynamics::Data;
 use torqued_dynamics::Operation;
 
+use super::local_model::{local_model, served_inputs};
 use super::machine::Machine;
 use super::stats::{latency_stats, LatencyStats};
 use super::uds::UdsPeer;
@@ -55,6 +54,10 @@ pub struct LatencyArgs {
     /// Leave out the Unix-socket baseline.
     #[arg(long)]
     pub no_uds: bool,
+    /// The served model's file, for the in-process and Unix-socket baselines of a model that
+    /// is not a built-in (without it they are left out for such a model).
+    #[arg(long, value_name = "PATH")]
+    pub model_file: Option<String>,
     /// Print the figures as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -162,18 +165,8 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
     let handle: ModelHandle = client.model(&args.model)?;
     let n = handle.dof();
     // The same model in this process, for the socket peer and the in-process kernel.
-    let model = load_model(&args.model, LoadOptions::default()).map_err(|e| {
-        anyhow::anyhow!(
-            "model '{}' must also load here for the baselines: {e}",
-            args.model
-        )
-    })?;
-    anyhow::ensure!(
-        model.dof() == n,
-        "the server's '{}' is not the built-in one",
-        args.model
-    );
-    let inputs = random_wire_batch(&model, Operation::InverseDynamics, PAYLOADS, 42);
+    let local = local_model(&handle, args.model_file.as_deref())?;
+    let inputs = served_inputs(&handle, Operation::InverseDynamics, PAYLOADS, 42);
     let config = |i: usize| &inputs[(i % PAYLOADS) * 3 * n..][..3 * n];
     let mut tau = vec![0.0; n];
 
@@ -185,35 +178,41 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
         let c = config(i);
         Ok(handle.inverse_dynamics(&c[..n], &c[n..2 * n], &c[2 * n..], &mut tau)?)
     })?;
-    let uds = if args.no_uds {
-        None
-    } else {
-        let mut peer = UdsPeer::start(&args.model, n)?;
-        Some(measure("uds", args.n, args.warmup, args.rate, |i| {
-            peer.round_trip(config(i), &mut tau)
-        })?)
+    let uds = match &local {
+        Some(local) if !args.no_uds => {
+            let mut peer = UdsPeer::start(&local.spec, n)?;
+            Some(measure("uds", args.n, args.warmup, args.rate, |i| {
+                peer.round_trip(config(i), &mut tau)
+            })?)
+        }
+        _ => None,
     };
-    let mut data = Data::new(&model);
-    let in_process = measure("in-process", args.n, args.warmup, None, |i| {
-        let c = config(i);
-        rnea_unchecked(
-            &model,
-            &mut data,
-            &c[..n],
-            &c[n..2 * n],
-            &c[2 * n..],
-            &mut tau,
-        );
-        std::hint::black_box(&tau);
-        Ok(())
-    })?;
+    let in_process = match &local {
+        Some(local) => {
+            let mut data = Data::new(&local.model);
+            Some(measure("in-process", args.n, args.warmup, None, |i| {
+                let c = config(i);
+                rnea_unchecked(
+                    &local.model,
+                    &mut data,
+                    &c[..n],
+                    &c[n..2 * n],
+                    &c[2 * n..],
+                    &mut tau,
+                );
+                std::hint::black_box(&tau);
+                Ok(())
+            })?)
+        }
+        None => None,
+    };
 
     let mut echo_ns = echo.latencies_ns;
     let mut torqued_ns = torqued.latencies_ns;
-    let mut in_process_ns = in_process.latencies_ns;
+    let mut in_process_ns = in_process.map(|m| m.latencies_ns).unwrap_or_default();
     let echo_stats = latency_stats(&mut echo_ns);
     let torqued_stats = latency_stats(&mut torqued_ns);
-    let in_process_stats = latency_stats(&mut in_process_ns);
+    let in_process_stats = (!in_process_ns.is_empty()).then(|| latency_stats(&mut in_process_ns));
     let (uds_stats, uds_schedule, mut uds_ns) = match uds {
         Some(m) => {
             let mut ns = m.latencies_ns;
@@ -234,7 +233,9 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
         if !u.is_empty() {
             series.push(("unix socket + rnea", &u));
         }
-        series.push(("in-process kernel", &p));
+        if !p.is_empty() {
+            series.push(("in-process kernel", &p));
+        }
         let title = format!(
             "{} single-configuration latency, {} requests each",
             args.model, args.n
@@ -276,7 +277,7 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
                 ("torqued", Some(&torqued_stats)),
                 ("echo", Some(&echo_stats)),
                 ("uds", uds_stats.as_ref()),
-                ("in-process", Some(&in_process_stats)),
+                ("in-process", in_process_stats.as_ref()),
             ],
         );
         crate::out!(

@@ -2,6 +2,7 @@
 //! baselines measured in the same run.
 
 pub mod latency;
+pub mod local_model;
 pub mod machine;
 pub mod plot;
 pub mod stats;
@@ -24,8 +25,8 @@ pub enum BenchCommand {
         /// Path of the Unix-domain socket to listen on.
         #[arg(long, value_name = "PATH")]
         socket: std::path::PathBuf,
-        /// Built-in model to compute with, in this process.
-        #[arg(long, value_name = "NAME")]
+        /// Model to compute with, in this process: a built-in name or a model file.
+        #[arg(long, value_name = "M")]
         model: String,
     },
 }

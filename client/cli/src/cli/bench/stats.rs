@@ -23,7 +23,8 @@ pub struct LatencyStats {
     pub histogram: Vec<Bin>,
 }
 
-/// Sorts `ns` in place and summarises it.
+/// Sorts `ns` in place and summarises it. Percentiles are exact (read off the sorted
+/// samples, which a benchmark keeps anyway); a histogram crate would only approximate them.
 pub fn latency_stats(ns: &mut [u64]) -> LatencyStats {
     assert!(!ns.is_empty(), "no samples");
     ns.sort_unstable();

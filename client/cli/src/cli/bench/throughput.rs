@@ -14,10 +14,10 @@ use torqued_client::{Client, ClientOptions, ModelHandle};
 use torqued_dynamics::Operation;
 
 use crate::cli::{wire_operation, OpArg};
-use torqued_dynamics::inputs::random_wire_batch;
-use torqued_dynamics::model::source::{load_model, LoadOptions};
+use torqued_dynamics::Model;
 use torqued_dynamics::{BatchEngine, KernelChoice};
 
+use super::local_model::{local_model, served_inputs};
 use super::machine::Machine;
 
 #[derive(Debug, Args)]
@@ -40,6 +40,10 @@ pub struct ThroughputArgs {
     /// Skip the in-process baseline.
     #[arg(long)]
     pub no_baseline: bool,
+    /// The served model's file, for the in-process baseline of a model that is not a
+    /// built-in (without it the baseline is left out for such a model).
+    #[arg(long, value_name = "PATH")]
+    pub model_file: Option<String>,
     /// Print the figures as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -163,14 +167,14 @@ pub fn measure_server(
 
 /// The in-process batch engine on `threads` threads, same batch and inputs.
 pub fn measure_in_process(
-    model: &str,
+    model: Model,
     op: Operation,
     batch: usize,
     threads: usize,
     seconds: f64,
     inputs: &[f64],
 ) -> anyhow::Result<f64> {
-    let model = Arc::new(load_model(model, LoadOptions::default())?);
+    let model = Arc::new(model);
     let mut output = vec![0.0; batch * model.dof()];
     let mut engine = BatchEngine::new(model, threads, KernelChoice::Auto);
     let run = |engine: &mut BatchEngine, output: &mut [f64], budget: Duration| {
@@ -206,8 +210,7 @@ pub fn run_throughput(
     );
     let client = Client::connect_with(instance, options)?;
     let handle = client.model(&args.model)?;
-    let model = load_model(&args.model, LoadOptions::default())?;
-    let inputs = random_wire_batch(&model, Operation::from(args.op), args.batch, 7);
+    let inputs = served_inputs(&handle, Operation::from(args.op), args.batch, 7);
     let bar = ProgressBar::new(100);
     let measure = |echo: bool| {
         measure_server(
@@ -230,17 +233,21 @@ pub fn run_throughput(
     };
     bar.finish_and_clear();
     let workers = client.catalog().workers;
-    let baseline = if args.no_baseline {
+    let local = if args.no_baseline {
         None
     } else {
-        Some(measure_in_process(
-            &args.model,
+        local_model(&handle, args.model_file.as_deref())?
+    };
+    let baseline = match local {
+        Some(local) => Some(measure_in_process(
+            local.model,
             Operation::from(args.op),
             args.batch,
             workers,
             args.seconds,
             &inputs,
-        )?)
+        )?),
+        None => None,
     };
     let report = serde_json::json!({
         "model": point.model,
@@ -317,10 +324,9 @@ pub fn run_sweep(instance: &str, options: ClientOptions, args: &SweepArgs) -> an
     let mut points = Vec::with_capacity(total);
     for name in &args.models {
         let handle = client.model(name)?;
-        let model = load_model(name, LoadOptions::default())?;
         for &batch in &args.batches {
             anyhow::ensure!(batch >= 1, "batch sizes must be at least 1");
-            let inputs = random_wire_batch(&model, Operation::from(args.op), batch, 7);
+            let inputs = served_inputs(&handle, Operation::from(args.op), batch, 7);
             for &in_flight in &args.in_flight {
                 points.push(measure_server(
                     &handle,
