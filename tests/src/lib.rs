@@ -302,3 +302,28 @@ unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
         unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
     }
 }
+
+/// Every argument and subcommand of a command line that has no help text, as
+/// `"program sub … argument"`: what a test of a binary's `--help` asserts is empty.
+pub fn undocumented_arguments(command: &clap::Command) -> Vec<String> {
+    fn walk(command: &clap::Command, path: &str, undocumented: &mut Vec<String>) {
+        for arg in command.get_arguments() {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            if arg.get_help().is_none() && arg.get_long_help().is_none() {
+                undocumented.push(format!("{path} {id}"));
+            }
+        }
+        for sub in command.get_subcommands() {
+            if sub.get_about().is_none() && sub.get_long_about().is_none() {
+                undocumented.push(format!("{path} {} (no about)", sub.get_name()));
+            }
+            walk(sub, &format!("{path} {}", sub.get_name()), undocumented);
+        }
+    }
+    let mut undocumented = Vec::new();
+    walk(command, command.get_name(), &mut undocumented);
+    undocumented
+}

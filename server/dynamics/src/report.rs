@@ -1,4 +1,8 @@
-//! Results for people: numbers in one readable fixed-point format, with units.
+//! Results for people: numbers in one readable fixed-point format, with units, and standard
+//! output that ends the program quietly (status 0) when its reader has gone away
+//! (`torqued … | head -1`) instead of panicking.
+
+use std::io::Write;
 
 /// Formats a column of numbers for people: fixed point, with as many decimals as give the
 /// largest magnitude six significant digits (at least one, at most nine), so that the column
@@ -53,6 +57,42 @@ pub fn joint_table(label: &str, joints: &[(&str, &str)], values: &[f64]) -> Stri
         ));
     }
     text
+}
+
+/// Writes one line to standard output; exits with status 0 if the reader has gone away.
+pub fn line(args: std::fmt::Arguments<'_>) {
+    let mut out = std::io::stdout().lock();
+    if let Err(error) = out
+        .write_fmt(args)
+        .and_then(|_| out.write_all(b"\n"))
+        .and_then(|_| out.flush())
+    {
+        exit_on_write_error(&error);
+    }
+}
+
+/// What a failed write to standard output does: a closed pipe is a normal end (status 0),
+/// anything else an error (status 1).
+pub fn exit_on_write_error(error: &std::io::Error) -> ! {
+    if error.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(0);
+    }
+    eprintln!("cannot write to standard output: {error}");
+    std::process::exit(1);
+}
+
+/// Whether an error (with its sources) is a closed standard output.
+pub fn is_broken_pipe(error: &(dyn std::error::Error + 'static)) -> bool {
+    let mut current = Some(error);
+    while let Some(e) = current {
+        if let Some(io) = e.downcast_ref::<std::io::Error>() {
+            if io.kind() == std::io::ErrorKind::BrokenPipe {
+                return true;
+            }
+        }
+        current = e.source();
+    }
+    false
 }
 
 #[cfg(test)]

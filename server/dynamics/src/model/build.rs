@@ -83,7 +83,7 @@ impl Model {
         while let Some((j, slot, body_from_parent_link)) = stack.pop() {
             visited += 1;
             let joint = &desc.joints[j];
-            let body_from_joint = body_from_parent_link.then(&joint.parent_from_joint);
+            let body_from_joint = body_from_parent_link * joint.parent_from_joint;
             let (child_slot, body_from_child) = if joint.kind == JointKind::Fixed {
                 (slot, body_from_joint)
             } else {
@@ -97,16 +97,16 @@ impl Model {
                 // Turn the joint frame so that the axis becomes local z.
                 let joint_from_aligned = aligning_rotation(axis);
                 let parent_from_aligned =
-                    body_from_joint.then(&Transform::from_rotation(joint_from_aligned));
+                    body_from_joint * Transform::from_mat3(joint_from_aligned);
                 let motion = match joint.kind {
                     JointKind::Prismatic => Motion::Prismatic,
                     _ => Motion::Revolute,
                 };
-                let rotation = axes::snap_quarter_turns(parent_from_aligned.rotation);
+                let rotation = axes::snap_quarter_turns(parent_from_aligned.matrix3);
                 placements.push((
                     slot,
                     motion,
-                    Transform::new(rotation, parent_from_aligned.translation),
+                    Transform::from_mat3_translation(rotation, parent_from_aligned.translation),
                 ));
                 joints.push(JointInfo {
                     name: joint.name.clone(),
@@ -118,7 +118,7 @@ impl Model {
                 // The child link's frame seen from the aligned body frame.
                 (
                     joints.len(),
-                    Transform::from_rotation(joint_from_aligned.transpose()),
+                    Transform::from_mat3(joint_from_aligned.transpose()),
                 )
             };
             if child_slot > 0 {
@@ -172,7 +172,7 @@ impl Model {
         let constants = (0..dof)
             .map(|i| {
                 let (parent_slot, motion, placement) = placements[i];
-                let rotation = placement.rotation;
+                let rotation = placement.matrix3;
                 let lever = axes::lever_in_joint_axes(rotation, placement.translation);
                 let inertial = body_inertial[i];
                 JointConstants {

@@ -3,7 +3,7 @@
 use glam::{DMat3, DVec3};
 
 use super::description::{
-    Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, Transform, DEFAULT_GRAVITY,
+    Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, DEFAULT_GRAVITY,
 };
 use super::dh::DhTable;
 use super::urdf::{parse_urdf, UrdfOptions};
@@ -100,7 +100,7 @@ pub fn chain_description(links: usize) -> RobotDescription {
             kind: JointKind::Revolute,
             parent_link: i,
             child_link: i + 1,
-            parent_from_joint: Transform::from_xyz_rpy(
+            parent_from_joint: super::description::from_xyz_rpy(
                 [0.0, 0.02, if i == 0 { 0.1 } else { 0.2 }],
                 [0.05 * k.sin(), 0.0, 0.1],
             ),

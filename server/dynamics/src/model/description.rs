@@ -1,66 +1,29 @@
 //! A robot as read from a file, before fixed joints are merged: links with their inertials and
 //! joints with their placements. URDF and DH readers both produce this; `Model::build` consumes it.
 
-use glam::{DMat3, DVec3};
+use glam::{DAffine3, DMat3, DVec3};
 
-/// A rigid transform `parent_from_child`: `x_parent = rotation * x_child + translation`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Transform {
-    pub rotation: DMat3,
-    pub translation: DVec3,
+/// A rigid transform `parent_from_child`: `x_parent = matrix3 · x_child + translation` (glam's
+/// affine transform, restricted here to rotations and translations).
+pub type Transform = DAffine3;
+
+/// URDF `origin`: translation `xyz`, rotation from fixed-axis roll, pitch, yaw
+/// (R = Rz(yaw) · Ry(pitch) · Rx(roll)).
+pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Transform {
+    let rotation = DMat3::from_rotation_z(rpy[2])
+        * DMat3::from_rotation_y(rpy[1])
+        * DMat3::from_rotation_x(rpy[0]);
+    Transform::from_mat3_translation(rotation, DVec3::from_array(xyz))
 }
 
-impl Transform {
-    pub const IDENTITY: Self = Self {
-        rotation: DMat3::IDENTITY,
-        translation: DVec3::ZERO,
-    };
-
-    pub fn new(rotation: DMat3, translation: DVec3) -> Self {
-        Self {
-            rotation,
-            translation,
-        }
-    }
-
-    pub fn from_rotation(rotation: DMat3) -> Self {
-        Self::new(rotation, DVec3::ZERO)
-    }
-
-    pub fn from_translation(translation: DVec3) -> Self {
-        Self::new(DMat3::IDENTITY, translation)
-    }
-
-    /// URDF `origin`: translation `xyz`, rotation from fixed-axis roll, pitch, yaw
-    /// (R = Rz(yaw) · Ry(pitch) · Rx(roll)).
-    pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
-        let rotation = DMat3::from_rotation_z(rpy[2])
-            * DMat3::from_rotation_y(rpy[1])
-            * DMat3::from_rotation_x(rpy[0]);
-        Self::new(rotation, DVec3::from_array(xyz))
-    }
-
-    /// Reads a row-major 4×4 homogeneous matrix (the last row is ignored).
-    pub fn from_homogeneous_rows(rows: &[[f64; 4]; 4]) -> Self {
-        let rotation = DMat3::from_cols(
-            DVec3::new(rows[0][0], rows[1][0], rows[2][0]),
-            DVec3::new(rows[0][1], rows[1][1], rows[2][1]),
-            DVec3::new(rows[0][2], rows[1][2], rows[2][2]),
-        );
-        Self::new(rotation, DVec3::new(rows[0][3], rows[1][3], rows[2][3]))
-    }
-
-    /// `self ∘ child_from_x` = `parent_from_x`.
-    pub fn then(&self, child: &Transform) -> Transform {
-        Transform::new(
-            self.rotation * child.rotation,
-            self.rotation * child.translation + self.translation,
-        )
-    }
-
-    pub fn apply_point(&self, point_child: DVec3) -> DVec3 {
-        self.rotation * point_child + self.translation
-    }
+/// Reads a row-major 4×4 homogeneous matrix (the last row is ignored).
+pub fn from_homogeneous_rows(rows: &[[f64; 4]; 4]) -> Transform {
+    let rotation = DMat3::from_cols(
+        DVec3::new(rows[0][0], rows[1][0], rows[2][0]),
+        DVec3::new(rows[0][1], rows[1][1], rows[2][1]),
+        DVec3::new(rows[0][2], rows[1][2], rows[2][2]),
+    );
+    Transform::from_mat3_translation(rotation, DVec3::new(rows[0][3], rows[1][3], rows[2][3]))
 }
 
 /// Mass properties of a body: the inertia tensor is about the centre of mass, in the axes of
@@ -82,10 +45,10 @@ impl Inertial {
     /// The same body expressed in another frame: `parent_from_self` maps this frame into it.
     /// The tensor turns with the axes (R I Rᵀ); the centre of mass moves with the frame.
     pub fn transformed(&self, parent_from_self: &Transform) -> Inertial {
-        let r = parent_from_self.rotation;
+        let r = parent_from_self.matrix3;
         Inertial {
             mass: self.mass,
-            com: parent_from_self.apply_point(self.com),
+            com: parent_from_self.transform_point3(self.com),
             inertia_about_com: r * self.inertia_about_com * r.transpose(),
         }
     }

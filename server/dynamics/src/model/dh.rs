@@ -209,7 +209,7 @@ impl DhTable {
         }
         let base = self
             .base
-            .map(|rows| Transform::from_homogeneous_rows(&rows))
+            .map(|rows| super::description::from_homogeneous_rows(&rows))
             .unwrap_or(Transform::IDENTITY);
         let mut links = vec![LinkDesc {
             name: "base".into(),
@@ -237,19 +237,19 @@ impl DhTable {
                 JointKind::Prismatic => (fixed_angle, fixed_length + row.offset),
                 _ => (fixed_angle + row.offset, fixed_length),
             };
-            let rz_tz = Transform::from_rotation(DMat3::from_rotation_z(turn))
-                .then(&Transform::from_translation(DVec3::new(0.0, 0.0, slide)));
+            let rz_tz = Transform::from_mat3(DMat3::from_rotation_z(turn))
+                * Transform::from_translation(DVec3::new(0.0, 0.0, slide));
             let tx_rx = Transform::from_translation(DVec3::new(row.a, 0.0, 0.0))
-                .then(&Transform::from_rotation(DMat3::from_rotation_x(row.alpha)));
+                * Transform::from_mat3(DMat3::from_rotation_x(row.alpha));
             let (parent_from_joint, link_from_dh_frame) = match convention {
                 DhConvention::Modified => {
                     let parent = if j == 0 { base } else { Transform::IDENTITY };
-                    (parent.then(&tx_rx).then(&rz_tz), Transform::IDENTITY)
+                    (parent * tx_rx * rz_tz, Transform::IDENTITY)
                 }
                 DhConvention::Standard => {
                     // Rz(θ) Tz(d) belong to the joint; Tx(a) Rx(α) carry to this row's DH
                     // frame, where its inertials are given.
-                    let placement = previous_distal.then(&rz_tz);
+                    let placement = previous_distal * rz_tz;
                     previous_distal = tx_rx;
                     (placement, tx_rx)
                 }

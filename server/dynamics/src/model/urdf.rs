@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use glam::{DMat3, DVec3};
 
 use super::description::{
-    Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, Transform, DEFAULT_GRAVITY,
+    Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, DEFAULT_GRAVITY,
 };
 use super::ModelError;
 
@@ -119,7 +119,10 @@ pub fn from_urdf_robot(
             kind,
             parent_link: link_index(&joint.parent.link, &joint.name)?,
             child_link: link_index(&joint.child.link, &joint.name)?,
-            parent_from_joint: Transform::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0),
+            parent_from_joint: super::description::from_xyz_rpy(
+                joint.origin.xyz.0,
+                joint.origin.rpy.0,
+            ),
             axis: DVec3::from_array(joint.axis.xyz.0),
             limits,
         });
@@ -142,7 +145,8 @@ fn inertial_of(inertial: &urdf_rs::Inertial) -> Inertial {
         DVec3::new(i.ixy, i.iyy, i.iyz),
         DVec3::new(i.ixz, i.iyz, i.izz),
     );
-    let link_from_inertial = Transform::from_xyz_rpy(inertial.origin.xyz.0, inertial.origin.rpy.0);
+    let link_from_inertial =
+        super::description::from_xyz_rpy(inertial.origin.xyz.0, inertial.origin.rpy.0);
     Inertial {
         mass: inertial.mass.value,
         com: DVec3::ZERO,

@@ -151,7 +151,7 @@ fn finite3(v: DVec3) -> bool {
 }
 
 fn finite_transform(t: &Transform) -> bool {
-    t.rotation.is_finite() && t.translation.is_finite()
+    t.matrix3.is_finite() && t.translation.is_finite()
 }
 
 fn invalid(text: String) -> ModelError {

@@ -281,26 +281,7 @@ mod tests {
     /// Every argument of every subcommand says what it is.
     #[test]
     fn every_flag_of_every_subcommand_has_help() {
-        let mut undocumented = Vec::new();
-        walk(&Cli::command(), "torqued", &mut undocumented);
+        let undocumented = torqued_tests::undocumented_arguments(&Cli::command());
         assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
-    }
-
-    fn walk(command: &clap::Command, path: &str, undocumented: &mut Vec<String>) {
-        for arg in command.get_arguments() {
-            let id = arg.get_id().as_str();
-            if id == "help" || id == "version" {
-                continue;
-            }
-            if arg.get_help().is_none() && arg.get_long_help().is_none() {
-                undocumented.push(format!("{path} {id}"));
-            }
-        }
-        for sub in command.get_subcommands() {
-            if sub.get_about().is_none() && sub.get_long_about().is_none() {
-                undocumented.push(format!("{path} {} (no about)", sub.get_name()));
-            }
-            walk(sub, &format!("{path} {}", sub.get_name()), undocumented);
-        }
     }
 }
