@@ -119,7 +119,7 @@ proptest! {
         let mut split = whole.clone();
         let link = body + 1;
         let original = whole.links[link].inertial;
-        let link_from_piece = Transform::from_xyz_rpy(xyz, rpy);
+        let link_from_piece = torqued_dynamics::model::description::from_xyz_rpy(xyz, rpy);
         // Same centre of mass for both parts, so mass and tensor split in the same ratio.
         let part = |f: f64| Inertial {
             mass: original.mass * f,
@@ -128,8 +128,8 @@ proptest! {
         };
         let (kept, moved) = (part(share), part(1.0 - share));
         // Express the moved part in the new link's frame: piece_from_link = inverse(link_from_piece).
-        let r_t = link_from_piece.rotation.transpose();
-        let piece_from_link = Transform::new(r_t, -(r_t * link_from_piece.translation));
+        let r_t = link_from_piece.matrix3.transpose();
+        let piece_from_link = Transform::from_mat3_translation(r_t, -(r_t * link_from_piece.translation));
         split.links[link].inertial = kept;
         let piece = split.links.len();
         split.links.push(LinkDesc { name: "piece".into(), inertial: moved.transformed(&piece_from_link) });
@@ -144,7 +144,7 @@ proptest! {
         });
         if let Some(next) = split.joints.iter_mut().find(|j| j.parent_link == link && j.kind != JointKind::Fixed) {
             next.parent_link = piece;
-            next.parent_from_joint = piece_from_link.then(&next.parent_from_joint);
+            next.parent_from_joint = piece_from_link * next.parent_from_joint;
         }
         let a = Model::build(&whole).unwrap();
         let b = Model::build(&split).unwrap();
