@@ -13,7 +13,8 @@ pub enum Operation {
     InverseDynamics = 1,
     /// τ = g(q); payload `[q]` per configuration.
     Gravity = 2,
-    /// No computation: the reply has `count·dof` values copied from the request.
+    /// No computation: the reply has `count·dof` values copied from the request, whose payload
+    /// must hold at least that many (a reply is never larger than its request).
     Echo = 3,
 }
 
@@ -58,6 +59,9 @@ pub enum Status {
     EmptyBatch = 7,
     /// The server could not produce a response (e.g. out of shared memory).
     Internal = 8,
+    /// Finite inputs gave a non-finite τ (an overflow, e.g. q̇ = 1e200): configuration
+    /// `detail_config`, dof `detail_index`.
+    NonFiniteResult = 9,
 }
 
 impl Status {
@@ -71,6 +75,7 @@ impl Status {
             5 => Status::VersionMismatch,
             6 => Status::PayloadSizeMismatch,
             7 => Status::EmptyBatch,
+            9 => Status::NonFiniteResult,
             _ => Status::Internal,
         }
     }
@@ -86,6 +91,7 @@ impl Status {
             Status::PayloadSizeMismatch => "payload size mismatch",
             Status::EmptyBatch => "empty batch",
             Status::Internal => "internal server error",
+            Status::NonFiniteResult => "non-finite result",
         }
     }
 }

@@ -195,10 +195,14 @@ fn bad_requests_get_their_status_and_the_server_keeps_serving() {
     let (h, tau) = raw.send(header(rnea, 1, 7), &good);
     assert_eq!(status(&h), Status::Ok);
     assert_eq!(tau.len(), 7);
-    // Echo answers count · dof values without computing.
-    let (h, echoed) = raw.send(header(Operation::Echo as u32, 2, 7), &[1.0, 2.0, 3.0]);
+    // Echo answers count · dof values without computing, never more than its request
+    // carries.
+    let (h, echoed) = raw.send(header(Operation::Echo as u32, 2, 7), &[1.5; 21]);
     assert_eq!(status(&h), Status::Ok);
-    assert_eq!(echoed.len(), 14);
+    assert_eq!(echoed, vec![1.5; 14]);
+    let (h, echoed) = raw.send(header(Operation::Echo as u32, 2, 7), &[1.0, 2.0, 3.0]);
+    assert_eq!(status(&h), Status::PayloadSizeMismatch);
+    assert_eq!((h.detail_expected, echoed.len()), (14, 0));
 
     // The library reports the same statuses as typed errors.
     let client = server.client();
@@ -761,4 +765,66 @@ fn bench_works_on_any_served_model() {
     );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("is not the served model"));
+}
+
+/// Finite inputs that overflow (q̇ = 1e200) are a status naming configuration and dof, never
+/// an ok answer full of NaN — for a single request and inside batches of every route.
+#[test]
+fn an_overflowing_result_is_a_status_not_an_answer() {
+    let server = ServerProcess::start("overflow", &["--model", "panda", "--workers", "2"]);
+    let client = server.client();
+    let panda = client.model("panda").unwrap();
+    let mut tau = [0.0; 7];
+    let err = panda
+        .inverse_dynamics(&[0.1; 7], &[1e200; 7], &[0.0; 7], &mut tau)
+        .unwrap_err();
+    match err {
+        ClientError::Rejected { status, header } => {
+            assert_eq!(status, Status::NonFiniteResult);
+            assert_eq!(header.detail_config, 0);
+        }
+        other => panic!("{other}"),
+    }
+    for (count, bad) in [(5, 3), (300, 123), (4096, 4000)] {
+        let mut request = panda.batch(Operation::InverseDynamics, count).unwrap();
+        for k in 0..count {
+            let mut config = [0.1; 21];
+            if k == bad {
+                config[7 + 2] = 1e200; // q̇ of joint 2
+            }
+            request.push(&config).unwrap();
+        }
+        match request.send().unwrap_err() {
+            ClientError::Rejected { status, header } => {
+                assert_eq!(status, Status::NonFiniteResult, "{count}");
+                assert_eq!(header.detail_config as usize, bad, "{count}");
+            }
+            other => panic!("{count}: {other}"),
+        }
+    }
+    // The server still answers.
+    panda.gravity(&[0.0; 7], &mut tau).unwrap();
+}
+
+/// A duplicate or over-long model name is refused at start-up with a message that says so.
+#[test]
+fn duplicate_and_overlong_model_names_are_refused_truthfully() {
+    let long = format!("{}=panda", "x".repeat(65));
+    for (args, says) in [
+        (vec!["--model", "panda", "--model", "panda"], "served twice"),
+        (vec!["--model", long.as_str()], "too long"),
+    ] {
+        let out = std::process::Command::new(torqued_tests::binary("torqued"))
+            .args([
+                "--instance",
+                &torqued_tests::unique_instance("names"),
+                "serve",
+            ])
+            .args(&args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains(says), "{stderr}");
+        assert!(!stderr.contains("another torqued"), "{stderr}");
+    }
 }

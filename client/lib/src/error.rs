@@ -68,6 +68,12 @@ fn describe(status: Status, header: &ResponseHeader) -> String {
                 .unwrap_or("?"),
             header.detail_index
         ),
+        Status::NonFiniteResult => format!(
+            "{} at configuration {}: τ[{}] is not finite although every input is (overflow?)",
+            status.name(),
+            header.detail_config,
+            header.detail_index
+        ),
         Status::DofMismatch => format!(
             "{} (the model has {} dof)",
             status.name(),

@@ -96,3 +96,36 @@ fn wrong_lengths_and_non_finite_inputs_are_typed_errors() {
         Err(InputError::DataMismatch)
     );
 }
+
+#[test]
+fn finite_inputs_that_overflow_are_an_error_not_nan() {
+    let model = load_model("panda", LoadOptions::default()).unwrap();
+    let mut data = Data::new(&model);
+    let mut tau = [0.0; 7];
+    let err = rnea(
+        &model,
+        &mut data,
+        &[0.1; 7],
+        &[1e200; 7],
+        &[0.0; 7],
+        &mut tau,
+    )
+    .unwrap_err();
+    assert!(matches!(err, InputError::NonFiniteResult { .. }), "{err}");
+    // Every kernel reports it in a batch (lanes and scalar, pool or not).
+    let mut wire = vec![0.1; 64 * 21];
+    wire[40 * 21 + 9] = 1e200;
+    let mut out = vec![0.0; 64 * 7];
+    let model = std::sync::Arc::new(model);
+    for choice in [
+        torqued_dynamics::KernelChoice::Scalar,
+        torqued_dynamics::KernelChoice::Simd,
+    ] {
+        let mut engine = torqued_dynamics::BatchEngine::new(model.clone(), 1, choice);
+        assert!(!engine.evaluate(
+            torqued_dynamics::Operation::InverseDynamics,
+            &wire,
+            &mut out
+        ));
+    }
+}

@@ -32,6 +32,12 @@ pub fn find_non_finite(input: &[f64], op: Operation, dof: usize) -> Option<NonFi
     })
 }
 
+/// The first non-finite value of a batch's output (τ), as (configuration, dof).
+pub fn find_non_finite_output(output: &[f64], dof: usize) -> Option<(usize, usize)> {
+    let at = output.iter().position(|v| !v.is_finite())?;
+    Some((at / dof.max(1), at % dof.max(1)))
+}
+
 /// Whether no value is NaN or infinite. Written as a branch-free test over blocks of 16 values
 /// so that it vectorises.
 pub fn all_finite(values: &[f64]) -> bool {
@@ -57,25 +63,26 @@ pub fn evaluate_scalar(
     op: Operation,
     input: &[f64],
     output: &mut [f64],
-) {
-    evaluate_scalar_into(model, data, op, input, as_output(output));
+) -> bool {
+    evaluate_scalar_into(model, data, op, input, as_output(output))
 }
 
 /// [`evaluate_scalar`] into memory that need not be initialised (a loaned response): writes
 /// every one of the `count · dof` output values and reads none. Panics if the lengths do not
-/// match, so that no output value can be left unwritten.
+/// match, so that no output value can be left unwritten. Returns whether every output value is
+/// finite (finite inputs can overflow).
 pub fn evaluate_scalar_into(
     model: &Model,
     data: &mut Data,
     op: Operation,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
-) {
+) -> bool {
     let n = model.dof();
     let stride = op.input_stride(n);
     if n == 0 {
         assert!(input.is_empty() && output.is_empty(), "batch lengths");
-        return;
+        return true;
     }
     assert!(
         input.len().is_multiple_of(stride) && output.len() == input.len() / stride * n,
@@ -83,6 +90,7 @@ pub fn evaluate_scalar_into(
     );
     let mut tau = std::mem::take(&mut data.tau);
     tau.resize(n, 0.0);
+    let mut finite = true;
     for (config, out) in input.chunks_exact(stride).zip(output.chunks_exact_mut(n)) {
         match op {
             Operation::InverseDynamics => {
@@ -92,7 +100,9 @@ pub fn evaluate_scalar_into(
             }
             Operation::Gravity => gravity_unchecked(model, data, config, &mut tau),
         }
+        finite &= all_finite(&tau);
         write_values(out, &tau);
     }
     data.tau = tau;
+    finite
 }

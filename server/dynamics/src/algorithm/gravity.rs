@@ -23,7 +23,7 @@ pub fn gravity(
     check_input("q", q, model.dof())?;
     check_length("tau", tau.len(), model.dof())?;
     gravity_unchecked(model, data, q, tau);
-    Ok(())
+    super::input::check_result(tau)
 }
 
 /// The kernel behind [`gravity`]; same contract as `rnea_unchecked`.

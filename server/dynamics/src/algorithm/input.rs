@@ -13,6 +13,8 @@ pub enum InputError {
     NonFinite { field: &'static str, index: usize },
     #[error("the workspace (Data) was made for another model")]
     DataMismatch,
+    #[error("finite inputs gave a non-finite tau[{index}] (an overflow: are the inputs sane?)")]
+    NonFiniteResult { index: usize },
 }
 
 /// Checks length and finiteness of one input vector.
@@ -21,6 +23,15 @@ pub fn check_input(field: &'static str, values: &[f64], dof: usize) -> Result<()
     check_length(field, values.len(), dof)?;
     match values.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(InputError::NonFinite { field, index }),
+        None => Ok(()),
+    }
+}
+
+/// Checks that a computed τ is finite (finite inputs can still overflow).
+#[inline]
+pub fn check_result(tau: &[f64]) -> Result<(), InputError> {
+    match tau.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(InputError::NonFiniteResult { index }),
         None => Ok(()),
     }
 }

@@ -28,7 +28,7 @@ pub fn rnea(
     check_input("qdd", qdd, n)?;
     super::input::check_length("tau", tau.len(), n)?;
     rnea_unchecked(model, data, q, qd, qdd, tau);
-    Ok(())
+    super::input::check_result(tau)
 }
 
 /// The kernel behind [`rnea`]; inputs must have `model.dof()` finite entries and `data` must

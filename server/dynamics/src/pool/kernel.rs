@@ -58,8 +58,8 @@ impl Workspace {
         }
     }
 
-    /// Evaluates, writing every value of `output`; returns whether every input was finite
-    /// (otherwise the output is meaningless).
+    /// Evaluates, writing every value of `output`; returns whether every input and every
+    /// output value was finite (otherwise the output is meaningless).
     pub(crate) fn run(
         &mut self,
         model: &Model,
@@ -70,8 +70,8 @@ impl Workspace {
     ) -> bool {
         match kernel {
             Kernel::Scalar => {
-                evaluate_scalar_into(model, &mut self.data, op, input, output);
-                all_finite(input)
+                let outputs_finite = evaluate_scalar_into(model, &mut self.data, op, input, output);
+                outputs_finite & all_finite(input)
             }
             Kernel::Simd => {
                 evaluate_simd_into(detected_isa(), model, &mut self.lanes, op, input, output)

@@ -158,7 +158,7 @@ impl Pool {
 
     /// Evaluates a wire-layout batch of model `model` into `output` (which need not be
     /// initialised: every one of its values is written), helping the workers until it is
-    /// done. Returns whether every input was finite; where one was not, the output is
+    /// done. Returns whether every input and result was finite; where one was not, the output is
     /// meaningless (`dynamics::batch::find_non_finite` tells which). Panics if `output` does
     /// not hold `count · dof` values for the `count` configurations of `input`.
     pub fn evaluate(
@@ -207,7 +207,8 @@ impl Pool {
     }
 
     /// Evaluates on the calling thread alone, whatever the size (for example one bite of a
-    /// batch the caller interleaves with other work). Returns whether every input was finite.
+    /// batch the caller interleaves with other work). Returns whether every input and result was
+    /// finite.
     pub fn evaluate_here(
         &mut self,
         model: usize,

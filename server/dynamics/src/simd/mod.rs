@@ -72,7 +72,7 @@ pub fn detected_isa() -> Isa {
 /// instruction set this processor has. A last block with fewer than `W` configurations
 /// repeats its last configuration in the spare lanes and writes back only the real ones.
 ///
-/// Returns whether every input was finite. The test rides on the transposition, while the
+/// Returns whether every input and every result was finite. The test rides on the transposition, while the
 /// values are in registers anyway, instead of a separate pass over the batch before it (which
 /// for a batch just written by another core costs as much as the memory traffic). Where it
 /// returns false the output is meaningless and the caller reports the input.
@@ -223,6 +223,10 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
                 Operation::InverseDynamics => rnea::rnea_block(model, data),
                 Operation::Gravity => gravity::gravity_block(model, data),
             }
+        }
+        // The results too: finite inputs can overflow (q̇ = 1e200 gives NaN/∞ in τ).
+        for tau in &data.tau[..model.dof()] {
+            poison = tau.mul_add(Lanes::ZERO, poison);
         }
         store_block::<AVX512_LAYOUT>(model, data, output, base, valid);
         base += W;

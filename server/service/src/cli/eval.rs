@@ -57,7 +57,15 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     batch.write_wire(op, n, &mut wire);
     let mut tau = vec![0.0; batch.count * n];
     let mut data = Data::new(&model);
-    evaluate_scalar(&model, &mut data, op, &wire, &mut tau);
+    if !evaluate_scalar(&model, &mut data, op, &wire, &mut tau) {
+        let (config, index) =
+            torqued_dynamics::algorithm::batch::find_non_finite_output(&tau, n).unwrap_or((0, 0));
+        anyhow::bail!(
+            "configuration {config}: tau of joint '{}' is not finite although every input is \
+             (an overflow: are the inputs sane?)",
+            joints[index]
+        );
+    }
     let out = format_output(model.name(), joints, &tau, batch.columns.as_deref());
     write_output(&files.output, &out).with_context(|| format!("cannot write {}", files.output))
 }

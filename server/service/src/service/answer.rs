@@ -124,8 +124,7 @@ impl Server {
                 }
                 // Writes every one of the `len` values (or reports a non-finite input).
                 if !self.pool.evaluate(index, op, payload, out) {
-                    drop(response);
-                    reject_non_finite(&active, op, dof);
+                    reject_non_finite(&active, response, op, dof);
                     return;
                 }
             }
@@ -139,10 +138,23 @@ impl Server {
     }
 }
 
-/// Answers a request whose evaluation met a non-finite input with where it was (the loaned
-/// full-size response is dropped unsent).
-pub(crate) fn reject_non_finite(active: &ActiveRequest, op: Operation, dof: usize) {
-    let rejection = request::non_finite_rejection(active.user_header(), active.payload(), op, dof);
+/// Answers a request whose evaluation met a non-finite input or result with where it was (the
+/// loaned full-size response is dropped unsent).
+pub(crate) fn reject_non_finite(
+    active: &ActiveRequest,
+    response: LoanedResponse,
+    op: Operation,
+    dof: usize,
+) {
+    let written = response.payload();
+    // SAFETY: callers hand over a response whose evaluation has returned (or whose batch is
+    // complete), which wrote every one of its values; `MaybeUninit<f64>` has the layout of
+    // `f64`, so the initialised slice may be read as one.
+    let output =
+        unsafe { std::slice::from_raw_parts(written.as_ptr().cast::<f64>(), written.len()) };
+    let rejection =
+        request::non_finite_rejection(active.user_header(), active.payload(), output, op, dof);
+    drop(response);
     send_header_only(active, rejection);
 }
 

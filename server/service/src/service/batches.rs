@@ -135,8 +135,7 @@ impl Server {
             };
             let done = self.in_flight.swap_remove(k);
             if !finite {
-                drop(done.response);
-                reject_non_finite(&done.request, done.op, done.dof);
+                reject_non_finite(&done.request, done.response, done.op, done.dof);
                 continue;
             }
             let header = ResponseHeader {

@@ -32,6 +32,38 @@ use batches::InFlight;
 use catalog::catalog_entry;
 use ports::{CatalogServer, ModelServer};
 
+/// Longest model name (bytes): it becomes part of a service name and of file names.
+pub const MAX_MODEL_NAME: usize = 64;
+
+/// Served names must be unique, short enough for the service and file names they become, and
+/// free of `/` and white space.
+fn check_model_names(models: &[Arc<Model>]) -> anyhow::Result<()> {
+    let mut seen = std::collections::HashSet::new();
+    for model in models {
+        let name = model.name();
+        anyhow::ensure!(
+            !name.is_empty(),
+            "a model has an empty name (give one: NAME=PATH)"
+        );
+        anyhow::ensure!(
+            name.len() <= MAX_MODEL_NAME,
+            "model name '{name}' is too long ({} bytes; at most {MAX_MODEL_NAME}): serve it \
+             under a shorter name with NAME=PATH",
+            name.len()
+        );
+        anyhow::ensure!(
+            !name.contains('/') && !name.chars().any(char::is_whitespace),
+            "model name '{name}' contains '/' or white space: serve it under another name with \
+             NAME=PATH"
+        );
+        anyhow::ensure!(
+            seen.insert(name),
+            "model name '{name}' is served twice: give one of them another name with NAME=PATH"
+        );
+    }
+    Ok(())
+}
+
 /// `torqued serve`: loads the models, then serves until SIGINT/SIGTERM.
 pub fn run(instance: &str, settings: &Settings) -> anyhow::Result<()> {
     crate::logging::init_logging();
@@ -99,6 +131,7 @@ impl Server {
         // Leftovers of a server or clients that crashed on this instance.
         node.try_cleanup_dead_nodes();
 
+        check_model_names(&models)?;
         let mut services = Vec::new();
         let mut model_servers = Vec::new();
         for model in &models {

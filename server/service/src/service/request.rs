@@ -4,7 +4,7 @@
 //! separate pass over a large batch costs as much as reading it), and located afterwards only
 //! when something was wrong.
 
-use torqued_dynamics::algorithm::batch::find_non_finite;
+use torqued_dynamics::algorithm::batch::{find_non_finite, find_non_finite_output};
 use torqued_dynamics::Operation;
 use torqued_shared::protocol::{
     self as wire, RequestHeader, ResponseHeader, Status, PROTOCOL_VERSION,
@@ -66,10 +66,16 @@ pub fn check_request(
         return Err(reject(Status::BatchTooLarge, max_batch));
     }
     let op = computation(operation);
-    if let Some(stride) = operation.input_stride(dof) {
-        if payload.len() != count * stride {
+    match operation.input_stride(dof) {
+        Some(stride) if payload.len() != count * stride => {
             return Err(reject(Status::PayloadSizeMismatch, count * stride));
         }
+        // Echo: any payload of at least count · dof values, so that no reply is larger than
+        // its request.
+        None if payload.len() < count * dof => {
+            return Err(reject(Status::PayloadSizeMismatch, count * dof));
+        }
+        _ => {}
     }
     Ok(Accepted {
         op,
@@ -78,19 +84,29 @@ pub fn check_request(
     })
 }
 
-/// The rejection of a request whose evaluation reported a non-finite input: where it is.
+/// The rejection of a request whose evaluation reported a non-finite value: the first
+/// non-finite input if there is one (`NonFiniteInput`), otherwise the first non-finite result
+/// of `output`, the evaluation's complete output (`NonFiniteResult`: finite inputs overflowed).
 pub fn non_finite_rejection(
     header: &RequestHeader,
     payload: &[f64],
+    output: &[f64],
     op: Operation,
     dof: usize,
 ) -> ResponseHeader {
-    let bad = find_non_finite(payload, op, dof);
+    if let Some(bad) = find_non_finite(payload, op, dof) {
+        return ResponseHeader {
+            detail_config: bad.config as u32,
+            detail_field: bad.field as u32,
+            detail_index: bad.index as u32,
+            ..rejection(header, Status::NonFiniteInput)
+        };
+    }
+    let (config, index) = find_non_finite_output(output, dof).unwrap_or((0, 0));
     ResponseHeader {
-        detail_config: bad.map_or(0, |b| b.config as u32),
-        detail_field: bad.map_or(0, |b| b.field as u32),
-        detail_index: bad.map_or(0, |b| b.index as u32),
-        ..rejection(header, Status::NonFiniteInput)
+        detail_config: config as u32,
+        detail_index: index as u32,
+        ..rejection(header, Status::NonFiniteResult)
     }
 }
 
@@ -169,11 +185,32 @@ mod tests {
         let mut nan = ok.clone();
         nan[21 + 7 + 3] = f64::NAN; // configuration 1, qd[3]
         assert!(check_request(&header(id, 2, 7), &nan, 7, 10).is_ok());
-        let h = non_finite_rejection(&header(id, 2, 7), &nan, Operation::InverseDynamics, 7);
+        let h = non_finite_rejection(
+            &header(id, 2, 7),
+            &nan,
+            &[0.0; 14],
+            Operation::InverseDynamics,
+            7,
+        );
         assert_eq!(Status::from_u32(h.status), Status::NonFiniteInput);
         assert_eq!((h.detail_config, h.detail_field, h.detail_index), (1, 1, 3));
-        // Echo takes any payload and answers count · dof values.
-        let echo = check_request(&header(wire::Operation::Echo, 4, 7), &[1.0], 7, 10).unwrap();
+        // Finite inputs, a non-finite result: where it is.
+        let mut tau = [0.0; 14];
+        tau[7 + 5] = f64::INFINITY;
+        let h = non_finite_rejection(&header(id, 2, 7), &ok, &tau, Operation::InverseDynamics, 7);
+        assert_eq!(Status::from_u32(h.status), Status::NonFiniteResult);
+        assert_eq!((h.detail_config, h.detail_index), (1, 5));
+        // Echo answers count · dof values, never more than its request carries.
+        let echo = check_request(&header(wire::Operation::Echo, 4, 7), &[1.0; 28], 7, 10).unwrap();
         assert_eq!(echo.response_len, 28);
+        assert_eq!(
+            status(check_request(
+                &header(wire::Operation::Echo, 4, 7),
+                &[1.0],
+                7,
+                10
+            )),
+            Status::PayloadSizeMismatch
+        );
     }
 }
