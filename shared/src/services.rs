@@ -40,6 +40,14 @@ pub fn validate_instance(instance: &str) -> Result<(), String> {
     }
 }
 
+/// Where every instance's root directory lives.
+pub const ROOT_PARENT: &str = "/tmp/torqued";
+
+/// The root directory of an instance (its iceoryx2 root path), without a trailing `/`.
+pub fn root_dir(instance: &str) -> String {
+    format!("{ROOT_PARENT}/{instance}")
+}
+
 /// The iceoryx2 configuration of an instance: its own file prefix and root directory, so
 /// instances never see each other. Always passed explicitly, so no config file is read.
 pub fn iceoryx_config(instance: &str) -> Result<Config, String> {
@@ -47,7 +55,7 @@ pub fn iceoryx_config(instance: &str) -> Result<Config, String> {
     let mut config = Config::default();
     config.global.prefix = FileName::new(format!("tqd_{instance}_").as_bytes())
         .map_err(|e| format!("instance '{instance}': {e:?}"))?;
-    let root = format!("/tmp/torqued/{instance}/");
+    let root = format!("{}/", root_dir(instance));
     config
         .global
         .set_root_path(&Path::new(root.as_bytes()).map_err(|e| format!("{root}: {e:?}"))?);

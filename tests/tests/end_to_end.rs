@@ -828,3 +828,59 @@ fn duplicate_and_overlong_model_names_are_refused_truthfully() {
         assert!(!stderr.contains("another torqued"), "{stderr}");
     }
 }
+
+/// The instance's root directory is private: created owner-only, and one that exists open to
+/// others or owned by another user is refused with a message saying why.
+#[test]
+fn the_root_directory_is_private_and_foreign_ones_are_refused() {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    let server = ServerProcess::start("private", &["--model", "double_pendulum"]);
+    let dir = torqued_shared::services::root_dir(&server.instance);
+    let meta = std::fs::metadata(&dir).unwrap();
+    assert_eq!(meta.mode() & 0o777, 0o700, "{dir}");
+    drop(server);
+
+    let start = |instance: &str| {
+        std::process::Command::new(torqued_tests::binary("torqued"))
+            .args([
+                "--instance",
+                instance,
+                "serve",
+                "--model",
+                "double_pendulum",
+            ])
+            .output()
+            .unwrap()
+    };
+    // Open to others.
+    let loose = torqued_tests::unique_instance("loose");
+    let loose_dir = torqued_shared::services::root_dir(&loose);
+    std::fs::create_dir_all(&loose_dir).unwrap();
+    std::fs::set_permissions(&loose_dir, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let out = start(&loose);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("mode 777"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&loose_dir);
+    // Owned by someone else (needs the right to give a directory away: root).
+    let foreign = torqued_tests::unique_instance("foreign");
+    let foreign_dir = torqued_shared::services::root_dir(&foreign);
+    std::fs::create_dir_all(&foreign_dir).unwrap();
+    std::fs::set_permissions(&foreign_dir, std::fs::Permissions::from_mode(0o700)).unwrap();
+    match std::os::unix::fs::chown(&foreign_dir, Some(65534), None) {
+        Ok(()) => {
+            let out = start(&foreign);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                !out.status.success() && stderr.contains("owned by uid 65534"),
+                "{stderr}"
+            );
+        }
+        Err(e) => eprintln!(
+            "NOTE: the foreign-owner case was not checked here: cannot chown ({e}); run as root"
+        ),
+    }
+    let _ = std::fs::remove_dir_all(&foreign_dir);
+}

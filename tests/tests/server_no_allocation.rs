@@ -45,6 +45,7 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
         // Dead-client clean-up (which allocates) must not run during the measurement.
         housekeeping_period: Duration::from_secs(3600),
         pin_cores: false,
+        group: None,
     };
     let shutdown = Arc::new(AtomicBool::new(false));
     let stop = shutdown.clone();

@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use torqued_shared::catalog::Catalog;
-use torqued_shared::services::{catalog_service, iceoryx_config, wake_event_service};
+use torqued_shared::services::{catalog_service, iceoryx_config, root_dir, wake_event_service};
 use torqued_shared::PROTOCOL_VERSION;
 
 use crate::error::{transport, ClientError};
@@ -31,6 +31,11 @@ impl Connection {
             reason,
         };
         let config = iceoryx_config(instance).map_err(unavailable)?;
+        // No server has set this instance up: say so, and create nothing (the server makes the
+        // root directory, private, when it starts).
+        if !std::path::Path::new(&root_dir(instance)).is_dir() {
+            return Err(unavailable("no server has run on this instance".into()));
+        }
         let node = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)

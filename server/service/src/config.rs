@@ -79,6 +79,8 @@ pub struct ConfigFile {
     pub housekeeping_ms: Option<u64>,
     /// Pin the service thread and the workers to cores.
     pub pin_cores: Option<bool>,
+    /// A group (name or id) let into the instance's root directory.
+    pub group: Option<String>,
 }
 
 impl ConfigFile {
@@ -103,6 +105,7 @@ pub struct Overrides {
     pub mimic_independent: bool,
     pub dof_order: Option<DofOrder>,
     pub allow_nonphysical_inertia: bool,
+    pub group: Option<String>,
 }
 
 /// Resolved settings of `torqued serve`.
@@ -119,6 +122,8 @@ pub struct Settings {
     pub housekeeping_period: Duration,
     /// Pin the service thread and the workers to cores.
     pub pin_cores: bool,
+    /// The group id let into the instance's root directory (owner only without).
+    pub group: Option<u32>,
 }
 
 impl Settings {
@@ -183,6 +188,12 @@ impl Settings {
                 .map(Duration::from_millis)
                 .unwrap_or(DEFAULT_HOUSEKEEPING),
             pin_cores: choices.pin_cores || file.pin_cores.unwrap_or(false),
+            group: choices
+                .group
+                .clone()
+                .or(file.group)
+                .map(|g| crate::root_dir::group_id(&g))
+                .transpose()?,
         })
     }
 }

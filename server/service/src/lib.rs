@@ -3,8 +3,9 @@
 //!
 //! - [`config`]: settings from the command line, a TOML file and defaults (plain data).
 //! - [`service`]: the service — ports, the loop, answering requests, large batches.
-//! - [`logging`]: the server's log.
+//! - [`logging`]: the server's log; [`root_dir`]: the instance's private root directory.
 
 pub mod config;
 pub mod logging;
+pub mod root_dir;
 pub mod service;

@@ -94,6 +94,10 @@ pub struct ServeArgs {
     /// Pin the service thread to core 0 and worker w to core w.
     #[arg(long)]
     pub pin_cores: bool,
+    /// Let this group (name or id) into the instance's root directory
+    /// (/tmp/torqued/<instance>, mode 770); without it the directory is owner-only (700).
+    #[arg(long, value_name = "GROUP")]
+    pub group: Option<String>,
     #[command(flatten)]
     pub load: ModelLoadArgs,
 }
@@ -224,6 +228,7 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         mimic_independent: args.load.mimic_independent,
         dof_order: args.load.dof_order.map(DofOrder::from),
         allow_nonphysical_inertia: args.load.allow_nonphysical_inertia,
+        group: args.group.clone(),
     })?;
     torqued_server::service::run(instance, &settings)
 }

@@ -123,6 +123,7 @@ impl Server {
         settings: &Settings,
     ) -> anyhow::Result<Server> {
         let config = iceoryx_config(instance).map_err(|e| anyhow!(e))?;
+        crate::root_dir::prepare(instance, settings.group)?;
         let node = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
