@@ -472,8 +472,10 @@ fn a_killed_server_is_reported_not_waited_for_forever() {
         ),
         "{err}"
     );
-    // Reported before the 20 s timeout would have fired.
-    assert!(started.elapsed() < Duration::from_secs(20));
+    // Reported long before the 20 s timeout would have fired.
+    let took = started.elapsed();
+    eprintln!("a killed server was reported after {took:?}");
+    assert!(took < Duration::from_secs(2), "{took:?}");
 }
 
 /// A tree whose sibling joints are declared out of name order, served from its URDF: columns in
@@ -883,4 +885,62 @@ fn the_root_directory_is_private_and_foreign_ones_are_refused() {
         ),
     }
     let _ = std::fs::remove_dir_all(&foreign_dir);
+}
+
+/// What an instance leaves: nothing after a clean exit; after a SIGKILL, `torqued cleanup`
+/// removes what the dead server left.
+#[test]
+fn a_clean_exit_leaves_nothing_and_cleanup_removes_a_dead_servers_leftovers() {
+    let leftovers = |instance: &str| -> Vec<String> {
+        let mut found: Vec<String> = std::fs::read_dir("/dev/shm")
+            .unwrap()
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.starts_with(&format!("tqd_{instance}_")))
+            .collect();
+        let dir = torqued_shared::services::root_dir(instance);
+        if std::path::Path::new(&dir).exists() {
+            found.push(dir);
+        }
+        found
+    };
+    let mut server = ServerProcess::start("leftovers", &["--model", "double_pendulum"]);
+    let instance = server.instance.clone();
+    {
+        let client = server.client();
+        let pendulum = client.model("double_pendulum").unwrap();
+        let mut tau = [0.0; 2];
+        pendulum.gravity(&[0.1, 0.2], &mut tau).unwrap();
+    }
+    assert!(
+        !leftovers(&instance).is_empty(),
+        "a running instance has files"
+    );
+    assert!(server.stop_with("TERM").expect("exited").success());
+    assert_eq!(
+        leftovers(&instance),
+        Vec::<String>::new(),
+        "after a clean exit"
+    );
+
+    let mut server = ServerProcess::start("leftovers", &["--model", "double_pendulum"]);
+    let instance = server.instance.clone();
+    server.stop_with("KILL");
+    assert!(
+        !leftovers(&instance).is_empty(),
+        "a killed server leaves files"
+    );
+    let out = std::process::Command::new(torqued_tests::binary("torqued"))
+        .args(["--instance", &instance, "cleanup"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        leftovers(&instance),
+        Vec::<String>::new(),
+        "after torqued cleanup"
+    );
 }

@@ -3,9 +3,11 @@
 //!
 //! - [`config`]: settings from the command line, a TOML file and defaults (plain data).
 //! - [`service`]: the service — ports, the loop, answering requests, large batches.
+//! - [`leftovers`]: removing what an unused instance left (clean exit, `torqued cleanup`).
 //! - [`logging`]: the server's log; [`root_dir`]: the instance's private root directory.
 
 pub mod config;
+pub mod leftovers;
 pub mod logging;
 pub mod root_dir;
 pub mod service;

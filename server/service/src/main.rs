@@ -15,6 +15,7 @@ fn main() {
         Some(Command::Inspect(args)) => cli::inspect::run(args),
         Some(Command::Eval(args)) => cli::eval::run(args),
         Some(Command::Bench(args)) => cli::bench::run(args),
+        Some(Command::Cleanup) => cli::cleanup(&cli.instance),
         Some(Command::Completions { shell }) => {
             use clap::CommandFactory;
             let mut command = Cli::command();

@@ -65,6 +65,9 @@ pub enum Command {
     Eval(eval::EvalArgs),
     /// Time the dynamics kernels in this process.
     Bench(bench::BenchArgs),
+    /// Clean up what dead processes left on the instance (iceoryx2 nodes, shared memory, the
+    /// root directory), and remove the instance's files if nothing uses it any more.
+    Cleanup,
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to standard output.
     Completions {
         /// The shell to complete for.
@@ -231,6 +234,25 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         group: args.group.clone(),
     })?;
     torqued_server::service::run(instance, &settings)
+}
+
+/// `torqued cleanup`.
+pub fn cleanup(instance: &str) -> anyhow::Result<()> {
+    let removal = torqued_server::leftovers::cleanup(instance)?;
+    if removal.live_nodes > 0 {
+        crate::out!(
+            "instance '{instance}': {} live process(es) use it; dead ones cleaned up, nothing removed",
+            removal.live_nodes
+        );
+    } else if removal.removed.is_empty() {
+        crate::out!("instance '{instance}': nothing to clean up");
+    } else {
+        crate::out!("instance '{instance}': removed");
+        for path in &removal.removed {
+            crate::out!("  {path}");
+        }
+    }
+    Ok(())
 }
 
 #[derive(Debug, Args)]

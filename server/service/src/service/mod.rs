@@ -86,7 +86,16 @@ pub fn run(instance: &str, settings: &Settings) -> anyhow::Result<()> {
         signal_hook::flag::register(signal, shutdown.clone())?;
     }
     let server = Server::new(instance, models, settings)?;
-    server.serve(&shutdown)
+    server.serve(&shutdown)?;
+    // The server's node is gone: leave nothing behind unless clients still hold handles.
+    let removal = crate::leftovers::remove_if_unused(instance);
+    if removal.live_nodes > 0 {
+        info!(
+            live_nodes = removal.live_nodes,
+            "clients still hold the instance; its files stay for them"
+        );
+    }
+    Ok(())
 }
 
 /// A running server: its node, ports and worker pool.

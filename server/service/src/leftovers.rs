@@ -1,0 +1,87 @@
+//! What an instance leaves on disk and in shared memory once no process uses it: its root
+//! directory (`/tmp/torqued/<instance>`, with iceoryx2's `nodes/` and `services/`) and
+//! iceoryx2's global management segment in `/dev/shm`. A clean exit removes them when no other
+//! node (a client still holding a handle) is alive; `torqued cleanup` does the same after
+//! cleaning up the nodes of dead processes.
+
+use std::path::Path;
+
+use iceoryx2::prelude::*;
+use torqued_shared::services::{iceoryx_config, root_dir};
+
+/// What [`remove_if_unused`] found and did.
+#[derive(Debug, Default, PartialEq, Eq)]
+pub struct Removal {
+    /// Nodes (processes) still using the instance; nothing was removed if there are any.
+    pub live_nodes: usize,
+    /// Paths removed.
+    pub removed: Vec<String>,
+}
+
+/// Removes the instance's leftovers if no node of it is alive.
+pub fn remove_if_unused(instance: &str) -> Removal {
+    let dir = root_dir(instance);
+    let nodes = Path::new(&dir).join("nodes");
+    let live_nodes = std::fs::read_dir(&nodes).map(|d| d.count()).unwrap_or(0);
+    let mut removal = Removal {
+        live_nodes,
+        removed: Vec::new(),
+    };
+    if live_nodes > 0 {
+        return removal;
+    }
+    for sub in ["services", "nodes"] {
+        let path = Path::new(&dir).join(sub);
+        if std::fs::remove_dir(&path).is_ok() {
+            removal.removed.push(path.display().to_string());
+        }
+    }
+    if std::fs::remove_dir(&dir).is_ok() {
+        removal.removed.push(dir.clone());
+    }
+    for path in management_segments(instance) {
+        if std::fs::remove_file(&path).is_ok() {
+            removal.removed.push(path);
+        }
+    }
+    removal
+}
+
+/// iceoryx2's global management segments of this instance in /dev/shm: `tqd_<instance>_`,
+/// a 40-digit hex hash, then `_node.….global_mgmt` (the hash keeps instance `a` from matching
+/// instance `a_b`).
+fn management_segments(instance: &str) -> Vec<String> {
+    let prefix = format!("tqd_{instance}_");
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return Vec::new();
+    };
+    entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|name| {
+            name.strip_prefix(&prefix).is_some_and(|rest| {
+                let (hash, tail) = rest.split_at(rest.len().min(40));
+                hash.len() == 40
+                    && hash.bytes().all(|b| b.is_ascii_hexdigit())
+                    && tail.starts_with("_node.")
+                    && tail.ends_with(".global_mgmt")
+            })
+        })
+        .map(|name| format!("/dev/shm/{name}"))
+        .collect()
+}
+
+/// `torqued cleanup`: cleans up the nodes of dead processes on the instance, then removes its
+/// leftovers if nothing is alive there any more.
+pub fn cleanup(instance: &str) -> anyhow::Result<Removal> {
+    if Path::new(&root_dir(instance)).is_dir() {
+        let config = iceoryx_config(instance).map_err(|e| anyhow::anyhow!(e))?;
+        let node = NodeBuilder::new()
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow::anyhow!("cannot open the instance's node: {e:?}"))?;
+        node.try_cleanup_dead_nodes();
+    }
+    Ok(remove_if_unused(instance))
+}
