@@ -98,7 +98,7 @@ pub struct ServeArgs {
     #[arg(long)]
     pub pin_cores: bool,
     /// Let this group (name or id) into the instance's root directory
-    /// (/tmp/torqued/<instance>, mode 770); without it the directory is owner-only (700).
+    /// (`/tmp/torqued/<instance>`, mode 770); without it the directory is owner-only (700).
     #[arg(long, value_name = "GROUP")]
     pub group: Option<String>,
     #[command(flatten)]
