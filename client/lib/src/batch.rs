@@ -63,6 +63,7 @@ impl std::fmt::Debug for BatchRequest<'_> {
 }
 
 impl<'h> BatchRequest<'h> {
+    /// Configurations in the batch.
     pub fn count(&self) -> usize {
         self.count
     }
@@ -179,6 +180,8 @@ impl std::fmt::Debug for PendingBatch<'_> {
 }
 
 impl PendingBatch<'_> {
+    /// Waits for the answer (spinning, then yielding, then sleeping; see
+    /// [`crate::ClientOptions`]) and checks its status.
     pub fn wait(self) -> Result<BatchResponse, ClientError> {
         let spin = if self.count > 16 {
             BATCH_SPIN_BEFORE_YIELD
@@ -208,6 +211,7 @@ impl std::fmt::Debug for BatchResponse {
 }
 
 impl BatchResponse {
+    /// Configurations answered.
     pub fn count(&self) -> usize {
         self.response.payload().len() / self.dof.max(1)
     }

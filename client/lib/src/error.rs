@@ -6,44 +6,108 @@ use torqued_shared::protocol::{ResponseHeader, Status, FIELD_NAMES};
 /// Everything that can go wrong talking to torqued. Never a panic.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ClientError {
+    /// No server serves the instance (none ever ran, or it stopped and removed its services).
     #[error("no torqued server on instance '{instance}' ({reason})")]
-    ServerUnavailable { instance: String, reason: String },
+    ServerUnavailable {
+        /// The instance asked for.
+        instance: String,
+        /// Why it is taken to be absent.
+        reason: String,
+    },
+    /// The server died (or was killed) while a request was waiting for its answer.
     #[error("the server of instance '{instance}' went away")]
-    ServerGone { instance: String },
+    ServerGone {
+        /// The instance.
+        instance: String,
+    },
+    /// No answer within the connection's timeout ([`crate::ClientOptions::timeout`]).
     #[error("the server did not answer within {timeout_ms} ms (stopped or overloaded? --timeout sets the wait)")]
-    Timeout { timeout_ms: u128 },
+    Timeout {
+        /// The timeout, in milliseconds.
+        timeout_ms: u128,
+    },
+    /// The instance has a server (its services exist) but its catalog did not answer in time:
+    /// stopped (SIGSTOP) or overloaded, not absent.
     #[error("a torqued server exists on instance '{instance}' but did not answer within {timeout_ms} ms (stopped or overloaded?)")]
-    ServerNotAnswering { instance: String, timeout_ms: u128 },
+    ServerNotAnswering {
+        /// The instance.
+        instance: String,
+        /// The timeout, in milliseconds.
+        timeout_ms: u128,
+    },
+    /// The server does not serve a model of that name.
     #[error("model '{name}' is not served (served: {served})")]
-    ModelNotFound { name: String, served: String },
+    ModelNotFound {
+        /// The name asked for.
+        name: String,
+        /// The names it serves, comma-separated.
+        served: String,
+    },
+    /// A vector of a single-configuration call has the wrong length.
     #[error("{field} has {got} values, model '{model}' has {expected} degrees of freedom")]
     WrongLength {
+        /// The model.
         model: String,
+        /// `q`, `qd`, `qdd` or `tau`.
         field: &'static str,
+        /// The model's dof.
         expected: usize,
+        /// The length given.
         got: usize,
     },
+    /// A batch of no configuration, or of more than the server accepts.
     #[error("a batch needs at least one configuration and at most {max} (got {got})")]
-    BatchSize { got: usize, max: usize },
+    BatchSize {
+        /// The configurations asked for.
+        got: usize,
+        /// The server's limit.
+        max: usize,
+    },
+    /// The server answered with an error status; `header` says where (configuration, field,
+    /// index) for the statuses that have a place.
     #[error("server refused the request: {}", describe(*.status, .header))]
     Rejected {
+        /// The status.
         status: Status,
+        /// The whole response header.
         header: Box<ResponseHeader>,
     },
+    /// Client and server speak different protocol versions.
     #[error("the server speaks protocol {server}, this client {client}")]
-    ProtocolMismatch { server: u32, client: u32 },
+    ProtocolMismatch {
+        /// The server's version.
+        server: u32,
+        /// This client's version.
+        client: u32,
+    },
+    /// iceoryx2 failed (the operation and its error).
     #[error("transport: {0}")]
     Transport(String),
+    /// A configuration or whole batch written into a batch request has the wrong length.
     #[error("{what} has {got} values, {expected} expected")]
     WrongBatchLength {
+        /// What was written.
         what: &'static str,
+        /// The length due.
         expected: usize,
+        /// The length given.
         got: usize,
     },
+    /// More configurations pushed than the batch holds.
     #[error("the batch already holds its {count} configurations")]
-    BatchFull { count: usize },
+    BatchFull {
+        /// The batch's size.
+        count: usize,
+    },
+    /// A batch sent before every value was written (never sent: no request carries memory it
+    /// did not write).
     #[error("only {written} of the batch's {count} configurations were written; a batch is sent only when every value was written")]
-    Unwritten { written: usize, count: usize },
+    Unwritten {
+        /// Configurations written.
+        written: usize,
+        /// The batch's size.
+        count: usize,
+    },
 }
 
 impl ClientError {

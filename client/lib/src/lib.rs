@@ -10,11 +10,16 @@
 //! # Ok::<(), torqued_client::ClientError>(())
 //! ```
 //!
+//! Units are SI: q in rad (m for prismatic joints), q̇ in rad/s (m/s), q̈ in rad/s² (m/s²), τ in
+//! N·m (N); every vector is in the model's dof order ([`ModelHandle::joint_names`]).
+//!
 //! Handles are single-threaded (iceoryx2 ports are not `Send`): open one [`Client`] per thread.
 
 //! Modules: [`client`] (connect, open models), [`model`] (one model: single calls), [`batch`]
 //! (zero-copy batches), [`options`], [`error`]; the connection, ports and the wait loop are
 //! internal.
+
+#![warn(missing_docs)]
 
 pub mod batch;
 pub mod client;

@@ -63,10 +63,12 @@ impl ModelHandle {
         Ok(handle)
     }
 
+    /// The model's name on the server.
     pub fn name(&self) -> &str {
         &self.info.name
     }
 
+    /// Its degrees of freedom: the length of every q, q̇, q̈ and τ vector.
     pub fn dof(&self) -> usize {
         self.info.dof
     }

@@ -96,15 +96,25 @@ impl ConfigFile {
 /// default.
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
+    /// `--model` (repeatable).
     pub models: Vec<String>,
+    /// `--config`.
     pub config: Option<PathBuf>,
+    /// `--mode`.
     pub mode: Option<Mode>,
+    /// `--workers`.
     pub workers: Option<usize>,
+    /// `--max-batch`.
     pub max_batch: Option<usize>,
+    /// `--pin-cores`.
     pub pin_cores: bool,
+    /// `--mimic-independent`.
     pub mimic_independent: bool,
+    /// `--dof-order`.
     pub dof_order: Option<DofOrder>,
+    /// `--allow-nonphysical-inertia`.
     pub allow_nonphysical_inertia: bool,
+    /// `--group`.
     pub group: Option<String>,
 }
 
@@ -113,8 +123,11 @@ pub struct Overrides {
 pub struct Settings {
     /// Model specifications: built-in names, paths or NAME=PATH.
     pub models: Vec<String>,
+    /// How the server waits for requests.
     pub mode: Mode,
+    /// Threads that evaluate large batches, the service thread included.
     pub workers: usize,
+    /// Largest batch a request may carry.
     pub max_batch: usize,
     /// How model files are read and built.
     pub load: LoadOptions,

@@ -6,6 +6,8 @@
 //! - [`leftovers`]: removing what an unused instance left (clean exit, `torqued cleanup`).
 //! - [`logging`]: the server's log; [`root_dir`]: the instance's private root directory.
 
+#![warn(missing_docs)]
+
 pub mod config;
 pub mod leftovers;
 pub mod logging;

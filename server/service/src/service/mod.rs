@@ -126,6 +126,8 @@ impl std::fmt::Debug for Server {
 }
 
 impl Server {
+    /// Sets the instance up (its private root directory, iceoryx2 node, one service per model,
+    /// the catalog and, in wait mode, the wake-up event) and starts the worker pool.
     pub fn new(
         instance: &str,
         models: Vec<Arc<Model>>,

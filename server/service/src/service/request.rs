@@ -24,6 +24,7 @@ pub fn computation(operation: wire::Operation) -> Option<Operation> {
 pub struct Accepted {
     /// What to compute; `None` for echo.
     pub op: Option<Operation>,
+    /// Configurations in the request.
     pub count: usize,
     /// Values in the response payload: count · dof.
     pub response_len: usize,
