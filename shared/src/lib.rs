@@ -9,9 +9,12 @@
 //! A request for `count` configurations of a `dof`-joint model carries, per configuration:
 //! - inverse dynamics: `[q (dof) | q̇ (dof) | q̈ (dof)]`, `3·dof` values;
 //! - gravity: `[q (dof)]`;
-//! - echo: anything; the reply has `count·dof` values and no computation (transport baseline).
+//! - echo: at least `count·dof` values; the reply has `count·dof` of them and no computation
+//!   (the transport baseline), never more than the request carried.
 //!
 //! The response carries τ per configuration, `count·dof` values, configuration-major.
+
+#![warn(missing_docs)]
 
 pub mod catalog;
 pub mod protocol;

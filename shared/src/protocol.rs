@@ -19,6 +19,7 @@ pub enum Operation {
 }
 
 impl Operation {
+    /// The operation a header's code names, if any.
     pub fn from_u32(value: u32) -> Option<Operation> {
         match value {
             1 => Some(Operation::InverseDynamics),
@@ -42,12 +43,14 @@ impl Operation {
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
+    /// Computed; the payload holds τ.
     Ok = 0,
     /// `dof` in the header is not the model's; `detail_expected` holds the model's dof.
     DofMismatch = 1,
     /// A value is NaN or infinite: configuration `detail_config`, field `detail_field`
     /// (0 q, 1 q̇, 2 q̈), dof `detail_index`.
     NonFiniteInput = 2,
+    /// The header's operation code is none of [`Operation`]'s.
     UnknownOperation = 3,
     /// More configurations than the server accepts (`detail_expected` holds its limit).
     BatchTooLarge = 4,
@@ -65,6 +68,7 @@ pub enum Status {
 }
 
 impl Status {
+    /// The status a header's code names (unknown codes read as `Internal`).
     pub fn from_u32(value: u32) -> Status {
         match value {
             0 => Status::Ok,
@@ -80,6 +84,7 @@ impl Status {
         }
     }
 
+    /// A short description, for messages.
     pub fn name(self) -> &'static str {
         match self {
             Status::Ok => "ok",
@@ -99,9 +104,11 @@ impl Status {
 /// Names of the request fields, indexed by `detail_field`.
 pub const FIELD_NAMES: [&str; 3] = ["q", "qd", "qdd"];
 
+/// The user header of a request (its payload: `count` configurations of `f64`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 pub struct RequestHeader {
+    /// [`PROTOCOL_VERSION`] of the client.
     pub version: u32,
     /// An [`Operation`] as u32.
     pub operation: u32,
@@ -125,20 +132,27 @@ impl Default for RequestHeader {
     }
 }
 
+/// The user header of a response (its payload: τ, `count · dof` values, on success).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 pub struct ResponseHeader {
+    /// [`PROTOCOL_VERSION`] of the server.
     pub version: u32,
     /// A [`Status`] as u32.
     pub status: u32,
+    /// The request's `request_id`.
     pub request_id: u64,
     /// Configurations in the payload (0 on error).
     pub count: u32,
+    /// The model's dof.
     pub dof: u32,
-    /// Where an error was found, see [`Status`].
+    /// Where an error was found: the configuration (see [`Status`]).
     pub detail_config: u32,
+    /// Where an error was found: the field, 0 q, 1 q̇, 2 q̈ ([`FIELD_NAMES`]).
     pub detail_field: u32,
+    /// Where an error was found: the dof.
     pub detail_index: u32,
+    /// What was expected (a dof, a length, a limit, a version), see [`Status`].
     pub detail_expected: u32,
     /// Time the server spent computing, in nanoseconds.
     pub compute_ns: u64,

@@ -8,15 +8,20 @@ use iceoryx2::service::port_factory::{event, request_response};
 
 use crate::protocol::{RequestHeader, ResponseHeader};
 
+/// The instance both binaries use by default.
 pub const DEFAULT_INSTANCE: &str = "torqued";
+/// The environment variable that sets the instance (`--instance` wins).
 pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
+/// The catalog's service.
 pub const CATALOG_SERVICE_NAME: &str = "torqued/catalog";
 /// Event a client notifies after sending a request to a server in wait mode.
 pub const WAKE_EVENT_NAME: &str = "torqued/wake";
 
 /// Clients, nodes and in-flight requests a service is set up for.
 pub const MAX_CLIENTS: usize = 64;
+/// Nodes (processes) an instance is set up for.
 pub const MAX_NODES: usize = 128;
+/// Requests one client may have in flight.
 pub const MAX_ACTIVE_REQUESTS_PER_CLIENT: usize = 16;
 
 /// `torqued/model/<name>`.
@@ -62,8 +67,10 @@ pub fn iceoryx_config(instance: &str) -> Result<Config, String> {
     Ok(config)
 }
 
+/// A model's request-response service.
 pub type ModelServiceFactory<S> =
     request_response::PortFactory<S, [f64], RequestHeader, [f64], ResponseHeader>;
+/// The catalog's request-response service.
 pub type CatalogServiceFactory<S> = request_response::PortFactory<S, [u8], (), [u8], ()>;
 
 /// Creates (server) or opens (client) a model's service with the protocol's QoS.
