@@ -16,9 +16,13 @@ use crate::operation::Operation;
 /// `q[k*dof..(k+1)*dof]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BatchInput {
+    /// Configurations.
     pub count: usize,
+    /// Positions, count × dof, model order.
     pub q: Vec<f64>,
+    /// Velocities, count × dof (empty for gravity).
     pub qd: Vec<f64>,
+    /// Accelerations, count × dof (empty for gravity).
     pub qdd: Vec<f64>,
     /// When the input named its joints: the model's dof index of each input column.
     pub columns: Option<Vec<usize>>,
@@ -48,9 +52,13 @@ impl BatchInput {
 }
 
 #[derive(Debug, Serialize)]
+/// The output document of `eval`.
 pub struct BatchOutput<'a> {
+    /// The model's name.
     pub model: &'a str,
+    /// The joints, in the order of `tau`'s columns.
     pub joints: Vec<&'a str>,
+    /// τ per configuration (N·m or N).
     pub tau: Vec<Vec<f64>>,
 }
 

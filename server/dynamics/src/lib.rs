@@ -12,6 +12,8 @@
 //!
 //! Units are SI: q in rad or m, q̇ in rad/s or m/s, q̈ in rad/s² or m/s², τ in N·m or N.
 
+#![warn(missing_docs)]
+
 pub mod algorithm;
 pub mod batch_json;
 pub mod engine;

@@ -15,8 +15,11 @@ use crate::output::{as_output, write_values};
 /// protocol's `FIELD_NAMES`) and dof index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NonFiniteInput {
+    /// The configuration.
     pub config: usize,
+    /// The field: 0 q, 1 q̇, 2 q̈.
     pub field: usize,
+    /// The dof.
     pub index: usize,
 }
 

@@ -30,6 +30,7 @@ pub struct Data {
 }
 
 impl Data {
+    /// A workspace sized for `model`.
     pub fn new(model: &Model) -> Data {
         let slots = model.dof() + 1;
         Data {

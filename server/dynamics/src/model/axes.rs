@@ -13,7 +13,12 @@ const SNAP: f64 = 1e-14;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum JointAxes {
     /// Component k in the joint frame = `sign[k]` · component `source[k]` in the parent frame.
-    SignedPermutation { source: [usize; 3], sign: [f64; 3] },
+    SignedPermutation {
+        /// Which parent component each joint component comes from.
+        source: [usize; 3],
+        /// Its sign.
+        sign: [f64; 3],
+    },
     /// Any other rotation: a matrix product (`Model::parent_from_joint_rotation`).
     General,
 }

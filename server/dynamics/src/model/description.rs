@@ -30,12 +30,16 @@ pub fn from_homogeneous_rows(rows: &[[f64; 4]; 4]) -> Transform {
 /// the frame the centre of mass is expressed in.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inertial {
+    /// Mass (kg).
     pub mass: f64,
+    /// Centre of mass (m), in the frame the inertial is expressed in.
     pub com: DVec3,
+    /// Inertia about the centre of mass (kg·m²), in that frame's axes.
     pub inertia_about_com: DMat3,
 }
 
 impl Inertial {
+    /// No mass, no inertia.
     pub const ZERO: Self = Self {
         mass: 0.0,
         com: DVec3::ZERO,
@@ -83,15 +87,20 @@ pub fn parallel_axis(mass: f64, d: DVec3) -> DMat3 {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A joint's type as a file gives it.
 pub enum JointKind {
+    /// Turns about its axis, within limits.
     Revolute,
     /// Revolute without position limits; one angle per dof.
     Continuous,
+    /// Slides along its axis.
     Prismatic,
+    /// Welds its child to its parent (merged at build time).
     Fixed,
 }
 
 impl JointKind {
+    /// The URDF name of the type.
     pub fn name(self) -> &'static str {
         match self {
             JointKind::Revolute => "revolute",
@@ -103,41 +112,57 @@ impl JointKind {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
+/// Position limits of a joint (rad or m).
 pub struct Limits {
+    /// Lower limit.
     pub lower: f64,
+    /// Upper limit.
     pub upper: f64,
 }
 
 #[derive(Debug, Clone)]
+/// A link as a file describes it.
 pub struct LinkDesc {
+    /// The link's name.
     pub name: String,
     /// In the link's own frame.
     pub inertial: Inertial,
 }
 
 #[derive(Debug, Clone)]
+/// A joint as a file describes it.
 pub struct JointDesc {
+    /// The joint's name.
     pub name: String,
+    /// Its type.
     pub kind: JointKind,
+    /// Index of the parent link in the description's links.
     pub parent_link: usize,
+    /// Index of the child link.
     pub child_link: usize,
     /// Pose of the joint frame (at q = 0) in the parent link's frame.
     pub parent_from_joint: Transform,
     /// Unit axis in the joint frame (ignored for fixed joints).
     pub axis: DVec3,
+    /// Position limits, if the file gives usable ones.
     pub limits: Option<Limits>,
 }
 
 /// A kinematic tree as a file describes it. Joints are listed in file order.
 #[derive(Debug, Clone)]
 pub struct RobotDescription {
+    /// The robot's name.
     pub name: String,
+    /// Every link.
     pub links: Vec<LinkDesc>,
+    /// Every joint, in file order.
     pub joints: Vec<JointDesc>,
+    /// Gravity in the world (root) frame (m/s²).
     pub gravity: DVec3,
     /// The file declares that its inertias are published values known to break the triangle
     /// inequality (`allow_nonphysical_inertia = true` in a DH table): loaded with warnings.
     pub declares_nonphysical_inertia: bool,
 }
 
+/// Gravity when a file gives none: [0, 0, −9.81] m/s².
 pub const DEFAULT_GRAVITY: DVec3 = DVec3::new(0.0, 0.0, -9.81);

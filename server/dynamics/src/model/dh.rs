@@ -45,6 +45,7 @@ pub const DESCRIPTIVE_KEYS: &[&str] = &[
 #[serde(deny_unknown_fields)]
 pub struct DhTable {
     #[serde(default, alias = "model")]
+    /// The model's name (default: the file's stem).
     pub name: Option<String>,
     /// "modified" (Craig, proximal) or "standard" (distal); only the first word is read.
     pub convention: String,
@@ -65,6 +66,7 @@ pub struct DhTable {
     #[serde(default)]
     pub allow_nonphysical_inertia: bool,
     #[serde(skip)]
+    /// The rows, in joint order (`joints` or `links` in the file).
     pub joints: Vec<DhJoint>,
 }
 
@@ -73,11 +75,14 @@ pub struct DhTable {
 #[serde(deny_unknown_fields)]
 pub struct DhJoint {
     #[serde(default)]
+    /// The joint's name (default `joint<N>`).
     pub name: Option<String>,
     /// "R" (revolute) or "P" (prismatic).
     #[serde(default = "revolute", rename = "type")]
     pub kind: String,
+    /// Link length a (m): along x, from the previous axis (modified) or to the next (standard).
     pub a: f64,
+    /// Link twist α (rad) about x.
     pub alpha: f64,
     /// Fixed length of a revolute row (must be absent or 0 on a prismatic row).
     #[serde(default)]
@@ -89,6 +94,7 @@ pub struct DhJoint {
     #[serde(default)]
     pub offset: f64,
     #[serde(alias = "m")]
+    /// Mass of the link (kg).
     pub mass: f64,
     /// Centre of mass in the link frame.
     #[serde(alias = "r")]
@@ -97,6 +103,7 @@ pub struct DhJoint {
     #[serde(alias = "I_com")]
     pub inertia: [[f64; 3]; 3],
     #[serde(default, alias = "qlim")]
+    /// Position limits [lower, upper] (rad or m).
     pub limits: Option<[f64; 2]>,
     /// Motor parameters (roboticstoolbox's `Jm` rotor inertia, `G` gear ratio, `B` viscous and
     /// `Tc` Coulomb friction, motor side). Read so that a toolbox export loads; the rigid-body
@@ -104,10 +111,13 @@ pub struct DhJoint {
     #[serde(default, rename = "Jm")]
     pub motor_inertia: Option<f64>,
     #[serde(default, rename = "G")]
+    /// Gear ratio G (armature = G²·Jm).
     pub gear_ratio: Option<f64>,
     #[serde(default, rename = "B")]
+    /// Viscous friction B (motor side).
     pub viscous_friction: Option<f64>,
     #[serde(default, rename = "Tc")]
+    /// Coulomb friction Tc (+, −), motor side.
     pub coulomb_friction: Option<[f64; 2]>,
 }
 
@@ -116,17 +126,22 @@ fn revolute() -> String {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which of the two DH conventions a table uses.
 pub enum DhConvention {
+    /// Craig's (proximal): T = Rx(α) Tx(a) Rz(θ) Tz(d).
     Modified,
+    /// Distal: T = Rz(θ) Tz(d) Tx(a) Rx(α).
     Standard,
 }
 
 impl DhTable {
+    /// Reads a TOML table (unknown keys are errors naming them and their row).
     pub fn parse_toml(text: &str) -> Result<DhTable, ModelError> {
         let value: Value = toml::from_str(text).map_err(|e| ModelError::Dh(e.to_string()))?;
         Self::from_value(value)
     }
 
+    /// Reads a JSON table (unknown keys are errors naming them and their row).
     pub fn parse_json(text: &str) -> Result<DhTable, ModelError> {
         let value: Value = serde_json::from_str(text).map_err(|e| ModelError::Dh(e.to_string()))?;
         Self::from_value(value)
@@ -166,6 +181,7 @@ impl DhTable {
         Ok(table)
     }
 
+    /// The table's convention (checked against `mdh` when given).
     pub fn convention(&self) -> Result<DhConvention, ModelError> {
         let first = self
             .convention
@@ -194,6 +210,7 @@ impl DhTable {
         Ok(convention)
     }
 
+    /// The table as a described tree (`fallback_name` when it names no model).
     pub fn to_description(&self, fallback_name: &str) -> Result<RobotDescription, ModelError> {
         let convention = self.convention()?;
         if self.joints.is_empty() {

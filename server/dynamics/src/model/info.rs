@@ -6,28 +6,42 @@ use serde::{Deserialize, Serialize};
 use super::Model;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// One dof of a [`ModelSummary`].
 pub struct JointSummary {
+    /// The joint's name.
     pub name: String,
     #[serde(rename = "type")]
+    /// `revolute`, `continuous` or `prismatic`.
     pub kind: String,
     /// Position limits; absent for continuous joints or when the file gives none.
     pub lower: Option<f64>,
+    /// Upper position limit (rad or m), if any.
     pub upper: Option<f64>,
+    /// The link the joint moves.
     pub child_link: String,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A model's public description (`torqued inspect --json`).
 pub struct ModelSummary {
+    /// The model's name.
     pub name: String,
+    /// Degrees of freedom.
     pub dof: usize,
+    /// The root (fixed) link.
     pub root_link: String,
+    /// Gravity in the world frame (m/s²).
     pub gravity: [f64; 3],
+    /// Mass of all links (kg).
     pub total_mass: f64,
+    /// Mass of the moving links (kg).
     pub moving_mass: f64,
+    /// Links in the file.
     pub links: usize,
     /// "pinocchio" (sibling joints sorted by name) or "file": the order of `joints`, which is
     /// the order of every q, q̇, q̈ and τ vector.
     pub dof_order: String,
+    /// The joints, in dof order.
     pub joints: Vec<JointSummary>,
     /// What the load checks found suspicious but computable.
     #[serde(default)]
@@ -35,6 +49,7 @@ pub struct ModelSummary {
 }
 
 impl ModelSummary {
+    /// The summary of a model.
     pub fn of(model: &Model) -> ModelSummary {
         ModelSummary {
             name: model.name().to_string(),

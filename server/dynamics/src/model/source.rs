@@ -14,7 +14,9 @@ pub const MAX_MODEL_FILE_BYTES: u64 = 64 << 20;
 /// Options that apply to models loaded from files.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct LoadOptions {
+    /// How URDF files are read.
     pub urdf: UrdfOptions,
+    /// How the model is built (dof order, inertia checks).
     pub build: BuildOptions,
 }
 

@@ -16,6 +16,7 @@ pub struct UrdfOptions {
     pub mimic_as_independent: bool,
 }
 
+/// Reads a URDF document into a description (errors say where).
 pub fn parse_urdf(text: &str, options: UrdfOptions) -> Result<RobotDescription, ModelError> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| locate_error(text, e))?;
     from_urdf_robot(&robot, options)
@@ -58,6 +59,7 @@ fn plain(error: &urdf_rs::UrdfError) -> String {
     text.strip_prefix("custom: ").unwrap_or(&text).to_string()
 }
 
+/// A URDF already parsed by urdf-rs, as a description.
 pub fn from_urdf_robot(
     robot: &urdf_rs::Robot,
     options: UrdfOptions,

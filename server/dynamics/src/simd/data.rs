@@ -32,6 +32,7 @@ pub struct SimdData {
 }
 
 impl SimdData {
+    /// A workspace sized for `model`.
     pub fn new(model: &Model) -> SimdData {
         let n = model.dof();
         let still = BodyLanes {
@@ -55,6 +56,7 @@ impl SimdData {
         }
     }
 
+    /// Whether this workspace was made for a model of this size.
     pub fn fits(&self, model: &Model) -> bool {
         self.tau.len() == model.dof()
     }

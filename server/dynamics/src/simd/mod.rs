@@ -23,12 +23,16 @@ use crate::output::as_output;
 /// The vector extension the lane kernels run on here.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Isa {
+    /// AVX-512 (F, VL, DQ) with FMA: one register per lane block.
     Avx512,
+    /// AVX2 with FMA.
     Avx2,
+    /// Portable code (what the compiler makes of it).
     Portable,
 }
 
 impl Isa {
+    /// `avx512`, `avx2` or `portable`.
     pub fn name(self) -> &'static str {
         match self {
             Isa::Avx512 => "avx512",
