@@ -944,3 +944,174 @@ fn a_clean_exit_leaves_nothing_and_cleanup_removes_a_dead_servers_leftovers() {
         "after torqued cleanup"
     );
 }
+
+/// The protocol's rules, restated here (not taken from the server): the status a request
+/// must get from a server of a 7-dof model with a batch limit of `max_batch`, for payloads of
+/// finite values in ±1e3 (no overflow) unless `non_finite` is true.
+fn expected_status(
+    header: &RequestHeader,
+    payload_len: usize,
+    non_finite: bool,
+    max_batch: u32,
+) -> Status {
+    let (count, dof) = (header.count as usize, 7usize);
+    if header.version != PROTOCOL_VERSION {
+        return Status::VersionMismatch;
+    }
+    let stride = match header.operation {
+        1 => Some(3 * dof),
+        2 => Some(dof),
+        3 => None,
+        _ => return Status::UnknownOperation,
+    };
+    if header.dof as usize != dof {
+        return Status::DofMismatch;
+    }
+    if count == 0 {
+        return Status::EmptyBatch;
+    }
+    if header.count > max_batch {
+        return Status::BatchTooLarge;
+    }
+    match stride {
+        Some(stride) if payload_len != count * stride => return Status::PayloadSizeMismatch,
+        None if payload_len < count * dof => return Status::PayloadSizeMismatch,
+        None => return Status::Ok, // echo computes nothing, checks no value
+        _ => {}
+    }
+    if non_finite {
+        Status::NonFiniteInput
+    } else {
+        Status::Ok
+    }
+}
+
+/// Randomised hostile requests against a live server: every header field and payload length
+/// gets the status the protocol prescribes, the request id comes back, an ok answer has
+/// count · dof values and an error none, and the server keeps serving.
+#[test]
+fn randomised_hostile_requests_get_the_prescribed_status() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+    const MAX_BATCH: u32 = 4;
+    let server = ServerProcess::start("fuzz", &["--model", "panda", "--max-batch", "4"]);
+    let raw = RawClient::open(&server.instance, "panda");
+    let field = prop_oneof![
+        Just(0u32),
+        Just(1),
+        Just(2),
+        Just(3),
+        Just(4),
+        Just(7),
+        Just(MAX_BATCH + 1),
+        Just(u32::MAX),
+        0u32..30,
+    ];
+    // Weighted towards valid fields, so that each check is reached with the others passing.
+    let strategy = (
+        prop_oneof![8 => Just(PROTOCOL_VERSION), 1 => Just(0u32), 1 => Just(PROTOCOL_VERSION + 1)],
+        prop_oneof![4 => 1u32..=3, 1 => field.clone()],
+        prop_oneof![3 => 1u32..=MAX_BATCH, 1 => field.clone()],
+        prop_oneof![4 => Just(7u32), 1 => field],
+        any::<u64>(),
+        // Any length, and the lengths that fit a count of 1 to 4 (so that ok answers and
+        // non-finite values are reached too).
+        prop_oneof![
+            0usize..90,
+            (1usize..5).prop_map(|c| 21 * c),
+            (1usize..5).prop_map(|c| 7 * c)
+        ],
+        proptest::option::of(0usize..90),
+    );
+    let seen = std::cell::RefCell::new(std::collections::BTreeMap::<u32, usize>::new());
+    // A fixed seed: the same 600 cases on every run (the check that every status was reached
+    // must not depend on luck).
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases: 600,
+            failure_persistence: None,
+            ..Config::default()
+        },
+        proptest::test_runner::TestRng::deterministic_rng(
+            proptest::test_runner::RngAlgorithm::ChaCha,
+        ),
+    );
+    runner
+        .run(
+            &strategy,
+            |(version, operation, count, dof, request_id, len, bad_at)| {
+                let header = RequestHeader {
+                    version,
+                    operation,
+                    count,
+                    dof,
+                    request_id,
+                };
+                let mut payload: Vec<f64> = (0..len)
+                    .map(|i| ((i * 37) % 200) as f64 / 100.0 - 1.0)
+                    .collect();
+                let non_finite = match bad_at {
+                    Some(at) if at < len => {
+                        payload[at] = f64::NAN;
+                        true
+                    }
+                    _ => false,
+                };
+                let want = expected_status(&header, len, non_finite, MAX_BATCH);
+                let (got, values) = raw.send(header, &payload);
+                *seen.borrow_mut().entry(got.status).or_default() += 1;
+                prop_assert_eq!(got.request_id, request_id);
+                prop_assert_eq!(
+                    Status::from_u32(got.status),
+                    want,
+                    "{:?} len {}",
+                    header,
+                    len
+                );
+                let want_len = if want == Status::Ok {
+                    count as usize * 7
+                } else {
+                    0
+                };
+                prop_assert_eq!(values.len(), want_len);
+                if operation == 3 {
+                    // Echo sends back the request's first count · dof values, as they were.
+                    let sent = &payload[..values.len()];
+                    prop_assert!(values
+                        .iter()
+                        .zip(sent)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()));
+                } else {
+                    prop_assert!(values.iter().all(|v| v.is_finite()));
+                }
+                Ok(())
+            },
+        )
+        .unwrap();
+    // The cases reached every status a client can cause here.
+    let seen = seen.into_inner();
+    for status in [
+        Status::Ok,
+        Status::DofMismatch,
+        Status::NonFiniteInput,
+        Status::UnknownOperation,
+        Status::BatchTooLarge,
+        Status::VersionMismatch,
+        Status::PayloadSizeMismatch,
+        Status::EmptyBatch,
+    ] {
+        assert!(
+            seen.contains_key(&(status as u32)),
+            "{status:?} never reached: {seen:?}"
+        );
+    }
+    // Still serving, and right.
+    let client = server.client();
+    let panda = client.model("panda").unwrap();
+    let (qs, vs, accs, taus) = panda_reference();
+    let mut tau = [0.0; 7];
+    panda
+        .inverse_dynamics(&qs[0], &vs[0], &accs[0], &mut tau)
+        .unwrap();
+    assert!(relative_error(&tau, &taus[0]) <= 1e-9);
+}
