@@ -142,11 +142,16 @@ impl Drop for ServerProcess {
 
 /// Runs torquectl with a bounded wait.
 pub fn run_torquectl(instance: &str, args: &[&str], stdin: Option<&str>) -> Output {
+    let mut full = vec!["--instance", instance, "--timeout", "60"];
+    full.extend_from_slice(args);
+    run_binary("torquectl", &full, stdin)
+}
+
+/// Runs a binary of the workspace with `args`, feeding it `stdin` if given, with a bounded
+/// wait.
+pub fn run_binary(name: &str, args: &[&str], stdin: Option<&str>) -> Output {
     use std::io::Write;
-    let mut child = Command::new(binary("torquectl"))
-        .arg("--instance")
-        .arg(instance)
-        .args(["--timeout", "60"])
+    let mut child = Command::new(binary(name))
         .args(args)
         .stdin(if stdin.is_some() {
             Stdio::piped()
@@ -156,7 +161,7 @@ pub fn run_torquectl(instance: &str, args: &[&str], stdin: Option<&str>) -> Outp
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .expect("spawn torquectl");
+        .unwrap_or_else(|e| panic!("spawn {name}: {e}"));
     if let Some(text) = stdin {
         child
             .stdin

@@ -539,23 +539,11 @@ fn eval_maps_columns_by_joint_name_in_pinocchio_order() {
     );
 
     // The in-process evaluation agrees, column for column.
-    let mut local = std::process::Command::new(torqued_tests::binary("torqued"))
-        .args(["eval", "--model", &spec, "--input", "-"])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    {
-        use std::io::Write;
-        local
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
-    }
-    let local = wait_bounded(local, Duration::from_secs(60));
+    let local = torqued_tests::run_binary(
+        "torqued",
+        &["eval", "--model", &spec, "--input", "-"],
+        Some(&input),
+    );
     assert_rows_match(
         &tau_rows(&local),
         &permute(&tau),
@@ -592,23 +580,11 @@ fn both_evals_treat_an_empty_batch_the_same_way() {
     let server = ServerProcess::start("empty", &["--model", "panda"]);
     let input = json!({"q": [], "qd": [], "qdd": []}).to_string();
     let remote = server.torquectl(&["eval", "--model", "panda", "--input", "-"], Some(&input));
-    let mut local = std::process::Command::new(torqued_tests::binary("torqued"))
-        .args(["eval", "--model", "panda", "--input", "-"])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    {
-        use std::io::Write;
-        local
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
-    }
-    let local = wait_bounded(local, Duration::from_secs(60));
+    let local = torqued_tests::run_binary(
+        "torqued",
+        &["eval", "--model", "panda", "--input", "-"],
+        Some(&input),
+    );
     for out in [&remote, &local] {
         assert!(!out.status.success());
         assert!(String::from_utf8_lossy(&out.stderr).contains("no configuration"));

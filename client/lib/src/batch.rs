@@ -25,7 +25,14 @@ impl ModelHandle {
         }
         // An echo carries an inverse-dynamics-sized payload: the same bytes, no computation.
         let stride = operation.input_stride(self.dof()).unwrap_or(3 * self.dof());
-        let request = self.loan(operation, count, count * stride)?;
+        let mut request = self.loan(operation, count, count * stride)?;
+        if request.payload_mut().len() != count * stride {
+            return Err(ClientError::Transport(format!(
+                "loaned {} values for a batch of {}",
+                request.payload_mut().len(),
+                count * stride
+            )));
+        }
         Ok(BatchRequest {
             handle: self,
             request,

@@ -127,14 +127,11 @@ impl ModelHandle {
                 fields.len() * n
             )));
         }
-        let mut written = 0;
         for (slot, &(_, values)) in payload.chunks_exact_mut(n.max(1)).zip(fields) {
             for (dst, &src) in slot.iter_mut().zip(values) {
                 dst.write(src);
-                written += 1;
             }
         }
-        debug_assert_eq!(written, payload.len());
         // SAFETY: the payload holds exactly fields.len() · n values (checked above), and the
         // loop wrote each of them: `fields` has fields.len() slices of n values each (every
         // length checked against dof at the top), one per chunk of n.
@@ -142,7 +139,14 @@ impl ModelHandle {
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.wake_server();
         let response = wait_for(&self.connection, &pending, SPIN_BEFORE_YIELD)?;
-        tau.copy_from_slice(&response.payload()[..n]);
+        let answer = response.payload();
+        if answer.len() != n {
+            return Err(ClientError::Transport(format!(
+                "an ok answer of {} values for {n}",
+                answer.len()
+            )));
+        }
+        tau.copy_from_slice(answer);
         Ok(())
     }
 

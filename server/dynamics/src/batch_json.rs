@@ -32,10 +32,7 @@ impl BatchInput {
     /// Writes the batch in the wire layout (`[q | q̇ | q̈]` or `[q]` per configuration) into `wire`,
     /// which must hold `count · stride` values.
     pub fn write_wire(&self, op: Operation, dof: usize, wire: &mut [f64]) {
-        let stride = match op {
-            Operation::InverseDynamics => 3 * dof,
-            Operation::Gravity => dof,
-        };
+        let stride = op.input_stride(dof);
         for (k, config) in wire
             .chunks_exact_mut(stride.max(1))
             .take(self.count)

@@ -100,7 +100,7 @@ fn concurrent_batches_on_many_threads_are_complete_and_separate() {
         {
             let finite = input.iter().all(|v| v.is_finite());
             assert_eq!(
-                pool.inputs_finite(*ticket),
+                pool.values_finite(*ticket),
                 finite,
                 "round {round} batch {k}"
             );

@@ -279,9 +279,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let op = Operation::from(args.op);
             let batch = parse_batch(&text, op, &joints).map_err(anyhow::Error::msg)?;
             let mut request = model.batch(wire_operation(op), batch.count)?;
-            let mut wire = vec![0.0; batch.count * request.stride()];
-            batch.write_wire(op, n, &mut wire);
-            request.write_all(&wire)?;
+            // Written in place (the loan is zeroed first, then every value overwritten).
+            batch.write_wire(op, n, request.values_mut());
             let response = request.send()?;
             let out = format_output(
                 model.name(),

@@ -51,8 +51,8 @@ pub fn check_result(tau: &[f64]) -> Result<(), InputError> {
     }
 }
 
-#[inline]
 /// Checks that a vector has `dof` entries.
+#[inline]
 pub fn check_length(field: &'static str, got: usize, dof: usize) -> Result<(), InputError> {
     if got == dof {
         Ok(())

@@ -87,13 +87,8 @@ impl Model {
             let (child_slot, body_from_child) = if joint.kind == JointKind::Fixed {
                 (slot, body_from_joint)
             } else {
-                let axis = joint.axis.normalize_or_zero();
-                if axis == DVec3::ZERO {
-                    return Err(ModelError::Invalid(format!(
-                        "joint '{}' has a zero axis",
-                        joint.name
-                    )));
-                }
+                // Finite and of non-zero length (`validate` refused the others).
+                let axis = joint.axis.normalize();
                 // Turn the joint frame so that the axis becomes local z.
                 let joint_from_aligned = aligning_rotation(axis);
                 let parent_from_aligned =

@@ -4,7 +4,7 @@
 
 use std::collections::HashSet;
 
-use glam::{DMat3, DVec3};
+use glam::DMat3;
 use nalgebra::Matrix3;
 
 use super::description::{JointKind, RobotDescription, Transform};
@@ -31,7 +31,7 @@ pub fn validate(
     triangle: TriangleInequality,
 ) -> Result<Vec<String>, ModelError> {
     let mut warnings = Vec::new();
-    if !finite3(desc.gravity) {
+    if !desc.gravity.is_finite() {
         return Err(invalid(format!(
             "gravity {:?} is not finite",
             desc.gravity.to_array()
@@ -50,7 +50,7 @@ pub fn validate(
                 inertial.mass
             )));
         }
-        if !finite3(inertial.com) {
+        if !inertial.com.is_finite() {
             return Err(at(format!(
                 "centre of mass {:?} m is not finite",
                 inertial.com.to_array()
@@ -83,7 +83,7 @@ pub fn validate(
             return Err(at("its origin (xyz/rpy) is not finite"));
         }
         if joint.kind != JointKind::Fixed {
-            if !finite3(joint.axis) {
+            if !joint.axis.is_finite() {
                 return Err(at("its axis is not finite"));
             }
             if joint.axis.length_squared() == 0.0 {
@@ -144,10 +144,6 @@ fn inertia_problem(inertia: &DMat3) -> Option<InertiaProblem> {
         )));
     }
     None
-}
-
-fn finite3(v: DVec3) -> bool {
-    v.is_finite()
 }
 
 fn finite_transform(t: &Transform) -> bool {

@@ -51,8 +51,8 @@ pub struct Pool {
     shared: Arc<Shared>,
     local: Vec<Workspace>,
     running: [Option<Running>; MAX_RUNNING],
-    /// Whether the inputs the owner evaluated itself were finite, per slot, since its last
-    /// submission there.
+    /// Whether the inputs and results the owner evaluated itself were finite, per slot, since
+    /// its last submission there.
     finite_here: [bool; MAX_RUNNING],
     generation: u64,
     workers: Vec<JoinHandle<()>>,
@@ -159,7 +159,8 @@ impl Pool {
     /// Evaluates a wire-layout batch of model `model` into `output` (which need not be
     /// initialised: every one of its values is written), helping the workers until it is
     /// done. Returns whether every input and result was finite; where one was not, the output is
-    /// meaningless (`dynamics::batch::find_non_finite` tells which). Panics if `output` does
+    /// meaningless (`algorithm::batch::find_non_finite` and `find_non_finite_output` tell
+    /// which). Panics if `output` does
     /// not hold `count · dof` values for the `count` configurations of `input`.
     pub fn evaluate(
         &mut self,
@@ -200,7 +201,7 @@ impl Pool {
                         std::hint::spin_loop();
                     }
                 }
-                self.inputs_finite(ticket)
+                self.values_finite(ticket)
             }
             None => self.evaluate_here(model, op, input, output),
         }
@@ -224,9 +225,9 @@ impl Pool {
         self.local[model].run(&self.shared.models[model], kernel, op, input, output)
     }
 
-    /// Whether every input of a batch was finite; meaningful once [`Pool::is_done`] returned
-    /// true for the ticket, until the next [`Pool::submit`].
-    pub fn inputs_finite(&self, ticket: Ticket) -> bool {
+    /// Whether every input and every result of a batch was finite; meaningful once
+    /// [`Pool::is_done`] returned true for the ticket, until the next [`Pool::submit`].
+    pub fn values_finite(&self, ticket: Ticket) -> bool {
         self.finite_here[ticket.slot]
             && self.shared.slots[ticket.slot]
                 .reported

@@ -33,7 +33,7 @@ pub(crate) struct Batch {
 /// What the workers report of a batch, once each when they have no more of it to do.
 pub(crate) struct Reported {
     pub(crate) done: AtomicUsize,
-    /// Cleared by a worker whose ranges had a non-finite input.
+    /// Cleared by a worker whose ranges had a non-finite input or result.
     pub(crate) finite: AtomicBool,
 }
 

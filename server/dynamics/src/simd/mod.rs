@@ -76,10 +76,11 @@ pub fn detected_isa() -> Isa {
 /// instruction set this processor has. A last block with fewer than `W` configurations
 /// repeats its last configuration in the spare lanes and writes back only the real ones.
 ///
-/// Returns whether every input and every result was finite. The test rides on the transposition, while the
-/// values are in registers anyway, instead of a separate pass over the batch before it (which
-/// for a batch just written by another core costs as much as the memory traffic). Where it
-/// returns false the output is meaningless and the caller reports the input.
+/// Returns whether every input and every result was finite. The test rides on the
+/// transposition and the stores, while the values are in registers anyway, instead of a
+/// separate pass over the batch (which for a batch just written by another core costs as much
+/// as the memory traffic). Where it returns false the output is meaningless and the caller
+/// locates the non-finite input or result.
 pub fn evaluate_simd(
     model: &Model,
     data: &mut SimdData,

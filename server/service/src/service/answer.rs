@@ -102,12 +102,9 @@ impl Server {
         let started = Instant::now();
         match op {
             None => {
-                // Echo: the same response size, no computation.
-                let copied = payload.len().min(out.len());
-                write_values(&mut out[..copied], &payload[..copied]);
-                for slot in &mut out[copied..] {
-                    slot.write(0.0);
-                }
+                // Echo: the request's first count · dof values back, no computation (its payload
+                // holds at least that many: `check_request`).
+                write_values(out, &payload[..out.len()]);
             }
             Some(op) => {
                 if let Some(progress) = self.start_batch(index, op, count, payload, out) {
@@ -124,14 +121,15 @@ impl Server {
                 }
                 // Writes every one of the `len` values (or reports a non-finite input).
                 if !self.pool.evaluate(index, op, payload, out) {
-                    reject_non_finite(&active, response, op, dof);
+                    // SAFETY: `Pool::evaluate` has returned, having written every value.
+                    unsafe { reject_non_finite(&active, response, op, dof) };
                     return;
                 }
             }
         }
         response_header.compute_ns = started.elapsed().as_nanos() as u64;
         // SAFETY: the payload holds `len` values (checked at the loan), and every one was just
-        // written: by the echo's copy and fill, or by `Pool::evaluate`, which writes all
+        // written: by the echo's copy, or by `Pool::evaluate`, which writes all
         // `count · dof` = `len` of them when it returns (its kernels store every
         // configuration of every claimed range, and the claims cover the batch).
         unsafe { send_written(response, response_header) };
@@ -140,16 +138,19 @@ impl Server {
 
 /// Answers a request whose evaluation met a non-finite input or result with where it was (the
 /// loaned full-size response is dropped unsent).
-pub(crate) fn reject_non_finite(
+///
+/// # Safety
+/// Every value of `response`'s payload must have been written (its evaluation has returned, or
+/// its batch is complete): the results are read to locate a non-finite one.
+pub(crate) unsafe fn reject_non_finite(
     active: &ActiveRequest,
     response: LoanedResponse,
     op: Operation,
     dof: usize,
 ) {
     let written = response.payload();
-    // SAFETY: callers hand over a response whose evaluation has returned (or whose batch is
-    // complete), which wrote every one of its values; `MaybeUninit<f64>` has the layout of
-    // `f64`, so the initialised slice may be read as one.
+    // SAFETY: every value is initialised (the caller's promise), and `MaybeUninit<f64>` has the
+    // layout of `f64`, so the slice may be read as `[f64]`.
     let output =
         unsafe { std::slice::from_raw_parts(written.as_ptr().cast::<f64>(), written.len()) };
     let rejection =

@@ -65,9 +65,9 @@ impl InFlight {
 }
 
 impl Server {
-    /// Starts a batch that is not to be evaluated at once: from `SERVICE_SHARES_FROM` configurations on
-    /// on the pool (where it has workers), from `SERVICE_BITE` on by the service thread alone,
-    /// bite by bite. `None`: evaluate it now (small, or `MAX_RUNNING` batches in progress).
+    /// Starts a batch that is not to be evaluated at once: from `SERVICE_SHARES_FROM`
+    /// configurations on on the pool (where it has workers), from `SERVICE_BITE` on by the
+    /// service thread alone, bite by bite. `None`: evaluate it now (small, or `MAX_RUNNING` batches in progress).
     /// The caller keeps the request and the response, which own `input` and `output`, in
     /// `in_flight` until the batch is done.
     pub(crate) fn start_batch(
@@ -120,7 +120,7 @@ impl Server {
         while k < self.in_flight.len() {
             let finite = match self.in_flight[k].progress {
                 Progress::Shared(ticket) if self.pool.is_done(ticket) => {
-                    self.pool.inputs_finite(ticket)
+                    self.pool.values_finite(ticket)
                 }
                 Progress::Here {
                     count,
@@ -135,7 +135,8 @@ impl Server {
             };
             let done = self.in_flight.swap_remove(k);
             if !finite {
-                reject_non_finite(&done.request, done.response, done.op, done.dof);
+                // SAFETY: the batch is complete (see the send below): every value is written.
+                unsafe { reject_non_finite(&done.request, done.response, done.op, done.dof) };
                 continue;
             }
             let header = ResponseHeader {

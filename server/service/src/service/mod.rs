@@ -133,6 +133,7 @@ impl Server {
         models: Vec<Arc<Model>>,
         settings: &Settings,
     ) -> anyhow::Result<Server> {
+        check_model_names(&models)?;
         let config = iceoryx_config(instance).map_err(|e| anyhow!(e))?;
         crate::root_dir::prepare(instance, settings.group)?;
         let node = NodeBuilder::new()
@@ -143,7 +144,6 @@ impl Server {
         // Leftovers of a server or clients that crashed on this instance.
         node.try_cleanup_dead_nodes();
 
-        check_model_names(&models)?;
         let mut services = Vec::new();
         let mut model_servers = Vec::new();
         for model in &models {
