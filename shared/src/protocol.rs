@@ -3,7 +3,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever a header or payload layout changes.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// What a request asks for.
 #[repr(u32)]
@@ -65,6 +65,11 @@ pub enum Status {
     /// Finite inputs gave a non-finite τ (an overflow, e.g. q̇ = 1e200): configuration
     /// `detail_config`, dof `detail_index`.
     NonFiniteResult = 9,
+    /// The response would take the instance's shared memory past the server's limit
+    /// (`--max-shared-memory-mib`), or /dev/shm is nearly full, or every response slot is in
+    /// use: nothing was computed; retry later or with a smaller batch. `detail_expected`: the
+    /// MiB still available.
+    OutOfMemory = 10,
 }
 
 impl Status {
@@ -80,6 +85,7 @@ impl Status {
             6 => Status::PayloadSizeMismatch,
             7 => Status::EmptyBatch,
             9 => Status::NonFiniteResult,
+            10 => Status::OutOfMemory,
             _ => Status::Internal,
         }
     }
@@ -97,6 +103,7 @@ impl Status {
             Status::EmptyBatch => "empty batch",
             Status::Internal => "internal server error",
             Status::NonFiniteResult => "non-finite result",
+            Status::OutOfMemory => "out of shared memory",
         }
     }
 }

@@ -53,12 +53,35 @@ pub fn root_dir(instance: &str) -> String {
     format!("{ROOT_PARENT}/{instance}")
 }
 
+/// Where iceoryx2 puts an instance's shared-memory files.
+pub const SHM_DIR: &str = "/dev/shm";
+
+/// The prefix of every file iceoryx2 creates for an instance (in [`SHM_DIR`] and the root
+/// directory): `tqd_<instance>_`.
+pub fn file_prefix(instance: &str) -> String {
+    format!("tqd_{instance}_")
+}
+
+/// Whether `name` (a file name in [`SHM_DIR`]) is one of `instance`'s: its prefix, then the
+/// 40-digit hex hash iceoryx2 puts after it, then `_` or `.` (the hash keeps instance `a` from
+/// matching instance `a_b`'s files). Returns the part after the hash.
+pub fn instance_file_tail<'n>(instance: &str, name: &'n str) -> Option<&'n str> {
+    let rest = name.strip_prefix(&file_prefix(instance))?;
+    if rest.len() <= 40 || !rest.is_char_boundary(40) {
+        return None;
+    }
+    let (hash, tail) = rest.split_at(40);
+    (hash.bytes().all(|b| b.is_ascii_hexdigit())
+        && (tail.starts_with('_') || tail.starts_with('.')))
+    .then_some(tail)
+}
+
 /// The iceoryx2 configuration of an instance: its own file prefix and root directory, so
 /// instances never see each other. Always passed explicitly, so no config file is read.
 pub fn iceoryx_config(instance: &str) -> Result<Config, String> {
     validate_instance(instance)?;
     let mut config = Config::default();
-    config.global.prefix = FileName::new(format!("tqd_{instance}_").as_bytes())
+    config.global.prefix = FileName::new(file_prefix(instance).as_bytes())
         .map_err(|e| format!("instance '{instance}': {e:?}"))?;
     let root = format!("{}/", root_dir(instance));
     config
@@ -73,11 +96,13 @@ pub type ModelServiceFactory<S> =
 /// The catalog's request-response service.
 pub type CatalogServiceFactory<S> = request_response::PortFactory<S, [u8], (), [u8], ()>;
 
-/// Creates (server) or opens (client) a model's service with the protocol's QoS.
+/// Opens a model's service with the protocol's QoS: `serve` (the server) creates it, or takes
+/// over the one that clients of an earlier server still hold open (a restart); otherwise (a
+/// client) it must exist.
 pub fn model_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
     model: &str,
-    create: bool,
+    serve: bool,
 ) -> Result<ModelServiceFactory<S>, String> {
     let name = model_service_name(model);
     let service_name: ServiceName = name
@@ -94,19 +119,24 @@ pub fn model_service<S: iceoryx2::service::Service>(
         .max_nodes(MAX_NODES)
         .max_active_requests_per_client(MAX_ACTIVE_REQUESTS_PER_CLIENT)
         .max_loaned_requests(MAX_ACTIVE_REQUESTS_PER_CLIENT)
-        .max_response_buffer_size(2)
+        // One response per request, read once: iceoryx2 sizes the server's data segment and
+        // every connection by these (the defaults, 2 and 2, double both).
+        .max_response_buffer_size(1)
+        .max_borrowed_responses_per_pending_response(1)
         .enable_fire_and_forget_requests(false);
-    if create {
-        builder.create().map_err(|e| format!("{name}: {e:?}"))
+    if serve {
+        builder
+            .open_or_create()
+            .map_err(|e| format!("{name}: {e:?}"))
     } else {
         builder.open().map_err(|e| format!("{name}: {e:?}"))
     }
 }
 
-/// Creates or opens the catalog service.
+/// Opens the catalog service (`serve`: creating it if it does not exist).
 pub fn catalog_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
-    create: bool,
+    serve: bool,
 ) -> Result<CatalogServiceFactory<S>, String> {
     let service_name: ServiceName = CATALOG_SERVICE_NAME
         .try_into()
@@ -119,11 +149,12 @@ pub fn catalog_service<S: iceoryx2::service::Service>(
         .max_nodes(MAX_NODES)
         .max_active_requests_per_client(2)
         .max_loaned_requests(2)
-        .max_response_buffer_size(2)
+        .max_response_buffer_size(1)
+        .max_borrowed_responses_per_pending_response(1)
         .enable_fire_and_forget_requests(false);
-    if create {
+    if serve {
         builder
-            .create()
+            .open_or_create()
             .map_err(|e| format!("{CATALOG_SERVICE_NAME}: {e:?}"))
     } else {
         builder
@@ -132,10 +163,10 @@ pub fn catalog_service<S: iceoryx2::service::Service>(
     }
 }
 
-/// Creates or opens the wake event of an instance.
+/// Opens the wake event of an instance (`serve`: creating it if it does not exist).
 pub fn wake_event_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
-    create: bool,
+    serve: bool,
 ) -> Result<event::PortFactory<S>, String> {
     let service_name: ServiceName = WAKE_EVENT_NAME
         .try_into()
@@ -146,9 +177,9 @@ pub fn wake_event_service<S: iceoryx2::service::Service>(
         .max_notifiers(MAX_CLIENTS)
         .max_listeners(2)
         .max_nodes(MAX_NODES);
-    if create {
+    if serve {
         builder
-            .create()
+            .open_or_create()
             .map_err(|e| format!("{WAKE_EVENT_NAME}: {e:?}"))
     } else {
         builder

@@ -60,11 +60,25 @@ impl ServerProcess {
     /// [`ServerProcess::start`] with the server's working directory set (model paths in `args`
     /// are relative to it).
     pub fn start_in(tag: &str, args: &[&str], dir: &std::path::Path) -> ServerProcess {
+        Self::start_on_in(&unique_instance(tag), args, dir)
+    }
+
+    /// [`ServerProcess::start`] on a given instance (a restart on an instance that clients
+    /// still use).
+    pub fn start_on(instance: &str, args: &[&str]) -> ServerProcess {
+        Self::start_on_in(
+            instance,
+            args,
+            &std::env::current_dir().expect("current directory"),
+        )
+    }
+
+    fn start_on_in(instance: &str, args: &[&str], dir: &std::path::Path) -> ServerProcess {
         let mut args: Vec<&str> = args.to_vec();
         if !args.contains(&"--mode") {
             args.extend(["--mode", "wait"]);
         }
-        let instance = unique_instance(tag);
+        let instance = instance.to_string();
         let child = Command::new(binary("torqued"))
             .arg("--instance")
             .arg(&instance)
@@ -92,6 +106,15 @@ impl ServerProcess {
             assert!(Instant::now() < deadline, "torqued did not come up in time");
             std::thread::sleep(Duration::from_millis(50));
         }
+    }
+
+    /// The server's resident set size in KiB (`VmRSS`), if it is running.
+    pub fn rss_kib(&self) -> Option<u64> {
+        let status = std::fs::read_to_string(format!("/proc/{}/status", self.pid())).ok()?;
+        status
+            .lines()
+            .find_map(|line| line.strip_prefix("VmRSS:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
     }
 
     pub fn pid(&self) -> u32 {

@@ -46,6 +46,7 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
         housekeeping_period: Duration::from_secs(3600),
         pin_cores: false,
         group: None,
+        max_shared_memory: torqued_server::config::DEFAULT_MAX_SHARED_MEMORY_MIB << 20,
     };
     let shutdown = Arc::new(AtomicBool::new(false));
     let stop = shutdown.clone();

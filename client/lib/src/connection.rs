@@ -81,7 +81,7 @@ fn fetch_catalog(
     let port = service
         .client_builder()
         .initial_max_slice_len(1)
-        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .allocation_strategy(AllocationStrategy::Static)
         .create()
         .map_err(|e| transport("catalog client", e))?;
     let request = port

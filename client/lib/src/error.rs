@@ -151,6 +151,11 @@ fn describe(status: Status, header: &ResponseHeader) -> String {
                 header.detail_expected
             )
         }
+        Status::OutOfMemory => format!(
+            "{} ({} MiB available; retry later or with a smaller batch)",
+            status.name(),
+            header.detail_expected
+        ),
         _ => status.name().to_string(),
     }
 }

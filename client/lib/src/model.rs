@@ -2,6 +2,7 @@
 
 use std::cell::Cell;
 use std::rc::Rc;
+use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use torqued_shared::catalog::CatalogModel;
@@ -19,7 +20,7 @@ pub struct ModelHandle {
     pub(crate) info: CatalogModel,
     port: Port,
     next_id: Cell<u64>,
-    _service: ModelServiceFactory<ipc::Service>,
+    service: ModelServiceFactory<ipc::Service>,
 }
 
 impl std::fmt::Debug for ModelHandle {
@@ -53,7 +54,7 @@ impl ModelHandle {
             info,
             port,
             next_id: Cell::new(1),
-            _service: service,
+            service,
         };
         let q = vec![0.0; handle.dof()];
         let mut tau = vec![0.0; handle.dof()];
@@ -169,6 +170,7 @@ impl ModelHandle {
         count: usize,
         len: usize,
     ) -> Result<RequestUninit, ClientError> {
+        self.await_server()?;
         let mut request = self
             .port
             .loan_slice_uninit(len)
@@ -183,6 +185,28 @@ impl ModelHandle {
             ..RequestHeader::default()
         };
         Ok(request)
+    }
+
+    /// Returns at once while the model's service has a server; otherwise (the server stopped
+    /// or died) waits up to `reattach_timeout` for a new one to take the service over, cleaning
+    /// up after dead processes on the way so that a killed server is not counted.
+    fn await_server(&self) -> Result<(), ClientError> {
+        if self.service.dynamic_config().number_of_servers() > 0 {
+            return Ok(());
+        }
+        let deadline = Instant::now() + self.connection.options.reattach_timeout;
+        loop {
+            self.connection.node.try_cleanup_dead_nodes();
+            if self.service.dynamic_config().number_of_servers() > 0 {
+                return Ok(());
+            }
+            if Instant::now() >= deadline {
+                return Err(ClientError::ServerGone {
+                    instance: self.connection.instance.clone(),
+                });
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
     }
 
     pub(crate) fn wake_server(&self) {

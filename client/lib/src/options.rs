@@ -23,6 +23,12 @@ pub struct ClientOptions {
     /// Round trips made when a model handle is opened, so that the first real request does
     /// not pay for setting up the connection.
     pub warmup_round_trips: usize,
+    /// How long a call made while the instance has no server (it stopped, or was killed and
+    /// is being restarted) waits for a new one before it fails with
+    /// [`ClientError::ServerGone`](crate::ClientError::ServerGone). A server started again on
+    /// the same instance takes the services over, and existing handles reach it with no
+    /// reconnecting; the call during which a server dies still fails.
+    pub reattach_timeout: Duration,
 }
 
 impl Default for ClientOptions {
@@ -31,6 +37,7 @@ impl Default for ClientOptions {
             polling: Polling::Spin,
             timeout: Duration::from_secs(5),
             warmup_round_trips: 8,
+            reattach_timeout: Duration::from_secs(2),
         }
     }
 }

@@ -36,7 +36,7 @@ pub(crate) fn wait_for(
     let mut polls = 0u32;
     loop {
         match pending.receive() {
-            Ok(Some(response)) => return check_status(response),
+            Ok(Some(response)) => return check_answer(pending, response),
             Ok(None) => {}
             Err(e) => return Err(transport("receive", e)),
         }
@@ -60,7 +60,7 @@ pub(crate) fn wait_for(
             if !pending.is_connected() {
                 // Answered just before the server let go of the request?
                 if let Ok(Some(response)) = pending.receive() {
-                    return check_status(response);
+                    return check_answer(pending, response);
                 }
                 return Err(ClientError::ServerGone {
                     instance: connection.instance.clone(),
@@ -78,8 +78,16 @@ pub(crate) fn wait_for(
     }
 }
 
-fn check_status(response: Response) -> Result<Response, ClientError> {
+/// An answer must be to this request (its id) and, to count as one, have an ok status.
+fn check_answer(pending: &Pending, response: Response) -> Result<Response, ClientError> {
     let header = *response.user_header();
+    let asked = pending.user_header().request_id;
+    if header.request_id != asked {
+        return Err(ClientError::Transport(format!(
+            "an answer to request {} arrived for request {asked}",
+            header.request_id
+        )));
+    }
     match Status::from_u32(header.status) {
         Status::Ok => Ok(response),
         status => Err(ClientError::Rejected {

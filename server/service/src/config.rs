@@ -14,6 +14,8 @@ use torqued_dynamics::model::{BuildOptions, DofOrder, TriangleInequality};
 /// Default largest batch a request may carry.
 pub const DEFAULT_MAX_BATCH: usize = 1 << 20;
 
+/// Default of `--max-shared-memory-mib`.
+pub const DEFAULT_MAX_SHARED_MEMORY_MIB: u64 = 4096;
 /// Default of [`Settings::housekeeping_period`].
 pub const DEFAULT_HOUSEKEEPING: Duration = Duration::from_millis(200);
 
@@ -81,6 +83,8 @@ pub struct ConfigFile {
     pub pin_cores: Option<bool>,
     /// A group (name or id) let into the instance's root directory.
     pub group: Option<String>,
+    /// Shared memory (MiB) the instance may hold before large responses are refused.
+    pub max_shared_memory_mib: Option<u64>,
 }
 
 impl ConfigFile {
@@ -116,6 +120,8 @@ pub struct Overrides {
     pub allow_nonphysical_inertia: bool,
     /// `--group`.
     pub group: Option<String>,
+    /// `--max-shared-memory-mib`.
+    pub max_shared_memory_mib: Option<u64>,
 }
 
 /// Resolved settings of `torqued serve`.
@@ -137,6 +143,9 @@ pub struct Settings {
     pub pin_cores: bool,
     /// The group id let into the instance's root directory (owner only without).
     pub group: Option<u32>,
+    /// Shared memory (bytes, resident in /dev/shm, every file of the instance together) above
+    /// which a large response is answered `OutOfMemory` instead of written.
+    pub max_shared_memory: u64,
 }
 
 impl Settings {
@@ -171,6 +180,15 @@ impl Settings {
             (1..=u32::MAX as usize).contains(&max_batch),
             "--max-batch must be between 1 and {}",
             u32::MAX
+        );
+        let max_shared_memory_mib = choices
+            .max_shared_memory_mib
+            .or(file.max_shared_memory_mib)
+            .unwrap_or(DEFAULT_MAX_SHARED_MEMORY_MIB);
+        anyhow::ensure!(
+            (64..=1 << 30).contains(&max_shared_memory_mib),
+            "--max-shared-memory-mib must be between 64 and {} (got {max_shared_memory_mib})",
+            1u64 << 30
         );
         let allow_nonphysical =
             choices.allow_nonphysical_inertia || file.allow_nonphysical_inertia.unwrap_or(false);
@@ -207,6 +225,7 @@ impl Settings {
                 .or(file.group)
                 .map(|g| crate::root_dir::group_id(&g))
                 .transpose()?,
+            max_shared_memory: max_shared_memory_mib << 20,
         })
     }
 }

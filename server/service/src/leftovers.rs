@@ -47,27 +47,13 @@ pub fn remove_if_unused(instance: &str) -> Removal {
     removal
 }
 
-/// iceoryx2's global management segments of this instance in /dev/shm: `tqd_<instance>_`,
-/// a 40-digit hex hash, then `_node.….global_mgmt` (the hash keeps instance `a` from matching
-/// instance `a_b`).
+/// iceoryx2's global management segments of this instance in /dev/shm
+/// (`tqd_<instance>_<hash>_node.….global_mgmt`).
 fn management_segments(instance: &str) -> Vec<String> {
-    let prefix = format!("tqd_{instance}_");
-    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
-        return Vec::new();
-    };
-    entries
-        .filter_map(|e| e.ok())
-        .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|name| {
-            name.strip_prefix(&prefix).is_some_and(|rest| {
-                let (hash, tail) = rest.split_at(rest.len().min(40));
-                hash.len() == 40
-                    && hash.bytes().all(|b| b.is_ascii_hexdigit())
-                    && tail.starts_with("_node.")
-                    && tail.ends_with(".global_mgmt")
-            })
-        })
-        .map(|name| format!("/dev/shm/{name}"))
+    crate::shm_files::instance_files(instance)
+        .into_iter()
+        .filter(|(_, tail)| tail.starts_with("_node.") && tail.ends_with(".global_mgmt"))
+        .map(|(path, _)| path)
         .collect()
 }
 

@@ -4,7 +4,8 @@
 //! - [`config`]: settings from the command line, a TOML file and defaults (plain data).
 //! - [`service`]: the service — ports, the loop, answering requests, large batches.
 //! - [`leftovers`]: removing what an unused instance left (clean exit, `torqued cleanup`).
-//! - [`logging`]: the server's log; [`root_dir`]: the instance's private root directory.
+//! - [`logging`]: the server's log; [`root_dir`]: the instance's private root directory;
+//!   [`shm_files`]: its files in /dev/shm, none foreign, none writable by others.
 
 #![warn(missing_docs)]
 
@@ -13,3 +14,4 @@ pub mod leftovers;
 pub mod logging;
 pub mod root_dir;
 pub mod service;
+pub mod shm_files;

@@ -70,7 +70,7 @@ fn check_existing(dir: &str, meta: &std::fs::Metadata, group: Option<u32>) -> an
 }
 
 /// This process's effective user id (the owner of what it creates).
-fn current_uid() -> u32 {
+pub(crate) fn current_uid() -> u32 {
     // The owner of a file this process creates is its effective user; /proc/self is owned by
     // it too, which needs no FFI.
     std::fs::metadata("/proc/self")

@@ -101,6 +101,12 @@ pub struct ServeArgs {
     /// (`/tmp/torqued/<instance>`, mode 770); without it the directory is owner-only (700).
     #[arg(long, value_name = "GROUP")]
     pub group: Option<String>,
+    /// Shared memory (MiB) the instance may hold in /dev/shm, every request, response and
+    /// connection of every client together (default 4096). Above it, or when /dev/shm itself
+    /// is nearly full, a large response is answered with status 10 (out of memory: retry
+    /// later or with a smaller batch) instead of being written.
+    #[arg(long, value_name = "MIB")]
+    pub max_shared_memory_mib: Option<u64>,
     #[command(flatten)]
     pub load: ModelLoadArgs,
 }
@@ -232,6 +238,7 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         dof_order: args.load.dof_order.map(DofOrder::from),
         allow_nonphysical_inertia: args.load.allow_nonphysical_inertia,
         group: args.group.clone(),
+        max_shared_memory_mib: args.max_shared_memory_mib,
     })?;
     torqued_server::service::run(instance, &settings)
 }

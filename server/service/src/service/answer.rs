@@ -3,6 +3,8 @@
 
 use std::time::Instant;
 
+use iceoryx2::port::LoanError;
+
 use torqued_dynamics::output::write_values;
 use torqued_shared::protocol::{ResponseHeader, Status};
 use tracing::{debug, warn};
@@ -82,19 +84,38 @@ impl Server {
             send_header_only(&active, response_header);
             return;
         };
+        if let Err(available_mib) = self.memory.admit(len * std::mem::size_of::<f64>()) {
+            debug!(len, available_mib, "response refused: shared memory limit");
+            let mut rejection = request::rejection(&header, Status::OutOfMemory);
+            rejection.detail_expected = available_mib;
+            send_header_only(&active, rejection);
+            return;
+        }
         let mut response = match active.loan_slice_uninit(len) {
             Ok(response) if response.payload().len() == len => response,
             loaned => {
                 // Never an ok status over a payload that was not (or could not be) written.
-                match loaned {
-                    Ok(response) => warn!(
-                        len,
-                        got = response.payload().len(),
-                        "loaned response of the wrong size"
-                    ),
-                    Err(e) => warn!(len, "cannot loan a response: {e:?}"),
-                }
-                send_header_only(&active, request::rejection(&header, Status::Internal));
+                let status = match loaned {
+                    Ok(response) => {
+                        warn!(
+                            len,
+                            got = response.payload().len(),
+                            "loaned response of the wrong size"
+                        );
+                        Status::Internal
+                    }
+                    // Every response slot in use (clients holding many answers), or no room
+                    // for a segment of this size.
+                    Err(e @ (LoanError::OutOfMemory | LoanError::ExceedsMaxLoans)) => {
+                        debug!(len, "cannot loan a response: {e:?}");
+                        Status::OutOfMemory
+                    }
+                    Err(e) => {
+                        warn!(len, "cannot loan a response: {e:?}");
+                        Status::Internal
+                    }
+                };
+                send_header_only(&active, request::rejection(&header, status));
                 return;
             }
         };

@@ -3,11 +3,13 @@
 //! request's shared memory and writing the loaned response's shared memory in place.
 //!
 //! - `ports`: the port and sample types; `serve_loop`: the loop; `answer`: one request;
-//! - `batches`: large batches in progress; [`request`]: checks; `catalog`: the catalog.
+//! - `batches`: large batches in progress; [`request`]: checks; `catalog`: the catalog;
+//! - `memory`: the shared-memory limit checked before a large response is written.
 
 mod answer;
 mod batches;
 mod catalog;
+mod memory;
 mod ports;
 pub mod request;
 mod serve_loop;
@@ -31,6 +33,14 @@ use crate::config::{Mode, Settings};
 use batches::InFlight;
 use catalog::catalog_entry;
 use ports::{CatalogServer, ModelServer};
+
+/// Responses a model's server port has room for: one per request every client may have in
+/// flight.
+const RESPONSES_IN_FLIGHT: usize = torqued_shared::services::MAX_CLIENTS
+    * torqued_shared::services::MAX_ACTIVE_REQUESTS_PER_CLIENT;
+
+/// Catalog requests one client may have in flight (the catalog service's QoS).
+const CATALOG_REQUESTS_PER_CLIENT: usize = 2;
 
 /// Longest model name (bytes): it becomes part of a service name and of file names.
 pub const MAX_MODEL_NAME: usize = 64;
@@ -62,6 +72,24 @@ fn check_model_names(models: &[Arc<Model>]) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// A server port that cannot be created: a live server already has one (each service takes
+/// one server), or something else.
+fn server_port_error(
+    instance: &str,
+    service: &str,
+    error: iceoryx2::service::port_factory::server::ServerCreateError,
+) -> anyhow::Error {
+    match error {
+        iceoryx2::service::port_factory::server::ServerCreateError::ExceedsMaxSupportedServers => {
+            anyhow!(
+                "another torqued is serving instance '{instance}' (its '{service}' service has a \
+             live server): stop it, or choose another --instance"
+            )
+        }
+        e => anyhow!("cannot create the server port of '{service}': {e:?}"),
+    }
 }
 
 /// `torqued serve`: loads the models, then serves until SIGINT/SIGTERM.
@@ -106,6 +134,7 @@ pub struct Server {
     catalog_json: Vec<u8>,
     wake_listener: Option<iceoryx2::port::listener::Listener<ipc::Service>>,
     pool: Pool,
+    memory: memory::MemoryGuard,
     in_flight: Vec<InFlight>,
     mode: Mode,
     max_batch: usize,
@@ -136,38 +165,66 @@ impl Server {
         check_model_names(&models)?;
         let config = iceoryx_config(instance).map_err(|e| anyhow!(e))?;
         crate::root_dir::prepare(instance, settings.group)?;
+        // Files of this instance planted by another user are refused before any is opened.
+        crate::shm_files::make_private(instance, settings.group)?;
         let node = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| anyhow!("cannot create the iceoryx2 node: {e:?}"))?;
-        // Leftovers of a server or clients that crashed on this instance.
+        // Leftovers of a server or clients that crashed on this instance: a killed server's
+        // ports are removed from the services, so that this server can take them over.
         node.try_cleanup_dead_nodes();
 
         let mut services = Vec::new();
         let mut model_servers = Vec::new();
         for model in &models {
-            let service = model_service(&node, model.name(), true).map_err(|e| {
-                anyhow!("cannot create service for '{}' ({e}); is another torqued serving instance '{instance}'?", model.name())
-            })?;
+            // Created, or taken over from an earlier server if its clients still hold it.
+            let service = model_service(&node, model.name(), true)
+                .map_err(|e| anyhow!("cannot open the service of model '{}': {e}", model.name()))?;
             let server = service
                 .server_builder()
-                .initial_max_slice_len(model.dof().max(1) * 1024)
-                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                // One fixed-size segment, room for the largest batch in every slot: a
+                // growable one is up to 255 segments, and iceoryx2 walks every slot of every
+                // segment when a client connects or leaves, on this thread (13 ms per client
+                // measured with 1024 slots). The file is sparse: only written pages are
+                // memory.
+                .initial_max_slice_len(model.dof().max(1) * settings.max_batch)
+                .allocation_strategy(AllocationStrategy::Static)
+                // One response per request (the default, 2, sizes the segment for two).
+                .max_loaned_responses_per_request(1)
+                // Room for every request every client may have in flight, not for iceoryx2's
+                // worst case (which also counts requests clients gave up on, six times more):
+                // the segment and every client's connection are sized by this. A response that
+                // finds no room is answered OutOfMemory.
+                .override_response_preallocation(|_| RESPONSES_IN_FLIGHT)
                 .create()
-                .map_err(|e| anyhow!("cannot create server port for '{}': {e:?}", model.name()))?;
+                .map_err(|e| server_port_error(instance, model.name(), e))?;
             debug!(model = %model.name(), "server port ready");
             services.push(service);
             model_servers.push(server);
         }
+        let catalog_json = serde_json::to_vec(&Catalog {
+            protocol_version: torqued_shared::PROTOCOL_VERSION,
+            mode: settings.mode.name().to_string(),
+            max_batch: settings.max_batch,
+            workers: settings.workers,
+            models: models.iter().map(|m| catalog_entry(m)).collect(),
+        })?;
         let catalog = catalog_service(&node, true)
-            .map_err(|e| anyhow!("cannot create the catalog ({e}); is another torqued serving instance '{instance}'?"))?;
+            .map_err(|e| anyhow!("cannot open the catalog service: {e}"))?;
         let catalog_server = catalog
             .server_builder()
-            .initial_max_slice_len(4096)
-            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            // Every answer is the same JSON: one fixed-size segment (a growable one is 255
+            // segments, and iceoryx2 walks every slot of every segment when a client leaves).
+            .initial_max_slice_len(catalog_json.len().max(1))
+            .allocation_strategy(AllocationStrategy::Static)
+            .max_loaned_responses_per_request(1)
+            .override_response_preallocation(|_| {
+                torqued_shared::services::MAX_CLIENTS * CATALOG_REQUESTS_PER_CLIENT
+            })
             .create()
-            .map_err(|e| anyhow!("cannot create the catalog port: {e:?}"))?;
+            .map_err(|e| server_port_error(instance, "catalog", e))?;
         let (wake, wake_listener) = match settings.mode {
             Mode::Spin => (None, None),
             Mode::Wait => {
@@ -179,6 +236,8 @@ impl Server {
                 (Some(wake), Some(listener))
             }
         };
+        // iceoryx2 makes its global management segment writable by every user.
+        crate::shm_files::make_private(instance, settings.group)?;
         let pool = Pool::with_pinning(
             models.clone(),
             settings.workers,
@@ -188,13 +247,7 @@ impl Server {
         if settings.pin_cores && !torqued_dynamics::pool::pin_current_thread(0) {
             warn!("could not pin the service thread to core 0");
         }
-        let catalog_json = serde_json::to_vec(&Catalog {
-            protocol_version: torqued_shared::PROTOCOL_VERSION,
-            mode: settings.mode.name().to_string(),
-            max_batch: settings.max_batch,
-            workers: settings.workers,
-            models: models.iter().map(|m| catalog_entry(m)).collect(),
-        })?;
+
         info!(
             instance,
             mode = settings.mode.name(),
@@ -217,6 +270,7 @@ impl Server {
             catalog_json,
             wake_listener,
             pool,
+            memory: memory::MemoryGuard::new(instance, settings.max_shared_memory),
             in_flight: Vec::with_capacity(MAX_RUNNING),
             mode: settings.mode,
             max_batch: settings.max_batch,
