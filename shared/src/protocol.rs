@@ -16,6 +16,14 @@ pub enum Operation {
     /// No computation: the reply has `count·dof` values copied from the request, whose payload
     /// must hold at least that many (a reply is never larger than its request).
     Echo = 3,
+    /// The mass matrix M(q); payload `[q]` per configuration, reply dof·dof values (row-major)
+    /// per configuration.
+    MassMatrix = 4,
+    /// Nonlinear effects C(q, q̇) q̇ + g(q); payload `[q | q̇]` per configuration.
+    NonlinearEffects = 5,
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)); payload `[q | q̇ | τ]` per
+    /// configuration, reply q̈.
+    ForwardDynamics = 6,
 }
 
 impl Operation {
@@ -25,16 +33,35 @@ impl Operation {
             1 => Some(Operation::InverseDynamics),
             2 => Some(Operation::Gravity),
             3 => Some(Operation::Echo),
+            4 => Some(Operation::MassMatrix),
+            5 => Some(Operation::NonlinearEffects),
+            6 => Some(Operation::ForwardDynamics),
             _ => None,
         }
     }
 
     /// Request values per configuration (`None` for echo, which takes any length).
     pub fn input_stride(self, dof: usize) -> Option<usize> {
+        self.input_fields().map(|fields| fields.len() * dof)
+    }
+
+    /// The request's fields per configuration, in layout order, as indices into
+    /// [`FIELD_NAMES`] (`None` for echo).
+    pub fn input_fields(self) -> Option<&'static [u32]> {
         match self {
-            Operation::InverseDynamics => Some(3 * dof),
-            Operation::Gravity => Some(dof),
+            Operation::InverseDynamics => Some(&[0, 1, 2]),
+            Operation::Gravity | Operation::MassMatrix => Some(&[0]),
+            Operation::NonlinearEffects => Some(&[0, 1]),
+            Operation::ForwardDynamics => Some(&[0, 1, 3]),
             Operation::Echo => None,
+        }
+    }
+
+    /// Reply values per configuration: dof·dof for the mass matrix, dof otherwise.
+    pub fn output_stride(self, dof: usize) -> usize {
+        match self {
+            Operation::MassMatrix => dof * dof,
+            _ => dof,
         }
     }
 }
@@ -48,11 +75,13 @@ pub enum Status {
     /// `dof` in the header is not the model's; `detail_expected` holds the model's dof.
     DofMismatch = 1,
     /// A value is NaN or infinite: configuration `detail_config`, field `detail_field`
-    /// (0 q, 1 q̇, 2 q̈), dof `detail_index`.
+    /// (0 q, 1 q̇, 2 q̈, 3 τ: [`FIELD_NAMES`]), dof `detail_index`.
     NonFiniteInput = 2,
     /// The header's operation code is none of [`Operation`]'s.
     UnknownOperation = 3,
-    /// More configurations than the server accepts (`detail_expected` holds its limit).
+    /// More configurations than the server accepts (`detail_expected` holds its limit for this
+    /// operation: `--max-batch`, or max(`--max-batch`, dof) / dof for the mass matrix, whose
+    /// reply has dof² values per configuration).
     BatchTooLarge = 4,
     /// The client speaks another protocol version (`detail_expected` holds the server's).
     VersionMismatch = 5,
@@ -62,8 +91,9 @@ pub enum Status {
     EmptyBatch = 7,
     /// The server could not produce a response (e.g. out of shared memory).
     Internal = 8,
-    /// Finite inputs gave a non-finite τ (an overflow, e.g. q̇ = 1e200): configuration
-    /// `detail_config`, dof `detail_index`.
+    /// Finite inputs gave a non-finite result (an overflow, e.g. q̇ = 1e200, or a mass matrix
+    /// that is not positive definite in forward dynamics): configuration `detail_config`,
+    /// index `detail_index` within its result (the dof; row · dof + column for M).
     NonFiniteResult = 9,
     /// The response would take the instance's shared memory past the server's limit
     /// (`--max-shared-memory-mib`), or /dev/shm is nearly full, or every response slot is in
@@ -108,8 +138,9 @@ impl Status {
     }
 }
 
-/// Names of the request fields, indexed by `detail_field`.
-pub const FIELD_NAMES: [&str; 3] = ["q", "qd", "qdd"];
+/// Names of the request fields, indexed by `detail_field` (and by
+/// [`Operation::input_fields`]).
+pub const FIELD_NAMES: [&str; 4] = ["q", "qd", "qdd", "tau"];
 
 /// The user header of a request (its payload: `count` configurations of `f64`).
 #[repr(C)]
@@ -139,7 +170,8 @@ impl Default for RequestHeader {
     }
 }
 
-/// The user header of a response (its payload: τ, `count · dof` values, on success).
+/// The user header of a response (its payload on success: `count · output_stride` values, τ,
+/// q̈ or M as the operation says).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 pub struct ResponseHeader {
@@ -155,7 +187,7 @@ pub struct ResponseHeader {
     pub dof: u32,
     /// Where an error was found: the configuration (see [`Status`]).
     pub detail_config: u32,
-    /// Where an error was found: the field, 0 q, 1 q̇, 2 q̈ ([`FIELD_NAMES`]).
+    /// Where an error was found: the field, 0 q, 1 q̇, 2 q̈, 3 τ ([`FIELD_NAMES`]).
     pub detail_field: u32,
     /// Where an error was found: the dof.
     pub detail_index: u32,

@@ -934,10 +934,12 @@ fn expected_status(
     if header.version != PROTOCOL_VERSION {
         return Status::VersionMismatch;
     }
+    // Inverse dynamics, gravity, echo, mass matrix, nonlinear effects, forward dynamics.
     let stride = match header.operation {
-        1 => Some(3 * dof),
-        2 => Some(dof),
+        1 | 6 => Some(3 * dof),
+        2 | 4 => Some(dof),
         3 => None,
+        5 => Some(2 * dof),
         _ => return Status::UnknownOperation,
     };
     if header.dof as usize != dof {
@@ -946,7 +948,13 @@ fn expected_status(
     if count == 0 {
         return Status::EmptyBatch;
     }
-    if header.count > max_batch {
+    // A response slot holds max(max_batch, dof) · dof values; M has dof² per configuration.
+    let limit = if header.operation == 4 {
+        max_batch.max(dof as u32) / dof as u32
+    } else {
+        max_batch
+    };
+    if header.count > limit {
         return Status::BatchTooLarge;
     }
     match stride {
@@ -986,7 +994,7 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
     // Weighted towards valid fields, so that each check is reached with the others passing.
     let strategy = (
         prop_oneof![8 => Just(PROTOCOL_VERSION), 1 => Just(0u32), 1 => Just(PROTOCOL_VERSION + 1)],
-        prop_oneof![4 => 1u32..=3, 1 => field.clone()],
+        prop_oneof![4 => 1u32..=6, 1 => field.clone()],
         prop_oneof![3 => 1u32..=MAX_BATCH, 1 => field.clone()],
         prop_oneof![4 => Just(7u32), 1 => field],
         any::<u64>(),
@@ -995,6 +1003,7 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
         prop_oneof![
             0usize..90,
             (1usize..5).prop_map(|c| 21 * c),
+            (1usize..5).prop_map(|c| 14 * c),
             (1usize..5).prop_map(|c| 7 * c)
         ],
         proptest::option::of(0usize..90),
@@ -1045,7 +1054,7 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
                     len
                 );
                 let want_len = if want == Status::Ok {
-                    count as usize * 7
+                    count as usize * if operation == 4 { 49 } else { 7 }
                 } else {
                     0
                 };

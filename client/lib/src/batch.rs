@@ -19,7 +19,16 @@ impl ModelHandle {
         operation: Operation,
         count: usize,
     ) -> Result<BatchRequest<'_>, ClientError> {
-        let max = self.connection.catalog.max_batch;
+        // The server's response slots hold max(max_batch, dof) · dof values: a mass-matrix
+        // batch (dof² values per configuration) takes max(max_batch, dof) / dof
+        // configurations.
+        let out_stride = operation.output_stride(self.dof());
+        let max_batch = self.connection.catalog.max_batch;
+        let max = if out_stride > self.dof() {
+            max_batch.max(self.dof()) * self.dof() / out_stride
+        } else {
+            max_batch
+        };
         if count == 0 || count > max {
             return Err(ClientError::BatchSize { got: count, max });
         }
@@ -37,6 +46,7 @@ impl ModelHandle {
             handle: self,
             request,
             stride,
+            out_stride,
             count,
             written: 0,
         })
@@ -54,6 +64,7 @@ pub struct BatchRequest<'h> {
     handle: &'h ModelHandle,
     request: RequestUninit,
     stride: usize,
+    out_stride: usize,
     count: usize,
     /// The payload's first `written` values have been written by this request.
     written: usize,
@@ -164,6 +175,7 @@ impl<'h> BatchRequest<'h> {
             handle: self.handle,
             pending,
             count: self.count,
+            out_stride: self.out_stride,
         })
     }
 
@@ -178,6 +190,7 @@ pub struct PendingBatch<'h> {
     handle: &'h ModelHandle,
     pending: Pending,
     count: usize,
+    out_stride: usize,
 }
 
 impl std::fmt::Debug for PendingBatch<'_> {
@@ -196,16 +209,25 @@ impl PendingBatch<'_> {
             SPIN_BEFORE_YIELD
         };
         let response = wait_for(&self.handle.connection, &self.pending, spin)?;
+        let len = response.payload().len();
+        if len != self.count * self.out_stride {
+            return Err(ClientError::Transport(format!(
+                "an ok answer of {len} values for {} configurations of {}",
+                self.count, self.out_stride
+            )));
+        }
         Ok(BatchResponse {
-            dof: self.handle.dof(),
+            stride: self.out_stride,
             response,
         })
     }
 }
 
-/// τ for every configuration of a batch, read in place from shared memory.
+/// The result for every configuration of a batch (τ, q̈, or M row-major, as the operation
+/// says), read in place from shared memory.
 pub struct BatchResponse {
-    dof: usize,
+    /// Values per configuration: dof, or dof² for the mass matrix.
+    stride: usize,
     response: Response,
 }
 
@@ -220,17 +242,22 @@ impl std::fmt::Debug for BatchResponse {
 impl BatchResponse {
     /// Configurations answered.
     pub fn count(&self) -> usize {
-        self.response.payload().len() / self.dof.max(1)
+        self.response.payload().len() / self.stride.max(1)
     }
 
-    /// All torques, configuration-major.
+    /// Every result, configuration-major.
     pub fn as_slice(&self) -> &[f64] {
         self.response.payload()
     }
 
-    /// Configuration k's torques.
+    /// Configuration k's result: τ (N·m, N), q̈ (rad/s², m/s²) or M (dof × dof, row-major).
+    pub fn result(&self, k: usize) -> &[f64] {
+        &self.as_slice()[k * self.stride..(k + 1) * self.stride]
+    }
+
+    /// Configuration k's torques (the same as [`result`](Self::result)).
     pub fn tau(&self, k: usize) -> &[f64] {
-        &self.as_slice()[k * self.dof..(k + 1) * self.dof]
+        self.result(k)
     }
 
     /// Time the server spent computing.

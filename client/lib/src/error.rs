@@ -43,14 +43,14 @@ pub enum ClientError {
         /// The names it serves, comma-separated.
         served: String,
     },
-    /// A vector of a single-configuration call has the wrong length.
-    #[error("{field} has {got} values, model '{model}' has {expected} degrees of freedom")]
+    /// A vector of a single-configuration call has the wrong length (dof, or dof² for M).
+    #[error("{field} has {got} values, model '{model}' needs {expected}")]
     WrongLength {
         /// The model.
         model: String,
-        /// `q`, `qd`, `qdd` or `tau`.
+        /// `q`, `qd`, `qdd`, `tau` or `M`.
         field: &'static str,
-        /// The model's dof.
+        /// The length due: the model's dof (dof² for M).
         expected: usize,
         /// The length given.
         got: usize,
@@ -133,7 +133,7 @@ fn describe(status: Status, header: &ResponseHeader) -> String {
             header.detail_index
         ),
         Status::NonFiniteResult => format!(
-            "{} at configuration {}: τ[{}] is not finite although every input is (overflow?)",
+            "{} at configuration {}: result[{}] is not finite although every input is (an overflow, or in forward dynamics a mass matrix that is not positive definite)",
             status.name(),
             header.detail_config,
             header.detail_index

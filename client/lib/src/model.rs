@@ -95,29 +95,73 @@ impl ModelHandle {
         self.single(
             Operation::InverseDynamics,
             &[("q", q), ("qd", qd), ("qdd", qdd)],
-            tau,
+            ("tau", tau),
         )
     }
 
     /// τ = g(q) for one configuration.
     pub fn gravity(&self, q: &[f64], tau: &mut [f64]) -> Result<(), ClientError> {
-        self.single(Operation::Gravity, &[("q", q)], tau)
+        self.single(Operation::Gravity, &[("q", q)], ("tau", tau))
+    }
+
+    /// M(q), the joint-space mass matrix, into `mass` (dof · dof values, row-major; kg·m²
+    /// between revolute joints, kg between prismatic ones, kg·m between the two).
+    pub fn mass_matrix(&self, q: &[f64], mass: &mut [f64]) -> Result<(), ClientError> {
+        self.single(Operation::MassMatrix, &[("q", q)], ("M", mass))
+    }
+
+    /// τ = C(q, q̇) q̇ + g(q), the nonlinear effects, for one configuration.
+    pub fn nonlinear_effects(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.single(
+            Operation::NonlinearEffects,
+            &[("q", q), ("qd", qd)],
+            ("tau", tau),
+        )
+    }
+
+    /// q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)), forward dynamics, for one configuration.
+    pub fn forward_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.single(
+            Operation::ForwardDynamics,
+            &[("q", q), ("qd", qd), ("tau", tau)],
+            ("qdd", qdd),
+        )
     }
 
     /// A round trip with no computation: the transport's own cost.
     pub fn echo(&self, q: &[f64], tau: &mut [f64]) -> Result<(), ClientError> {
-        self.single(Operation::Echo, &[("q", q)], tau)
+        self.single(Operation::Echo, &[("q", q)], ("tau", tau))
     }
 
     fn single(
         &self,
         operation: Operation,
         fields: &[(&'static str, &[f64])],
-        tau: &mut [f64],
+        (out_field, out): (&'static str, &mut [f64]),
     ) -> Result<(), ClientError> {
         let n = self.dof();
-        for &(field, values) in fields.iter().chain(std::iter::once(&("tau", &*tau))) {
+        for &(field, values) in fields {
             self.check_len(field, values.len())?;
+        }
+        let out_len = operation.output_stride(n);
+        if out.len() != out_len {
+            return Err(ClientError::WrongLength {
+                model: self.info.name.clone(),
+                field: out_field,
+                expected: out_len,
+                got: out.len(),
+            });
         }
         let mut request = self.loan(operation, 1, fields.len() * n)?;
         let payload = request.payload_mut();
@@ -141,13 +185,13 @@ impl ModelHandle {
         self.wake_server();
         let response = wait_for(&self.connection, &pending, SPIN_BEFORE_YIELD)?;
         let answer = response.payload();
-        if answer.len() != n {
+        if answer.len() != out_len {
             return Err(ClientError::Transport(format!(
-                "an ok answer of {} values for {n}",
+                "an ok answer of {} values for {out_len}",
                 answer.len()
             )));
         }
-        tau.copy_from_slice(answer);
+        out.copy_from_slice(answer);
         Ok(())
     }
 

@@ -1,36 +1,53 @@
 //! The JSON batch format of `torqued eval` and `torquectl eval`.
 //!
-//! Input: `{"q": [[..], ..], "qd": [[..], ..], "qdd": [[..], ..]}`, one row per configuration
-//! (rad or m, rad/s or m/s, rad/s² or m/s²), columns in the model's dof order — or, with
-//! `"joints": \[names\]`, in the order those names give (every joint of the model exactly once).
-//! `qd`/`qdd` are not read for gravity. A batch needs at least one configuration.
-//! Output: `{"model": NAME, "joints": \[names\], "tau": [[..], ..]}` (N·m or N), columns in the
-//! order of `joints`: the input's order when it named its joints, the model's otherwise.
+//! Input: `{"q": [[..], ..], "qd": [[..], ..], "qdd": [[..], ..], "tau": [[..], ..]}`, one row
+//! per configuration (rad or m, rad/s or m/s, rad/s² or m/s², N·m or N), columns in the model's
+//! dof order — or, with `"joints": \[names\]`, in the order those names give (every joint of
+//! the model exactly once). Each operation reads its fields (`Operation::input_fields`): q for
+//! gravity and M; q, qd for nle; q, qd, qdd for rnea; q, qd, tau for forward. A batch needs at
+//! least one configuration.
+//! Output: `{"model": NAME, "joints": \[names\], KEY: [..]}` with KEY `tau` (N·m or N: rnea,
+//! gravity, nle), `qdd` (forward) or `M` (one dof × dof matrix per configuration, as rows;
+//! kg·m², kg·m or kg), in the order of `joints`: the input's when it named its joints, the
+//! model's otherwise.
 
-use serde::Serialize;
-use serde_json::Value;
+use serde_json::{Map, Value};
 
 use crate::operation::Operation;
 
+/// Every input field a batch may carry, and what the operations read: `q`, `qd`, `qdd`, `tau`.
+const INPUT_FIELDS: [&str; 4] = ["q", "qd", "qdd", "tau"];
+
 /// A parsed batch, flat and row-major in the model's dof order: configuration k's q is
-/// `q[k*dof..(k+1)*dof]`.
+/// `q[k*dof..(k+1)*dof]`. A field the operation does not read is empty.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BatchInput {
     /// Configurations.
     pub count: usize,
-    /// Positions, count × dof, model order.
+    /// Positions (rad, m), count × dof, model order.
     pub q: Vec<f64>,
-    /// Velocities, count × dof (empty for gravity).
+    /// Velocities (rad/s, m/s), count × dof.
     pub qd: Vec<f64>,
-    /// Accelerations, count × dof (empty for gravity).
+    /// Accelerations (rad/s², m/s²), count × dof (inverse dynamics).
     pub qdd: Vec<f64>,
+    /// Joint torques and forces (N·m, N), count × dof (forward dynamics).
+    pub tau: Vec<f64>,
     /// When the input named its joints: the model's dof index of each input column.
     pub columns: Option<Vec<usize>>,
 }
 
 impl BatchInput {
-    /// Writes the batch in the wire layout (`[q | q̇ | q̈]` or `[q]` per configuration) into `wire`,
-    /// which must hold `count · stride` values.
+    fn field(&self, name: &str) -> &[f64] {
+        match name {
+            "q" => &self.q,
+            "qd" => &self.qd,
+            "qdd" => &self.qdd,
+            _ => &self.tau,
+        }
+    }
+
+    /// Writes the batch in the wire layout (the operation's fields one after another per
+    /// configuration, e.g. `[q | q̇ | q̈]`) into `wire`, which must hold `count · stride` values.
     pub fn write_wire(&self, op: Operation, dof: usize, wire: &mut [f64]) {
         let stride = op.input_stride(dof);
         for (k, config) in wire
@@ -39,24 +56,11 @@ impl BatchInput {
             .enumerate()
         {
             let row = k * dof..(k + 1) * dof;
-            config[..dof].copy_from_slice(&self.q[row.clone()]);
-            if op == Operation::InverseDynamics {
-                config[dof..2 * dof].copy_from_slice(&self.qd[row.clone()]);
-                config[2 * dof..].copy_from_slice(&self.qdd[row]);
+            for (f, name) in op.input_fields().iter().enumerate() {
+                config[f * dof..(f + 1) * dof].copy_from_slice(&self.field(name)[row.clone()]);
             }
         }
     }
-}
-
-#[derive(Debug, Serialize)]
-/// The output document of `eval`.
-pub struct BatchOutput<'a> {
-    /// The model's name.
-    pub model: &'a str,
-    /// The joints, in the order of `tau`'s columns.
-    pub joints: Vec<&'a str>,
-    /// τ per configuration (N·m or N).
-    pub tau: Vec<Vec<f64>>,
 }
 
 /// Reads the input's `"joints"`, if any: the model's dof index of each column.
@@ -104,17 +108,16 @@ pub fn parse_batch(text: &str, op: Operation, joints: &[&str]) -> Result<BatchIn
     let object = value
         .as_object()
         .ok_or("input must be a JSON object with a \"q\" array")?;
-    let known: &[&str] = &["q", "qd", "qdd", "joints"];
-    if let Some(key) = object.keys().find(|k| !known.contains(&k.as_str())) {
+    if let Some(key) = object
+        .keys()
+        .find(|k| k.as_str() != "joints" && !INPUT_FIELDS.contains(&k.as_str()))
+    {
         return Err(format!(
-            "unknown field \"{key}\" (expected \"q\", \"qd\", \"qdd\", \"joints\")"
+            "unknown field \"{key}\" (expected \"q\", \"qd\", \"qdd\", \"tau\", \"joints\")"
         ));
     }
     let columns = column_order(object.get("joints"), joints)?;
-    let fields: &[&'static str] = match op {
-        Operation::InverseDynamics => &["q", "qd", "qdd"],
-        Operation::Gravity => &["q"],
-    };
+    let fields = op.input_fields();
     let mut flat: Vec<Vec<f64>> = Vec::new();
     let mut count = None;
     for &field in fields {
@@ -160,48 +163,66 @@ pub fn parse_batch(text: &str, op: Operation, joints: &[&str]) -> Result<BatchIn
     if count == 0 {
         return Err("the input has no configuration (\"q\" is empty)".into());
     }
-    let mut flat = flat.into_iter();
-    let q = flat.next().unwrap_or_default();
-    let qd = flat.next().unwrap_or_default();
-    let qdd = flat.next().unwrap_or_default();
-    Ok(BatchInput {
+    let mut input = BatchInput {
         count,
-        q,
-        qd,
-        qdd,
+        q: Vec::new(),
+        qd: Vec::new(),
+        qdd: Vec::new(),
+        tau: Vec::new(),
         columns,
-    })
+    };
+    for (&field, values) in fields.iter().zip(flat) {
+        match field {
+            "q" => input.q = values,
+            "qd" => input.qd = values,
+            "qdd" => input.qdd = values,
+            _ => input.tau = values,
+        }
+    }
+    Ok(input)
 }
 
-/// Serializes results as the output document: `tau` is in the model's dof order (`joints`);
-/// with `columns` (the input named its joints) the output follows the input's order instead.
+/// Serializes results as the output document `{"model", "joints", KEY: rows}` with KEY the
+/// operation's output key (`tau`, `qdd`: one row of dof values per configuration; `M`: one
+/// dof × dof matrix, as rows, per configuration). Columns (and M's rows) are in the model's dof
+/// order (`joints`); with `columns` (the input named its joints) in the input's order instead.
 pub fn format_output(
     model: &str,
     joints: Vec<&str>,
-    tau: &[f64],
+    op: Operation,
+    results: &[f64],
     columns: Option<&[usize]>,
 ) -> String {
     let dof = joints.len();
-    let rows: Vec<Vec<f64>> = if dof == 0 {
+    let order: Vec<usize> = match columns {
+        Some(columns) => columns.to_vec(),
+        None => (0..dof).collect(),
+    };
+    let stride = op.output_stride(dof);
+    let rows: Vec<Value> = if dof == 0 {
         Vec::new()
     } else {
-        tau.chunks(dof)
-            .map(|row| match columns {
-                Some(columns) => columns.iter().map(|&i| row[i]).collect(),
-                None => row.to_vec(),
+        results
+            .chunks(stride)
+            .map(|result| match op {
+                Operation::MassMatrix => Value::from(
+                    order
+                        .iter()
+                        .map(|&r| order.iter().map(|&c| result[r * dof + c]).collect())
+                        .collect::<Vec<Vec<f64>>>(),
+                ),
+                _ => Value::from(order.iter().map(|&i| result[i]).collect::<Vec<f64>>()),
             })
             .collect()
     };
-    let joints = match columns {
-        Some(columns) => columns.iter().map(|&i| joints[i]).collect(),
-        None => joints,
-    };
-    let out = BatchOutput {
-        model,
-        joints,
-        tau: rows,
-    };
-    serde_json::to_string(&out).expect("plain data serializes")
+    let mut out = Map::new();
+    out.insert("model".into(), Value::from(model));
+    out.insert(
+        "joints".into(),
+        Value::from(order.iter().map(|&i| joints[i]).collect::<Vec<&str>>()),
+    );
+    out.insert(op.output_key().into(), Value::Array(rows));
+    serde_json::to_string(&Value::Object(out)).expect("plain data serializes")
 }
 
 /// Reads a file, or standard input for `-`.

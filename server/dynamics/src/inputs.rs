@@ -40,12 +40,14 @@ pub fn random_batch_within(
                 lo
             });
         }
-        if op == Operation::InverseDynamics {
+        for field in &op.input_fields()[1..] {
+            let bound = match *field {
+                "qd" => 2.0,
+                "qdd" => 5.0,
+                _ => 20.0, // tau
+            };
             for _ in 0..n {
-                out.push(rng.random_range(-2.0..2.0));
-            }
-            for _ in 0..n {
-                out.push(rng.random_range(-5.0..5.0));
+                out.push(rng.random_range(-bound..bound));
             }
         }
     }

@@ -27,7 +27,10 @@ pub mod routing;
 pub mod simd;
 pub mod sincos;
 
-pub use algorithm::{gravity, rnea, Data, InputError};
+pub use algorithm::{
+    forward_dynamics, gravity, mass_matrix, nonlinear_effects, rnea, solve_mass_matrix, Data,
+    InputError,
+};
 pub use engine::BatchEngine;
 pub use model::{Model, ModelError};
 pub use operation::Operation;

@@ -11,17 +11,44 @@ pub enum Operation {
     InverseDynamics,
     /// Gravity torques g(q); input per configuration `[q]`.
     Gravity,
+    /// The joint-space mass matrix M(q), n × n row-major per configuration (composite rigid
+    /// body algorithm); input per configuration `[q]`.
+    MassMatrix,
+    /// Nonlinear effects C(q, q̇) q̇ + g(q); input per configuration `[q | q̇]`.
+    NonlinearEffects,
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)); input per configuration
+    /// `[q | q̇ | τ]`.
+    ForwardDynamics,
 }
 
 impl Operation {
     /// Every operation, in a fixed order.
-    pub const ALL: [Operation; 2] = [Operation::InverseDynamics, Operation::Gravity];
+    pub const ALL: [Operation; 5] = [
+        Operation::InverseDynamics,
+        Operation::Gravity,
+        Operation::MassMatrix,
+        Operation::NonlinearEffects,
+        Operation::ForwardDynamics,
+    ];
 
-    /// The name used on command lines and in JSON (`rnea`, `gravity`).
+    /// The name used on command lines and in JSON (`rnea`, `gravity`, `mass-matrix`, `nle`,
+    /// `forward`).
     pub fn name(self) -> &'static str {
         match self {
             Operation::InverseDynamics => "rnea",
             Operation::Gravity => "gravity",
+            Operation::MassMatrix => "mass-matrix",
+            Operation::NonlinearEffects => "nle",
+            Operation::ForwardDynamics => "forward",
+        }
+    }
+
+    /// The key of the result in JSON output (`tau`, `M`, `qdd`).
+    pub fn output_key(self) -> &'static str {
+        match self {
+            Operation::InverseDynamics | Operation::Gravity | Operation::NonlinearEffects => "tau",
+            Operation::MassMatrix => "M",
+            Operation::ForwardDynamics => "qdd",
         }
     }
 
@@ -29,9 +56,14 @@ impl Operation {
     /// `[q | q̇ | q̈]`, dof for `[q]`. The one place this layout is decided on the engine's side
     /// (the protocol's `Operation::input_stride` is checked against it by a test).
     pub fn input_stride(self, dof: usize) -> usize {
+        self.input_fields().len() * dof
+    }
+
+    /// Values per configuration in a batch's output: n·n for M, n otherwise.
+    pub fn output_stride(self, dof: usize) -> usize {
         match self {
-            Operation::InverseDynamics => 3 * dof,
-            Operation::Gravity => dof,
+            Operation::MassMatrix => dof * dof,
+            _ => dof,
         }
     }
 
@@ -39,8 +71,19 @@ impl Operation {
     pub fn input_fields(self) -> &'static [&'static str] {
         match self {
             Operation::InverseDynamics => &["q", "qd", "qdd"],
-            Operation::Gravity => &["q"],
+            Operation::Gravity | Operation::MassMatrix => &["q"],
+            Operation::NonlinearEffects => &["q", "qd"],
+            Operation::ForwardDynamics => &["q", "qd", "tau"],
         }
+    }
+
+    /// Whether the lane (SIMD) kernels compute this operation; the others run the scalar
+    /// algorithms on every core.
+    pub fn has_lane_kernel(self) -> bool {
+        matches!(
+            self,
+            Operation::InverseDynamics | Operation::Gravity | Operation::NonlinearEffects
+        )
     }
 }
 
@@ -57,6 +100,8 @@ impl FromStr for Operation {
         Operation::ALL
             .into_iter()
             .find(|op| op.name() == text)
-            .ok_or_else(|| format!("unknown operation '{text}' (rnea or gravity)"))
+            .ok_or_else(|| {
+                format!("unknown operation '{text}' (rnea, gravity, mass-matrix, nle or forward)")
+            })
     }
 }

@@ -33,6 +33,26 @@ pub fn force_unit(joint_type: &str) -> &'static str {
 /// `values` as a table of joint, type, value and unit (one line per joint, a header first),
 /// the value column headed `label`.
 pub fn joint_table(label: &str, joints: &[(&str, &str)], values: &[f64]) -> String {
+    joint_table_in(label, joints, values, force_unit)
+}
+
+/// [`joint_table`] of accelerations q̈ (rad/s², m/s² for prismatic joints).
+pub fn acceleration_table(label: &str, joints: &[(&str, &str)], values: &[f64]) -> String {
+    joint_table_in(label, joints, values, |kind| {
+        if kind == "prismatic" {
+            "m/s²"
+        } else {
+            "rad/s²"
+        }
+    })
+}
+
+fn joint_table_in(
+    label: &str,
+    joints: &[(&str, &str)],
+    values: &[f64],
+    unit: fn(&str) -> &'static str,
+) -> String {
     let name_width = joints
         .iter()
         .map(|(n, _)| n.len())
@@ -53,7 +73,7 @@ pub fn joint_table(label: &str, joints: &[(&str, &str)], values: &[f64]) -> Stri
     for ((name, kind), number) in joints.iter().zip(&numbers) {
         text.push_str(&format!(
             "{name:<name_width$}  {kind:<10}  {number:>width$}  {}\n",
-            force_unit(kind)
+            unit(kind)
         ));
     }
     text

@@ -10,6 +10,7 @@
 //!
 //! In process, [`crate::pool::Pool::evaluate`] shares a batch from [`POOL_SHARES_FROM`] on.
 
+use crate::operation::Operation;
 use crate::simd::W;
 
 /// The lane kernels run from one full lane block on (`KernelChoice::Auto`).
@@ -29,3 +30,25 @@ pub const SERVICE_BITE: usize = 256;
 /// thread and the waiting client for the cores (measured: 1024-batch round trips 85–90 µs
 /// shared, 68–70 µs on the service thread alone).
 pub const SERVICE_SHARES_FROM: usize = 2048;
+
+/// How many times a configuration of `op` costs more than one of inverse dynamics on the lane
+/// kernels, roughly (the scalar mass matrix and forward dynamics: 0.3–1 µs against 36 ns per
+/// Panda configuration): the service thread's bites and sharing threshold shrink by it, so that
+/// a control loop's request waits no longer behind a large batch of them.
+pub fn cost_scale(op: Operation) -> usize {
+    if op.has_lane_kernel() {
+        1
+    } else {
+        8
+    }
+}
+
+/// [`SERVICE_BITE`] for `op`.
+pub fn service_bite(op: Operation) -> usize {
+    SERVICE_BITE / cost_scale(op)
+}
+
+/// [`SERVICE_SHARES_FROM`] for `op`.
+pub fn service_shares_from(op: Operation) -> usize {
+    SERVICE_SHARES_FROM / cost_scale(op)
+}

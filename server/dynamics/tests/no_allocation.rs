@@ -25,6 +25,22 @@ fn kernels_and_pool_do_not_allocate() {
         let n = model.dof();
         let wire = random_wire_batch(&model, Operation::InverseDynamics, 256, 7);
         let gravity_wire = random_wire_batch(&model, Operation::Gravity, 256, 8);
+        // Every other operation, with its own input and output sizes.
+        let others: Vec<(Operation, Vec<f64>, Vec<f64>)> = [
+            Operation::MassMatrix,
+            Operation::NonlinearEffects,
+            Operation::ForwardDynamics,
+        ]
+        .into_iter()
+        .map(|op| {
+            (
+                op,
+                random_wire_batch(&model, op, 256, 9),
+                vec![0.0; 256 * op.output_stride(n)],
+            )
+        })
+        .collect();
+        let mut others = others;
         let mut data = Data::new(&model);
         let mut tau = vec![0.0; n];
         let mut out = vec![0.0; 256 * n];
@@ -40,6 +56,9 @@ fn kernels_and_pool_do_not_allocate() {
             for _ in 0..4 {
                 engine.evaluate(Operation::InverseDynamics, &wire, &mut out);
                 engine.evaluate(Operation::Gravity, &gravity_wire, &mut out);
+                for (op, input, output) in &mut others {
+                    engine.evaluate(*op, input, output);
+                }
             }
         }
         let count = allocations_during(|| {
@@ -66,6 +85,9 @@ fn kernels_and_pool_do_not_allocate() {
                 for _ in 0..16 {
                     engine.evaluate(Operation::InverseDynamics, &wire, &mut out);
                     engine.evaluate(Operation::Gravity, &gravity_wire, &mut out);
+                    for (op, input, output) in &mut others {
+                        engine.evaluate(*op, input, output);
+                    }
                 }
             }
         });

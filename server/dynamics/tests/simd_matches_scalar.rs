@@ -104,9 +104,10 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     #[test]
-    fn lanes_match_scalar(which in 0usize..7, count in 1usize..41, seed in 0u64..1000, gravity_only in any::<bool>()) {
+    fn lanes_match_scalar(which in 0usize..7, count in 1usize..41, seed in 0u64..1000, which_op in 0usize..3) {
         let models = models();
-        let op = if gravity_only { Operation::Gravity } else { Operation::InverseDynamics };
+        let op = [Operation::InverseDynamics, Operation::Gravity, Operation::NonlinearEffects][which_op];
+        assert!(op.has_lane_kernel());
         check(&models[which], op, count, seed)?;
     }
 }
@@ -118,6 +119,7 @@ fn mixed_model_has_every_joint_type() {
     for count in [1, 7, 8, 9, 100] {
         check(model, Operation::InverseDynamics, count, 3).unwrap();
         check(model, Operation::Gravity, count, 4).unwrap();
+        check(model, Operation::NonlinearEffects, count, 5).unwrap();
     }
 }
 

@@ -33,6 +33,8 @@ const EXAMPLES: &str = "Examples (with `torqued` serving the built-in models):
   torquectl models
   torquectl rnea --model panda --q 0,0.1,0.2,-1,0,1,0.3 --qdd 0,0,0,0,0,0,1
   torquectl gravity --model ur5 --q 0,-1.57,0,0,0,0 --json
+  torquectl forward --model panda --q 0,0.1,0.2,-1,0,1,0.3 --tau 0,0,0,0,0,0,0.1
+  torquectl eval --model panda --op mass-matrix --input examples/panda_rnea.json
   torquectl eval --model panda --input examples/panda_rnea.json
   torquectl bench latency --model panda --n 20000
   torquectl completions bash > ~/.local/share/bash-completion/completions/torquectl";
@@ -49,6 +51,14 @@ pub enum Command {
     Rnea(RneaArgs),
     /// Gravity torques g(q) for one configuration (N·m / N).
     Gravity(GravityArgs),
+    /// The joint-space mass matrix M(q) for one configuration (dof × dof, row by row; kg·m²
+    /// between revolute joints, kg between prismatic ones, kg·m across).
+    MassMatrix(MassMatrixArgs),
+    /// Nonlinear effects C(q, q̇) q̇ + g(q) for one configuration (N·m / N).
+    Nle(NleArgs),
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) for one configuration (rad/s² /
+    /// m/s²).
+    Forward(ForwardArgs),
     /// Evaluate a JSON batch on the server (same format as `torqued eval`).
     Eval(EvalArgs),
     /// Benchmark the server against same-run baselines.
@@ -81,6 +91,12 @@ pub enum OpArg {
     Rnea,
     /// Gravity torques g(q).
     Gravity,
+    /// The joint-space mass matrix M(q) (dof × dof; kg·m², kg·m, kg), from q.
+    MassMatrix,
+    /// Nonlinear effects C(q, q̇) q̇ + g(q) (N·m, N), from q and q̇.
+    Nle,
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (rad/s², m/s²), from q, q̇ and τ.
+    Forward,
 }
 
 impl From<OpArg> for Operation {
@@ -88,6 +104,9 @@ impl From<OpArg> for Operation {
         match arg {
             OpArg::Rnea => Operation::InverseDynamics,
             OpArg::Gravity => Operation::Gravity,
+            OpArg::MassMatrix => Operation::MassMatrix,
+            OpArg::Nle => Operation::NonlinearEffects,
+            OpArg::Forward => Operation::ForwardDynamics,
         }
     }
 }
@@ -97,19 +116,25 @@ pub fn wire_operation(op: Operation) -> torqued_client::Operation {
     match op {
         Operation::InverseDynamics => torqued_client::Operation::InverseDynamics,
         Operation::Gravity => torqued_client::Operation::Gravity,
+        Operation::MassMatrix => torqued_client::Operation::MassMatrix,
+        Operation::NonlinearEffects => torqued_client::Operation::NonlinearEffects,
+        Operation::ForwardDynamics => torqued_client::Operation::ForwardDynamics,
     }
 }
 
 /// The files and operation of `eval` (the same flags as `torqued eval`).
 #[derive(Debug, Clone, Args)]
 pub struct EvalFiles {
-    /// JSON batch `{"q": [[..]], "qd": [[..]], "qdd": [[..]]}` (rad, rad/s, rad/s²; m, m/s,
-    /// m/s² for prismatic joints), one row per configuration, columns in the model's dof order
-    /// or in the order of an optional "joints": \[names\] list; `-` reads standard input.
+    /// JSON batch `{"q": [[..]], "qd": [[..]], "qdd": [[..]], "tau": [[..]]}` (rad, rad/s,
+    /// rad/s², N·m; m, m/s, m/s², N for prismatic joints), one row per configuration, columns in
+    /// the model's dof order or in the order of an optional "joints": \[names\] list; each
+    /// --op reads its own fields (q: gravity, mass-matrix; q, qd: nle; q, qd, qdd: rnea; q, qd,
+    /// tau: forward). `-` reads standard input.
     #[arg(long, value_name = "IN.json")]
     pub input: String,
-    /// Where to write {"model", "joints", "tau"} (τ in N·m, or N for prismatic joints);
-    /// `-` writes standard output.
+    /// Where to write {"model", "joints", KEY}: KEY `tau` (N·m, or N for prismatic joints) for
+    /// rnea, gravity and nle, `qdd` (rad/s², m/s²) for forward, `M` (one dof × dof matrix of
+    /// rows per configuration) for mass-matrix; `-` writes standard output.
     #[arg(long, value_name = "OUT.json", default_value = "-")]
     pub output: String,
     /// What to compute.
@@ -157,6 +182,58 @@ pub struct GravityArgs {
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
     pub q: Vector,
     /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct MassMatrixArgs {
+    /// A model the server serves, by name (`torquectl models` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
+    /// order.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
+    pub q: Vector,
+    /// Print {"joints": [..], "M": [[..], ..]} (rows, full precision) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct NleArgs {
+    /// A model the server serves, by name (`torquectl models` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
+    /// order.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
+    pub q: Vector,
+    /// Joint velocities q̇ (rad/s or m/s), same order (default zeros).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "V1,V2,..")]
+    pub qd: Option<Vector>,
+    /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ForwardArgs {
+    /// A model the server serves, by name (`torquectl models` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
+    /// order.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
+    pub q: Vector,
+    /// Joint velocities q̇ (rad/s or m/s), same order (default zeros).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "V1,V2,..")]
+    pub qd: Option<Vector>,
+    /// Joint torques τ (N·m, or N for prismatic joints), same order (default zeros: the robot
+    /// falls under gravity).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "T1,T2,..")]
+    pub tau: Option<Vector>,
+    /// Print {"joints": [..], "qdd": [..]} (full precision) instead of a table.
     #[arg(long)]
     pub json: bool,
 }
@@ -269,6 +346,61 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             model.gravity(&args.q.0, &mut tau)?;
             print_tau(&model, &tau, args.json);
         }
+        Command::MassMatrix(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let n = model.dof();
+            let mut mass = vec![0.0; n * n];
+            model.mass_matrix(&args.q.0, &mut mass)?;
+            let names: Vec<&str> = model.joint_names().collect();
+            let rows: Vec<&[f64]> = mass.chunks(n.max(1)).collect();
+            if args.json {
+                crate::out!("{}", serde_json::json!({ "joints": names, "M": rows }));
+            } else {
+                let width = names.iter().map(|n| n.len()).max().unwrap_or(0);
+                for (name, row) in names.iter().zip(&rows) {
+                    let values: Vec<String> = row.iter().map(|v| format!("{v:>12.6}")).collect();
+                    crate::out!("{name:<width$} {}", values.join(" "));
+                }
+            }
+        }
+        Command::Nle(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let n = model.dof();
+            let qd = args.qd.clone().map(|v| v.0).unwrap_or_else(|| vec![0.0; n]);
+            let mut tau = vec![0.0; n];
+            model.nonlinear_effects(&args.q.0, &qd, &mut tau)?;
+            print_tau(&model, &tau, args.json);
+        }
+        Command::Forward(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let n = model.dof();
+            let qd = args.qd.clone().map(|v| v.0).unwrap_or_else(|| vec![0.0; n]);
+            let tau = args
+                .tau
+                .clone()
+                .map(|v| v.0)
+                .unwrap_or_else(|| vec![0.0; n]);
+            let mut qdd = vec![0.0; n];
+            model.forward_dynamics(&args.q.0, &qd, &tau, &mut qdd)?;
+            let names: Vec<&str> = model.joint_names().collect();
+            if args.json {
+                crate::out!("{}", serde_json::json!({ "joints": names, "qdd": qdd }));
+            } else {
+                let joints: Vec<(&str, &str)> = model
+                    .info()
+                    .joints
+                    .iter()
+                    .map(|j| (j.name.as_str(), j.kind.as_str()))
+                    .collect();
+                crate::out!(
+                    "{}",
+                    torqued_dynamics::report::acceleration_table("qdd", &joints, &qdd).trim_end()
+                );
+            }
+        }
         Command::Eval(EvalArgs { model, files: args }) => {
             let text =
                 read_input(&args.input).with_context(|| format!("cannot read {}", args.input))?;
@@ -285,6 +417,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let out = format_output(
                 model.name(),
                 joints,
+                op,
                 response.as_slice(),
                 batch.columns.as_deref(),
             );

@@ -1,11 +1,15 @@
-//! Batches in the wire layout: configuration k occupies `input[k*stride..(k+1)*stride]` as
-//! `[q | q̇ | q̈]` (inverse dynamics, stride 3·dof) or `[q]` (gravity, stride dof); τ for
-//! configuration k goes to `output[k*dof..(k+1)*dof]`.
+//! Batches in the wire layout: configuration k occupies `input[k*stride..(k+1)*stride]`, its
+//! fields (`Operation::input_fields`) one after another, dof values each; its result goes to
+//! `output[k*out..(k+1)*out]` with `out = Operation::output_stride(dof)` (τ or q̈: dof values;
+//! M: dof·dof, row-major).
 
 use std::mem::MaybeUninit;
 
+use super::crba::mass_matrix_unchecked;
 use super::data::Data;
+use super::forward::forward_dynamics_unchecked;
 use super::gravity::gravity_unchecked;
+use super::nle::nonlinear_effects_unchecked;
 use super::rnea::rnea_unchecked;
 use crate::model::Model;
 use crate::operation::Operation;
@@ -35,10 +39,11 @@ pub fn find_non_finite(input: &[f64], op: Operation, dof: usize) -> Option<NonFi
     })
 }
 
-/// The first non-finite value of a batch's output (τ), as (configuration, dof).
-pub fn find_non_finite_output(output: &[f64], dof: usize) -> Option<(usize, usize)> {
+/// The first non-finite value of a batch's output, as (configuration, index within the
+/// configuration's result); `stride` is `Operation::output_stride(dof)`.
+pub fn find_non_finite_output(output: &[f64], stride: usize) -> Option<(usize, usize)> {
     let at = output.iter().position(|v| !v.is_finite())?;
-    Some((at / dof.max(1), at % dof.max(1)))
+    Some((at / stride.max(1), at % stride.max(1)))
 }
 
 /// Whether no value is NaN or infinite. Written as a branch-free test over blocks of 16 values
@@ -59,7 +64,7 @@ pub fn all_finite(values: &[f64]) -> bool {
 }
 
 /// Evaluates every configuration of a checked wire-layout batch with the scalar kernel.
-/// `input.len()` must be `count * input_stride` and `output.len()` `count * dof`.
+/// `input.len()` must be `count * input_stride` and `output.len()` `count * output_stride`.
 pub fn evaluate_scalar(
     model: &Model,
     data: &mut Data,
@@ -71,9 +76,10 @@ pub fn evaluate_scalar(
 }
 
 /// [`evaluate_scalar`] into memory that need not be initialised (a loaned response): writes
-/// every one of the `count · dof` output values and reads none. Panics if the lengths do not
-/// match, so that no output value can be left unwritten. Returns whether every output value is
-/// finite (finite inputs can overflow).
+/// every one of the `count · output_stride` output values and reads none. Panics if the lengths
+/// do not match, so that no output value can be left unwritten. Returns whether every output
+/// value is finite (finite inputs can overflow; a forward-dynamics configuration whose mass
+/// matrix is not positive definite is written as NaN).
 pub fn evaluate_scalar_into(
     model: &Model,
     data: &mut Data,
@@ -82,30 +88,48 @@ pub fn evaluate_scalar_into(
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
     let n = model.dof();
-    let stride = op.input_stride(n);
+    let (stride, out_stride) = (op.input_stride(n), op.output_stride(n));
     if n == 0 {
         assert!(input.is_empty() && output.is_empty(), "batch lengths");
         return true;
     }
     assert!(
-        input.len().is_multiple_of(stride) && output.len() == input.len() / stride * n,
+        input.len().is_multiple_of(stride) && output.len() == input.len() / stride * out_stride,
         "batch lengths"
     );
-    let mut tau = std::mem::take(&mut data.tau);
-    tau.resize(n, 0.0);
+    let mut result = std::mem::take(&mut data.result);
+    result.resize(out_stride, 0.0);
     let mut finite = true;
-    for (config, out) in input.chunks_exact(stride).zip(output.chunks_exact_mut(n)) {
+    for (config, out) in input
+        .chunks_exact(stride)
+        .zip(output.chunks_exact_mut(out_stride))
+    {
+        let field = |k: usize| &config[k * n..(k + 1) * n];
         match op {
             Operation::InverseDynamics => {
-                let (q, rest) = config.split_at(n);
-                let (qd, qdd) = rest.split_at(n);
-                rnea_unchecked(model, data, q, qd, qdd, &mut tau);
+                rnea_unchecked(model, data, field(0), field(1), field(2), &mut result)
             }
-            Operation::Gravity => gravity_unchecked(model, data, config, &mut tau),
+            Operation::Gravity => gravity_unchecked(model, data, config, &mut result),
+            Operation::MassMatrix => mass_matrix_unchecked(model, data, config, &mut result),
+            Operation::NonlinearEffects => {
+                nonlinear_effects_unchecked(model, data, field(0), field(1), &mut result)
+            }
+            Operation::ForwardDynamics => {
+                if !forward_dynamics_unchecked(
+                    model,
+                    data,
+                    field(0),
+                    field(1),
+                    field(2),
+                    &mut result,
+                ) {
+                    result.fill(f64::NAN);
+                }
+            }
         }
-        finite &= all_finite(&tau);
-        write_values(out, &tau);
+        finite &= all_finite(&result);
+        write_values(out, &result);
     }
-    data.tau = tau;
+    data.result = result;
     finite
 }

@@ -1,6 +1,7 @@
 //! [`Data`]: the preallocated per-worker workspace of the scalar algorithms.
 
 use glam::{DMat3, DVec3};
+use nalgebra::{DMatrix, DVector};
 
 use crate::model::Model;
 
@@ -24,9 +25,21 @@ pub struct Data {
     pub(crate) force: Vec<DVec3>,
     /// Moment about the frame origin transmitted through the joint.
     pub(crate) moment: Vec<DVec3>,
-    /// One configuration's τ (`dof` values), where a batch evaluation computes it before
-    /// writing it to the batch's output.
-    pub(crate) tau: Vec<f64>,
+    /// One configuration's result (τ or q̈: `dof` values; M: `dof²`), where a batch
+    /// evaluation computes it before writing it to the batch's output.
+    pub(crate) result: Vec<f64>,
+    /// Composite rigid body algorithm: mass of each body and everything it carries (kg),
+    pub(crate) composite_mass: Vec<f64>,
+    /// its first mass moment about the body origin (kg·m), body frame,
+    pub(crate) composite_first_moment: Vec<DVec3>,
+    /// and its rotational inertia about the body origin (kg·m²), body frame.
+    pub(crate) composite_inertia: Vec<DMat3>,
+    /// M(q) for forward dynamics (n × n), factorised in place.
+    pub(crate) mass: DMatrix<f64>,
+    /// The right-hand side of the forward-dynamics solve (n).
+    pub(crate) rhs: DVector<f64>,
+    /// n zeros (q̈ = 0 for the nonlinear effects).
+    pub(crate) zeros: Vec<f64>,
 }
 
 impl Data {
@@ -41,7 +54,13 @@ impl Data {
             accel: vec![DVec3::ZERO; slots],
             force: vec![DVec3::ZERO; slots],
             moment: vec![DVec3::ZERO; slots],
-            tau: vec![0.0; model.dof()],
+            result: Vec::with_capacity(model.dof() * model.dof()),
+            composite_mass: vec![0.0; slots],
+            composite_first_moment: vec![DVec3::ZERO; slots],
+            composite_inertia: vec![DMat3::ZERO; slots],
+            mass: DMatrix::zeros(model.dof(), model.dof()),
+            rhs: DVector::zeros(model.dof()),
+            zeros: vec![0.0; model.dof()],
         }
     }
 

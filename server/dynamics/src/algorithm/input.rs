@@ -24,10 +24,28 @@ pub enum InputError {
     /// The workspace was made for another model.
     #[error("the workspace (Data) was made for another model")]
     DataMismatch,
-    /// Finite inputs gave a non-finite τ (an overflow).
-    #[error("finite inputs gave a non-finite tau[{index}] (an overflow: are the inputs sane?)")]
+    /// A matrix argument has the wrong shape.
+    #[error(
+        "{field} is {rows}×{cols}, the model has {dof} degrees of freedom ({dof}×{dof} expected)"
+    )]
+    WrongShape {
+        /// The argument (`M`).
+        field: &'static str,
+        /// Its rows.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+        /// The model's dof.
+        dof: usize,
+    },
+    /// The mass matrix is not positive definite at this q (a model whose inertias cannot be
+    /// physical), so forward dynamics has no solution.
+    #[error("the mass matrix is not positive definite at this configuration")]
+    NotPositiveDefinite,
+    /// Finite inputs gave a non-finite result (an overflow).
+    #[error("finite inputs gave a non-finite result at index {index} (an overflow: are the inputs sane?)")]
     NonFiniteResult {
-        /// The dof.
+        /// The index in the result (the dof; row · dof + column for M).
         index: usize,
     },
 }

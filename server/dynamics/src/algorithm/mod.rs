@@ -2,13 +2,19 @@
 //! [`Data`] workspace. One file per algorithm.
 
 pub mod batch;
+pub mod crba;
 pub mod data;
+pub mod forward;
 pub mod gravity;
 pub mod input;
 pub(crate) mod joint;
+pub mod nle;
 pub mod rnea;
 
+pub use crba::mass_matrix;
 pub use data::Data;
+pub use forward::{forward_dynamics, solve_mass_matrix};
 pub use gravity::gravity;
 pub use input::InputError;
+pub use nle::nonlinear_effects;
 pub use rnea::rnea;

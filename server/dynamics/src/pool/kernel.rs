@@ -69,12 +69,13 @@ impl Workspace {
         output: &mut [MaybeUninit<f64>],
     ) -> bool {
         match kernel {
-            Kernel::Scalar => {
+            Kernel::Simd if op.has_lane_kernel() => {
+                evaluate_simd_into(detected_isa(), model, &mut self.lanes, op, input, output)
+            }
+            // Operations without lane kernels run the scalar algorithms whatever was chosen.
+            _ => {
                 let outputs_finite = evaluate_scalar_into(model, &mut self.data, op, input, output);
                 outputs_finite & all_finite(input)
-            }
-            Kernel::Simd => {
-                evaluate_simd_into(detected_isa(), model, &mut self.lanes, op, input, output)
             }
         }
     }

@@ -161,7 +161,7 @@ impl Pool {
     /// done. Returns whether every input and result was finite; where one was not, the output is
     /// meaningless (`algorithm::batch::find_non_finite` and `find_non_finite_output` tell
     /// which). Panics if `output` does
-    /// not hold `count · dof` values for the `count` configurations of `input`.
+    /// not hold `count · output_stride` values for the `count` configurations of `input`.
     pub fn evaluate(
         &mut self,
         model: usize,
@@ -172,7 +172,8 @@ impl Pool {
         let n = self.shared.models[model].dof();
         let stride = op.input_stride(n).max(1);
         assert!(
-            input.len().is_multiple_of(stride) && output.len() == input.len() / stride * n,
+            input.len().is_multiple_of(stride)
+                && output.len() == input.len() / stride * op.output_stride(n),
             "batch lengths"
         );
         if n == 0 || input.is_empty() {
@@ -240,7 +241,8 @@ impl Pool {
     ///
     /// # Safety
     /// `input` must point to `count · stride` readable, initialised values and `output` to
-    /// `count · dof` writable ones (initialised or not: the pool only writes them, every one),
+    /// `count · op.output_stride(dof)` writable ones (initialised or not: the pool only writes
+    /// them, every one),
     /// both valid and not otherwise accessed until [`Pool::is_done`] returns true for the
     /// ticket.
     pub unsafe fn submit(

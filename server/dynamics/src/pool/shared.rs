@@ -27,18 +27,14 @@ pub(crate) struct Shared {
 }
 
 pub(crate) fn encode_op(op: Operation) -> u8 {
-    match op {
-        Operation::InverseDynamics => 0,
-        Operation::Gravity => 1,
-    }
+    Operation::ALL
+        .iter()
+        .position(|&o| o == op)
+        .expect("every operation is in Operation::ALL") as u8
 }
 
 fn decode_op(v: u8) -> Operation {
-    if v == 0 {
-        Operation::InverseDynamics
-    } else {
-        Operation::Gravity
-    }
+    Operation::ALL[v as usize]
 }
 
 impl Shared {
@@ -120,7 +116,7 @@ impl Shared {
         } else {
             Kernel::Simd
         };
-        let (n, stride) = (model.dof(), op.input_stride(model.dof()));
+        let (stride, out_stride) = (op.input_stride(model.dof()), op.output_stride(model.dof()));
         // SAFETY: the publisher keeps both buffers alive and untouched until the whole batch
         // is reported done, which cannot happen before this range is; claimed ranges never
         // overlap, so this is the only reference to this part of the output. The output is
@@ -139,9 +135,9 @@ impl Shared {
                     batch
                         .output
                         .load(Ordering::Relaxed)
-                        .add(claim.start * n)
+                        .add(claim.start * out_stride)
                         .cast::<MaybeUninit<f64>>(),
-                    claim.len * n,
+                    claim.len * out_stride,
                 ),
             )
         };

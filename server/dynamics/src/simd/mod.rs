@@ -117,6 +117,7 @@ pub fn evaluate_simd_into(
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
     let stride = op.input_stride(model.dof());
+    assert!(op.has_lane_kernel(), "{op} has no lane kernel");
     if model.dof() == 0 {
         assert!(input.is_empty() && output.is_empty(), "batch lengths");
         return true;
@@ -216,6 +217,12 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     // v · 0 is 0 for every finite v and NaN for NaN or ±∞; NaN then stays: one fused
     // operation per field vector marks any non-finite input.
     let mut poison = Lanes::ZERO;
+    if op == Operation::NonlinearEffects {
+        // C(q, q̇) q̇ + g(q) is inverse dynamics at q̈ = 0: the q̈ lanes, which an `[q | q̇]`
+        // batch never loads, stay zero.
+        let n = model.dof();
+        data.input[2 * n..3 * n].fill(Lanes::ZERO);
+    }
     while base < count {
         prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
         let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count, &mut poison);
@@ -225,8 +232,14 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
             }
         } else {
             match op {
-                Operation::InverseDynamics => rnea::rnea_block(model, data),
+                Operation::InverseDynamics | Operation::NonlinearEffects => {
+                    rnea::rnea_block(model, data)
+                }
                 Operation::Gravity => gravity::gravity_block(model, data),
+                // `Operation::has_lane_kernel` keeps the others from here.
+                Operation::MassMatrix | Operation::ForwardDynamics => {
+                    unreachable!("{op} has no lane kernel")
+                }
             }
         }
         // The results too: finite inputs can overflow (q̇ = 1e200 gives NaN/∞ in τ).

@@ -26,7 +26,7 @@ pub struct BenchArgs {
     /// batches of at least one lane block, scalar otherwise.
     #[arg(long, value_enum, default_value = "auto")]
     pub kernel: KernelArg,
-    /// What to compute: rnea (inverse dynamics) or gravity.
+    /// What to compute: rnea (inverse dynamics), gravity, mass-matrix, nle or forward.
     #[arg(long, value_enum, default_value = "rnea")]
     pub op: OpArg,
     /// Measuring time after a warm-up of a quarter of it.
@@ -99,9 +99,15 @@ fn measure(model: std::sync::Arc<Model>, args: &BenchArgs) -> anyhow::Result<Ben
         .map(|s| random_wire_batch(&model, args.op.into(), args.batch, s as u64 + 1))
         .collect();
     debug_assert!(inputs.iter().all(|b| b.len() == args.batch * stride));
-    let mut output = vec![0.0; args.batch * n];
+    let op = Operation::from(args.op);
+    let mut output = vec![0.0; args.batch * op.output_stride(n)];
     let mut engine = BatchEngine::new(model.clone(), args.threads, KernelChoice::from(args.kernel));
-    let kernel = engine.kernel_for(args.batch).name().to_string();
+    // Operations without lane kernels run the scalar algorithms whatever --kernel says.
+    let kernel = if op.has_lane_kernel() {
+        engine.kernel_for(args.batch).name().to_string()
+    } else {
+        "scalar".to_string()
+    };
 
     // Each timed sample covers enough calls (≥ 1024 configurations) that the clock's own cost
     // does not count.

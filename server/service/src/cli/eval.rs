@@ -14,13 +14,16 @@ use super::OpArg;
 /// The files and operation of `eval` (torquectl has the same flags).
 #[derive(Debug, Clone, Args)]
 pub struct EvalFiles {
-    /// JSON batch `{"q": [[..]], "qd": [[..]], "qdd": [[..]]}` (rad, rad/s, rad/s²; m, m/s,
-    /// m/s² for prismatic joints), one row per configuration, columns in the model's dof order
-    /// or in the order of an optional "joints": \[names\] list; `-` reads standard input.
+    /// JSON batch `{"q": [[..]], "qd": [[..]], "qdd": [[..]], "tau": [[..]]}` (rad, rad/s,
+    /// rad/s², N·m; m, m/s, m/s², N for prismatic joints), one row per configuration, columns in
+    /// the model's dof order or in the order of an optional "joints": \[names\] list; each
+    /// --op reads its own fields (q: gravity, mass-matrix; q, qd: nle; q, qd, qdd: rnea; q, qd,
+    /// tau: forward). `-` reads standard input.
     #[arg(long, value_name = "IN.json")]
     pub input: String,
-    /// Where to write {"model", "joints", "tau"} (τ in N·m, or N for prismatic joints);
-    /// `-` writes standard output.
+    /// Where to write {"model", "joints", KEY}: KEY `tau` (N·m, or N for prismatic joints) for
+    /// rnea, gravity and nle, `qdd` (rad/s², m/s²) for forward, `M` (one dof × dof matrix of
+    /// rows per configuration) for mass-matrix; `-` writes standard output.
     #[arg(long, value_name = "OUT.json", default_value = "-")]
     pub output: String,
     /// What to compute.
@@ -55,17 +58,31 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     // The wire layout, the one path every batch takes.
     let mut wire = vec![0.0; batch.count * op.input_stride(n)];
     batch.write_wire(op, n, &mut wire);
-    let mut tau = vec![0.0; batch.count * n];
+    let out_stride = op.output_stride(n);
+    let mut results = vec![0.0; batch.count * out_stride];
     let mut data = Data::new(&model);
-    if !evaluate_scalar(&model, &mut data, op, &wire, &mut tau) {
+    if !evaluate_scalar(&model, &mut data, op, &wire, &mut results) {
         let (config, index) =
-            torqued_dynamics::algorithm::batch::find_non_finite_output(&tau, n).unwrap_or((0, 0));
+            torqued_dynamics::algorithm::batch::find_non_finite_output(&results, out_stride)
+                .unwrap_or((0, 0));
+        let (what, cause) = match op {
+            Operation::MassMatrix => (
+                format!("M[{}][{}]", joints[index / n], joints[index % n]),
+                "an overflow: are the inputs sane?",
+            ),
+            Operation::ForwardDynamics => (
+                format!("qdd of joint '{}'", joints[index]),
+                "an overflow, or a mass matrix that is not positive definite",
+            ),
+            _ => (
+                format!("tau of joint '{}'", joints[index]),
+                "an overflow: are the inputs sane?",
+            ),
+        };
         anyhow::bail!(
-            "configuration {config}: tau of joint '{}' is not finite although every input is \
-             (an overflow: are the inputs sane?)",
-            joints[index]
+            "configuration {config}: {what} is not finite although every input is ({cause})"
         );
     }
-    let out = format_output(model.name(), joints, &tau, batch.columns.as_deref());
+    let out = format_output(model.name(), joints, op, &results, batch.columns.as_deref());
     write_output(&files.output, &out).with_context(|| format!("cannot write {}", files.output))
 }

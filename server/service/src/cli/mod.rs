@@ -136,6 +136,12 @@ pub enum OpArg {
     Rnea,
     /// Gravity torques g(q).
     Gravity,
+    /// The joint-space mass matrix M(q) (dof × dof; kg·m², kg·m, kg), from q.
+    MassMatrix,
+    /// Nonlinear effects C(q, q̇) q̇ + g(q) (N·m, N), from q and q̇.
+    Nle,
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (rad/s², m/s²), from q, q̇ and τ.
+    Forward,
 }
 
 impl From<OpArg> for Operation {
@@ -143,6 +149,9 @@ impl From<OpArg> for Operation {
         match arg {
             OpArg::Rnea => Operation::InverseDynamics,
             OpArg::Gravity => Operation::Gravity,
+            OpArg::MassMatrix => Operation::MassMatrix,
+            OpArg::Nle => Operation::NonlinearEffects,
+            OpArg::Forward => Operation::ForwardDynamics,
         }
     }
 }

@@ -151,7 +151,7 @@ impl Server {
         response_header.compute_ns = started.elapsed().as_nanos() as u64;
         // SAFETY: the payload holds `len` values (checked at the loan), and every one was just
         // written: by the echo's copy, or by `Pool::evaluate`, which writes all
-        // `count · dof` = `len` of them when it returns (its kernels store every
+        // `count · output_stride` = `len` of them when it returns (its kernels store every
         // configuration of every claimed range, and the claims cover the batch).
         unsafe { send_written(response, response_header) };
     }

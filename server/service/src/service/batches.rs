@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use torqued_dynamics::operation::Operation;
 use torqued_dynamics::pool::{Pool, Ticket, MAX_RUNNING};
-use torqued_dynamics::routing::{SERVICE_BITE, SERVICE_SHARES_FROM};
+use torqued_dynamics::routing::{service_bite, service_shares_from, SERVICE_BITE};
 use torqued_shared::protocol::ResponseHeader;
 
 use super::answer::{reject_non_finite, send_written};
@@ -54,10 +54,11 @@ impl InFlight {
             return false;
         }
         let (op, dof) = (self.op, self.dof);
-        let len = SERVICE_BITE.min(*count - *next);
+        let len = service_bite(op).min(*count - *next);
         let stride = op.input_stride(dof);
         let input = &self.request.payload()[*next * stride..(*next + len) * stride];
-        let out = &mut self.response.payload_mut()[*next * dof..(*next + len) * dof];
+        let out_stride = op.output_stride(dof);
+        let out = &mut self.response.payload_mut()[*next * out_stride..(*next + len) * out_stride];
         *finite &= pool.evaluate_here(*model, op, input, out);
         *next += len;
         true
@@ -65,8 +66,8 @@ impl InFlight {
 }
 
 impl Server {
-    /// Starts a batch that is not to be evaluated at once: from `SERVICE_SHARES_FROM`
-    /// configurations on on the pool (where it has workers), from `SERVICE_BITE` on by the
+    /// Starts a batch that is not to be evaluated at once: from `service_shares_from(op)`
+    /// configurations on on the pool (where it has workers), from `service_bite(op)` on by the
     /// service thread alone, bite by bite. `None`: evaluate it now (small, or `MAX_RUNNING` batches in progress).
     /// The caller keeps the request and the response, which own `input` and `output`, in
     /// `in_flight` until the batch is done.
@@ -78,10 +79,10 @@ impl Server {
         input: &[f64],
         output: &mut [std::mem::MaybeUninit<f64>],
     ) -> Option<Progress> {
-        if count < SERVICE_BITE || self.in_flight.len() >= MAX_RUNNING {
+        if count < service_bite(op) || self.in_flight.len() >= MAX_RUNNING {
             return None;
         }
-        if count >= SERVICE_SHARES_FROM && self.pool.shares(count) {
+        if count >= service_shares_from(op) && self.pool.shares(count) {
             // SAFETY: both buffers stay alive and untouched until the pool reports the batch
             // done (see above).
             let ticket = unsafe {
@@ -146,7 +147,8 @@ impl Server {
             // SAFETY: the batch is complete: a service-thread batch evaluated bites covering
             // 0..count (`next >= count`), each writing all its configurations' values; a shared
             // batch is reported done by the pool only once every configuration was written.
-            // The payload was loaned with exactly count · dof values (checked in `answer`).
+            // The payload was loaned with exactly count · output stride values (checked in
+            // `answer`).
             unsafe { send_written(done.response, header) };
         }
     }

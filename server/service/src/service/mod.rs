@@ -189,7 +189,9 @@ impl Server {
                 // segment when a client connects or leaves, on this thread (13 ms per client
                 // measured with 1024 slots). The file is sparse: only written pages are
                 // memory.
-                .initial_max_slice_len(model.dof().max(1) * settings.max_batch)
+                .initial_max_slice_len(
+                    request::response_slot_len(settings.max_batch, model.dof()).max(1),
+                )
                 .allocation_strategy(AllocationStrategy::Static)
                 // One response per request (the default, 2, sizes the segment for two).
                 .max_loaned_responses_per_request(1)

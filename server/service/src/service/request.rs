@@ -15,8 +15,17 @@ pub fn computation(operation: wire::Operation) -> Option<Operation> {
     match operation {
         wire::Operation::InverseDynamics => Some(Operation::InverseDynamics),
         wire::Operation::Gravity => Some(Operation::Gravity),
+        wire::Operation::MassMatrix => Some(Operation::MassMatrix),
+        wire::Operation::NonlinearEffects => Some(Operation::NonlinearEffects),
+        wire::Operation::ForwardDynamics => Some(Operation::ForwardDynamics),
         wire::Operation::Echo => None,
     }
+}
+
+/// Values one response slot of a `dof`-joint model holds: a batch of `max_batch`
+/// configurations of τ, and at least one mass matrix.
+pub fn response_slot_len(max_batch: usize, dof: usize) -> usize {
+    max_batch.max(dof) * dof
 }
 
 /// A request that passed every check.
@@ -26,7 +35,7 @@ pub struct Accepted {
     pub op: Option<Operation>,
     /// Configurations in the request.
     pub count: usize,
-    /// Values in the response payload: count · dof.
+    /// Values in the response payload: count · output stride (dof, or dof² for M).
     pub response_len: usize,
 }
 
@@ -63,8 +72,16 @@ pub fn check_request(
     if count == 0 {
         return Err(reject(Status::EmptyBatch, 0));
     }
-    if count > max_batch {
-        return Err(reject(Status::BatchTooLarge, max_batch));
+    // Every response slot holds `response_slot_len` values: the mass matrix, dof² values per
+    // configuration, takes max(max_batch, dof) / dof configurations at most.
+    let out_stride = operation.output_stride(dof);
+    let limit = if out_stride > dof {
+        response_slot_len(max_batch, dof) / out_stride
+    } else {
+        max_batch
+    };
+    if count > limit {
+        return Err(reject(Status::BatchTooLarge, limit));
     }
     let op = computation(operation);
     match operation.input_stride(dof) {
@@ -81,7 +98,7 @@ pub fn check_request(
     Ok(Accepted {
         op,
         count,
-        response_len: count * dof,
+        response_len: count * out_stride,
     })
 }
 
@@ -96,14 +113,20 @@ pub fn non_finite_rejection(
     dof: usize,
 ) -> ResponseHeader {
     if let Some(bad) = find_non_finite(payload, op, dof) {
+        // The engine counts fields within the operation's layout; the protocol names them.
+        let name = op.input_fields()[bad.field];
+        let field = wire::FIELD_NAMES
+            .iter()
+            .position(|f| *f == name)
+            .unwrap_or(bad.field);
         return ResponseHeader {
             detail_config: bad.config as u32,
-            detail_field: bad.field as u32,
+            detail_field: field as u32,
             detail_index: bad.index as u32,
             ..rejection(header, Status::NonFiniteInput)
         };
     }
-    let (config, index) = find_non_finite_output(output, dof).unwrap_or((0, 0));
+    let (config, index) = find_non_finite_output(output, op.output_stride(dof)).unwrap_or((0, 0));
     ResponseHeader {
         detail_config: config as u32,
         detail_index: index as u32,
@@ -118,11 +141,25 @@ mod tests {
     /// The protocol's input layout and the engine's are the same.
     #[test]
     fn wire_and_engine_input_strides_agree() {
-        for wire_op in [wire::Operation::InverseDynamics, wire::Operation::Gravity] {
+        for wire_op in [
+            wire::Operation::InverseDynamics,
+            wire::Operation::Gravity,
+            wire::Operation::MassMatrix,
+            wire::Operation::NonlinearEffects,
+            wire::Operation::ForwardDynamics,
+        ] {
             let op = computation(wire_op).unwrap();
             for dof in [0, 1, 7, 256] {
                 assert_eq!(wire_op.input_stride(dof), Some(op.input_stride(dof)));
+                assert_eq!(wire_op.output_stride(dof), op.output_stride(dof));
             }
+            let names: Vec<&str> = wire_op
+                .input_fields()
+                .unwrap()
+                .iter()
+                .map(|&f| wire::FIELD_NAMES[f as usize])
+                .collect();
+            assert_eq!(names, op.input_fields(), "{op}");
         }
         assert_eq!(computation(wire::Operation::Echo), None);
     }

@@ -1,0 +1,74 @@
+// Pinocchio's C++ algorithms timed on one thread, for same-run comparisons with
+// `torqued bench` (see BENCHMARKS.md): RNEA, gravity, CRBA (with the lower triangle filled, as
+// torqued returns the whole matrix), nonlinear effects and ABA on a URDF model, over 64
+// distinct random configurations, median of timed rounds. Prints one JSON line.
+//
+//   pinocchio_bench MODEL.urdf [SECONDS]
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody.hpp>
+
+#include <pinocchio/parsers/urdf.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace pin = pinocchio;
+using Clock = std::chrono::steady_clock;
+
+static double median_ns(const std::function<void(int)> &call, double seconds) {
+  const int per_round = 1024;
+  int k = 0;
+  auto warm_start = Clock::now();
+  while (std::chrono::duration<double>(Clock::now() - warm_start).count() < seconds / 4) call(k++);
+  std::vector<double> rounds;
+  auto start = Clock::now();
+  while (std::chrono::duration<double>(Clock::now() - start).count() < seconds || rounds.empty()) {
+    auto t0 = Clock::now();
+    for (int i = 0; i < per_round; ++i) call(k++);
+    rounds.push_back(std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / per_round);
+  }
+  std::sort(rounds.begin(), rounds.end());
+  return rounds[rounds.size() / 2];
+}
+
+int main(int argc, char **argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: pinocchio_bench MODEL.urdf [SECONDS]\n");
+    return 2;
+  }
+  double seconds = argc > 2 ? std::stod(argv[2]) : 1.0;
+  pin::Model model;
+  pin::urdf::buildModel(argv[1], model);
+  pin::Data data(model);
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const int sets = 64;
+  std::vector<Eigen::VectorXd> q(sets), v(sets), a(sets), tau(sets);
+  for (int s = 0; s < sets; ++s) {
+    q[s] = pin::randomConfiguration(model);
+    v[s] = Eigen::VectorXd::NullaryExpr(model.nv, [&] { return 2.0 * unit(rng); });
+    a[s] = Eigen::VectorXd::NullaryExpr(model.nv, [&] { return 5.0 * unit(rng); });
+    tau[s] = Eigen::VectorXd::NullaryExpr(model.nv, [&] { return 20.0 * unit(rng); });
+  }
+  double sink = 0;
+  double rnea = median_ns([&](int k) { sink += pin::rnea(model, data, q[k % sets], v[k % sets], a[k % sets])[0]; }, seconds);
+  double gravity = median_ns([&](int k) { sink += pin::computeGeneralizedGravity(model, data, q[k % sets])[0]; }, seconds);
+  double crba = median_ns([&](int k) {
+    pin::crba(model, data, q[k % sets]);
+    data.M.triangularView<Eigen::StrictlyLower>() = data.M.transpose().triangularView<Eigen::StrictlyLower>();
+    sink += data.M(0, 0);
+  }, seconds);
+  double nle = median_ns([&](int k) { sink += pin::nonLinearEffects(model, data, q[k % sets], v[k % sets])[0]; }, seconds);
+  double aba = median_ns([&](int k) { sink += pin::aba(model, data, q[k % sets], v[k % sets], tau[k % sets])[0]; }, seconds);
+  std::printf("{\"model\": \"%s\", \"dof\": %d, \"rnea_ns\": %.1f, \"gravity_ns\": %.1f, \"crba_ns\": %.1f, "
+              "\"nle_ns\": %.1f, \"aba_ns\": %.1f, \"sink\": %g}\n",
+              argv[1], model.nv, rnea, gravity, crba, nle, aba, sink);
+  return 0;
+}

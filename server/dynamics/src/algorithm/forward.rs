@@ -1,0 +1,92 @@
+//! Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)): the mass matrix by the composite rigid
+//! body algorithm, the nonlinear effects by Newton–Euler, and nalgebra's Cholesky
+//! factorisation for the solve. For the arms and legs torqued serves (n ≤ ~30) the O(n³)
+//! factorisation costs less than the articulated-body algorithm's extra passes (see the
+//! benchmarks); [`solve_mass_matrix`] exposes the solve itself.
+//!
+//! Allocation-free: the factorisation works in the workspace's own n × n matrix, which is
+//! moved into nalgebra's `Cholesky` and back.
+
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+use super::crba::mass_matrix_unchecked;
+use super::data::Data;
+use super::input::{check_input, check_length, InputError};
+use super::nle::nonlinear_effects_unchecked;
+use crate::model::Model;
+
+/// q̈ (rad/s², m/s²) that the torques τ (N·m, N) produce at (q, q̇).
+pub fn forward_dynamics(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), InputError> {
+    let n = model.dof();
+    if !data.fits(model) {
+        return Err(InputError::DataMismatch);
+    }
+    check_input("q", q, n)?;
+    check_input("qd", qd, n)?;
+    check_input("tau", tau, n)?;
+    check_length("qdd", qdd.len(), n)?;
+    if !forward_dynamics_unchecked(model, data, q, qd, tau, qdd) {
+        return Err(InputError::NotPositiveDefinite);
+    }
+    super::input::check_result(qdd)
+}
+
+/// The kernel behind [`forward_dynamics`]; same contract as `rnea_unchecked`. Returns false
+/// (and leaves `qdd` zero) if M(q) is not positive definite.
+pub fn forward_dynamics_unchecked(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> bool {
+    let n = model.dof();
+    let qdd = &mut qdd[..n];
+    // qdd holds the right-hand side τ − nle until the solve overwrites it.
+    nonlinear_effects_unchecked(model, data, q, qd, qdd);
+    for (rhs, &t) in qdd.iter_mut().zip(&tau[..n]) {
+        *rhs = t - *rhs;
+    }
+    let mut mass = std::mem::replace(&mut data.mass, DMatrix::zeros(0, 0));
+    mass_matrix_unchecked(model, data, q, mass.as_mut_slice());
+    let solved = solve_in_place(&mut mass, &mut data.rhs, qdd);
+    data.mass = mass;
+    solved
+}
+
+/// Solves M x = b for x, in place in `b`, with M(q)'s Cholesky factor: `mass` is overwritten
+/// (its lower triangle holds the factor afterwards). Returns false if M is not positive
+/// definite (then `b` is zeroed).
+pub fn solve_mass_matrix(mass: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+    let matrix = std::mem::replace(mass, DMatrix::zeros(0, 0));
+    let n = matrix.nrows();
+    match Cholesky::<f64, Dyn>::new(matrix) {
+        Some(factor) => {
+            factor.solve_mut(b);
+            *mass = factor.unpack();
+            true
+        }
+        None => {
+            // The matrix went into the failed factorisation; give the caller an n × n again.
+            *mass = DMatrix::zeros(n, n);
+            b.fill(0.0);
+            false
+        }
+    }
+}
+
+/// [`solve_mass_matrix`] with the right-hand side in a slice, through the workspace's vector.
+fn solve_in_place(mass: &mut DMatrix<f64>, rhs: &mut DVector<f64>, b: &mut [f64]) -> bool {
+    rhs.as_mut_slice().copy_from_slice(b);
+    let solved = solve_mass_matrix(mass, rhs);
+    b.copy_from_slice(rhs.as_slice());
+    solved
+}

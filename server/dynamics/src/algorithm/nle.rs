@@ -1,0 +1,39 @@
+//! Nonlinear effects C(q, q̇) q̇ + g(q): the Newton–Euler recursion with q̈ = 0 (as cheap as
+//! inverse dynamics, one pass out and one in).
+
+use super::data::Data;
+use super::input::{check_input, check_length, InputError};
+use super::rnea::rnea_unchecked;
+use crate::model::Model;
+
+/// τ = C(q, q̇) q̇ + g(q), the torques of Coriolis, centrifugal and gravity effects (N·m, N).
+pub fn nonlinear_effects(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &mut [f64],
+) -> Result<(), InputError> {
+    let n = model.dof();
+    if !data.fits(model) {
+        return Err(InputError::DataMismatch);
+    }
+    check_input("q", q, n)?;
+    check_input("qd", qd, n)?;
+    check_length("tau", tau.len(), n)?;
+    nonlinear_effects_unchecked(model, data, q, qd, tau);
+    super::input::check_result(tau)
+}
+
+/// The kernel behind [`nonlinear_effects`]; same contract as `rnea_unchecked`.
+pub fn nonlinear_effects_unchecked(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &mut [f64],
+) {
+    let zeros = std::mem::take(&mut data.zeros);
+    rnea_unchecked(model, data, q, qd, &zeros, tau);
+    data.zeros = zeros;
+}
