@@ -116,6 +116,30 @@ impl<'h> BatchRequest<'h> {
         Ok(())
     }
 
+    /// Writes the next configuration from its fields, one slice per field in layout order
+    /// (`[q, q̇, q̈]`, `[q]`, ...), each of dof values: the same as [`push`](Self::push) of
+    /// their concatenation, without assembling it.
+    pub fn push_fields(&mut self, fields: &[&[f64]]) -> Result<(), ClientError> {
+        let total: usize = fields.iter().map(|f| f.len()).sum();
+        let dof = self.handle.dof();
+        if total != self.stride || fields.iter().any(|f| f.len() != dof) {
+            return Err(ClientError::WrongBatchLength {
+                what: "the configuration",
+                expected: self.stride,
+                got: total,
+            });
+        }
+        let payload = self.request.payload_mut();
+        let Some(slots) = payload.get_mut(self.written..self.written + total) else {
+            return Err(ClientError::BatchFull { count: self.count });
+        };
+        for (slot, &value) in slots.iter_mut().zip(fields.iter().flat_map(|f| f.iter())) {
+            slot.write(value);
+        }
+        self.written += total;
+        Ok(())
+    }
+
     /// Writes every configuration at once: `values` holds count · stride values,
     /// configuration-major.
     pub fn write_all(&mut self, values: &[f64]) -> Result<(), ClientError> {
