@@ -35,5 +35,5 @@ pub use client::Client;
 pub use error::ClientError;
 pub use model::ModelHandle;
 pub use options::{ClientOptions, Polling};
-pub use torqued_shared::protocol::{Operation, Status};
+pub use torqued_shared::protocol::{Operation, Status, FIELD_NAMES, PROTOCOL_VERSION};
 pub use torqued_shared::{Catalog, CatalogModel};

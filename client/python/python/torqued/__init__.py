@@ -1,0 +1,42 @@
+"""torqued: robot dynamics from a torqued server, over shared memory, with numpy arrays.
+
+    import numpy as np, torqued
+    client = torqued.Client()                 # instance "torqued" (or $TORQUED_INSTANCE)
+    panda = client.model("panda")
+    tau = panda.rnea(q, qd, qdd)              # shape (7,) or (n, 7): one request either way
+    M = panda.mass_matrix(q)                  # (7, 7) or (n, 7, 7)
+
+Units are SI: q in rad (m for prismatic joints), q̇ in rad/s, q̈ in rad/s², τ in N·m (N);
+vectors are in the model's dof order (``Model.joint_names``). Errors raise subclasses of
+``torqued.Error`` (see ``torqued.errors``).
+"""
+
+from ._torqued import PROTOCOL_VERSION, Client, Model
+from .errors import (
+    BatchTooLarge,
+    Error,
+    ModelNotFound,
+    NonFiniteInput,
+    NonFiniteResult,
+    OutOfMemory,
+    Rejected,
+    ServerGone,
+    ServerUnavailable,
+    Timeout,
+)
+
+__all__ = [
+    "PROTOCOL_VERSION",
+    "Client",
+    "Model",
+    "Error",
+    "ServerUnavailable",
+    "ServerGone",
+    "Timeout",
+    "ModelNotFound",
+    "Rejected",
+    "NonFiniteInput",
+    "NonFiniteResult",
+    "BatchTooLarge",
+    "OutOfMemory",
+]

@@ -1,0 +1,54 @@
+"""Type stubs of torqued's extension module (see the package docstring for units)."""
+
+from typing import Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = Union[npt.NDArray[np.floating], npt.NDArray[np.integer], Sequence[float], Sequence[Sequence[float]]]
+
+PROTOCOL_VERSION: int
+
+class Model:
+    """A served model; arrays of shape (dof,) or (n, dof), float64 results, SI units."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def joint_names(self) -> list[str]: ...
+    @property
+    def joint_types(self) -> list[str]: ...
+    @property
+    def limits(self) -> list[Tuple[Optional[float], Optional[float]]]: ...
+    @property
+    def gravity_vector(self) -> Tuple[float, float, float]: ...
+    @property
+    def mass(self) -> float: ...
+    def rnea(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> npt.NDArray[np.float64]:
+        """τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (N·m, N); shape (dof,) or (n, dof)."""
+    def gravity(self, q: ArrayLike) -> npt.NDArray[np.float64]:
+        """g(q) (N·m, N); shape (dof,) or (n, dof)."""
+    def mass_matrix(self, q: ArrayLike) -> npt.NDArray[np.float64]:
+        """M(q): (dof, dof) or (n, dof, dof)."""
+    def nle(self, q: ArrayLike, qd: ArrayLike) -> npt.NDArray[np.float64]:
+        """C(q, q̇) q̇ + g(q) (N·m, N); shape (dof,) or (n, dof)."""
+    def forward(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> npt.NDArray[np.float64]:
+        """q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (rad/s², m/s²); shape (dof,) or (n, dof)."""
+
+class Client:
+    """A connection to a torqued instance, usable from many threads."""
+
+    def __init__(
+        self,
+        instance: Optional[str] = None,
+        timeout: float = 5.0,
+        reattach_timeout: float = 2.0,
+    ) -> None: ...
+    @property
+    def instance(self) -> str: ...
+    @property
+    def max_batch(self) -> int: ...
+    def models(self) -> list[str]: ...
+    def model(self, name: str) -> Model: ...

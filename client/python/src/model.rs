@@ -1,0 +1,235 @@
+//! `torqued.Model`: one served model; every call takes numpy arrays of shape (dof,) for one
+//! configuration or (n, dof) for a batch of n, and returns a new numpy array.
+
+use pyo3::prelude::*;
+use torqued_client::{ClientError, ModelHandle, Operation};
+
+use crate::arrays::{configurations, float_array, into_array, shape, values};
+use crate::connections::{with_handle, Target};
+use crate::errors::to_py;
+
+/// A model served by a torqued server: its description, and its dynamics computed by the
+/// server. Arrays are float64 in the model's dof order (``joint_names``), SI units: q in rad
+/// (m for prismatic joints), q̇ in rad/s (m/s), q̈ in rad/s² (m/s²), τ in N·m (N).
+///
+/// Every call takes arrays of shape ``(dof,)`` (one configuration) or ``(n, dof)`` (a batch of
+/// n, sent as one request and evaluated on the server's SIMD lanes and cores); other real
+/// dtypes are converted, anything else is a ``TypeError``. The inputs are copied once, into
+/// the request's shared memory, and the result once, out of the response. The interpreter
+/// lock is released while the server computes.
+#[pyclass(frozen, module = "torqued")]
+pub struct Model {
+    pub(crate) target: Target,
+    pub(crate) info: torqued_client::CatalogModel,
+}
+
+impl Model {
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        op: Operation,
+        inputs: &[(&str, &Bound<'py, PyAny>)],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let dof = self.info.dof;
+        let arrays = inputs
+            .iter()
+            .map(|(name, value)| float_array(py, value, name))
+            .collect::<PyResult<Vec<_>>>()?;
+        let first_shape = shape(&arrays[0]);
+        let batch = configurations(&first_shape, dof, inputs[0].0)?;
+        for (array, (name, _)) in arrays.iter().zip(inputs).skip(1) {
+            if shape(array) != first_shape {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "{name} has shape {:?} but {} has shape {first_shape:?}",
+                    shape(array),
+                    inputs[0].0
+                )));
+            }
+        }
+        let fields: Vec<&[f64]> = arrays.iter().map(values).collect();
+        let (target, name) = (&self.target, self.info.name.as_str());
+        let result = py
+            .allow_threads(|| with_handle(target, name, |handle| run(handle, op, &fields, batch)));
+        let values = result.map_err(|e| to_py(py, e))?;
+        let result_shape: Vec<usize> = match (batch, op) {
+            (None, Operation::MassMatrix) => vec![dof, dof],
+            (None, _) => vec![dof],
+            (Some(n), Operation::MassMatrix) => vec![n, dof, dof],
+            (Some(n), _) => vec![n, dof],
+        };
+        into_array(py, values, &result_shape)
+    }
+}
+
+/// One request: a single configuration (`batch` None) or a batch, written field by field
+/// straight into the loaned request.
+fn run(
+    handle: &ModelHandle,
+    op: Operation,
+    fields: &[&[f64]],
+    batch: Option<usize>,
+) -> Result<Vec<f64>, ClientError> {
+    let dof = handle.dof();
+    let Some(count) = batch else {
+        let mut out = vec![0.0; op.output_stride(dof)];
+        match (op, fields) {
+            (Operation::InverseDynamics, [q, qd, qdd]) => {
+                handle.inverse_dynamics(q, qd, qdd, &mut out)?
+            }
+            (Operation::Gravity, [q]) => handle.gravity(q, &mut out)?,
+            (Operation::MassMatrix, [q]) => handle.mass_matrix(q, &mut out)?,
+            (Operation::NonlinearEffects, [q, qd]) => handle.nonlinear_effects(q, qd, &mut out)?,
+            (Operation::ForwardDynamics, [q, qd, tau]) => {
+                handle.forward_dynamics(q, qd, tau, &mut out)?
+            }
+            _ => unreachable!("each method passes its operation's fields"),
+        }
+        return Ok(out);
+    };
+    // A large batch goes as a few requests in flight: the server computes the first while
+    // this thread writes the next, and this thread reads answers while the server computes.
+    let parts = (count / PIPELINE_FROM).clamp(1, MAX_PARTS);
+    let per_part = count.div_ceil(parts);
+    let mut pending = Vec::with_capacity(parts);
+    let mut slices: [&[f64]; 3] = [&[]; 3];
+    for start in (0..count).step_by(per_part) {
+        let end = (start + per_part).min(count);
+        let mut request = handle.batch(op, end - start)?;
+        for k in start..end {
+            for (slice, field) in slices.iter_mut().zip(fields) {
+                *slice = &field[k * dof..(k + 1) * dof];
+            }
+            request.push_fields(&slices[..fields.len()])?;
+        }
+        pending.push(request.submit()?);
+    }
+    let mut out = Vec::with_capacity(count * op.output_stride(dof));
+    for part in pending {
+        out.extend_from_slice(part.wait()?.as_slice());
+    }
+    Ok(out)
+}
+
+/// Batches of at least twice this many configurations are sent in parts.
+const PIPELINE_FROM: usize = 1024;
+/// At most this many parts (each client may have 16 requests in flight).
+const MAX_PARTS: usize = 4;
+
+#[pymethods]
+impl Model {
+    /// The model's name on the server.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.info.name
+    }
+
+    /// Degrees of freedom: the length of every q, q̇, q̈ and τ vector.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.info.dof
+    }
+
+    /// Joint names, in the order of every vector (for URDF models Pinocchio's order).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.info.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Joint types (``revolute``, ``continuous`` or ``prismatic``), in dof order.
+    #[getter]
+    fn joint_types(&self) -> Vec<String> {
+        self.info.joints.iter().map(|j| j.kind.clone()).collect()
+    }
+
+    /// Position limits ``(lower, upper)`` per joint (rad or m; ``None`` where the model gives
+    /// none).
+    #[getter]
+    fn limits(&self) -> Vec<(Option<f64>, Option<f64>)> {
+        self.info
+            .joints
+            .iter()
+            .map(|j| (j.lower, j.upper))
+            .collect()
+    }
+
+    /// Gravitational acceleration in the world frame (m/s²).
+    #[getter]
+    fn gravity_vector(&self) -> (f64, f64, f64) {
+        let [x, y, z] = self.info.gravity;
+        (x, y, z)
+    }
+
+    /// Total mass of the links (kg).
+    #[getter]
+    fn mass(&self) -> f64 {
+        self.info.total_mass
+    }
+
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (RNEA).
+    ///
+    /// q (rad, m), qd (rad/s, m/s), qdd (rad/s², m/s²): shape (dof,) or (n, dof), all the
+    /// same. Returns τ (N·m, N) of the same shape.
+    fn rnea<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.evaluate(
+            py,
+            Operation::InverseDynamics,
+            &[("q", q), ("qd", qd), ("qdd", qdd)],
+        )
+    }
+
+    /// Gravity torques g(q) (N·m, N): q shape (dof,) or (n, dof); returns the same shape.
+    fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        self.evaluate(py, Operation::Gravity, &[("q", q)])
+    }
+
+    /// The joint-space mass matrix M(q): q shape (dof,) gives (dof, dof), (n, dof) gives
+    /// (n, dof, dof). Symmetric positive definite; kg·m² between revolute joints, kg between
+    /// prismatic ones.
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.evaluate(py, Operation::MassMatrix, &[("q", q)])
+    }
+
+    /// Nonlinear effects C(q, q̇) q̇ + g(q) (N·m, N): q, qd shape (dof,) or (n, dof); returns
+    /// the same shape.
+    fn nle<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.evaluate(py, Operation::NonlinearEffects, &[("q", q), ("qd", qd)])
+    }
+
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (rad/s², m/s²): q, qd, tau (N·m,
+    /// N) shape (dof,) or (n, dof); returns the same shape.
+    fn forward<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.evaluate(
+            py,
+            Operation::ForwardDynamics,
+            &[("q", q), ("qd", qd), ("tau", tau)],
+        )
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "torqued.Model(name={:?}, dof={}, instance={:?})",
+            self.info.name, self.info.dof, self.target.instance
+        )
+    }
+}

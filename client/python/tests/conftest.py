@@ -1,0 +1,82 @@
+"""A real torqued server for the tests, on a private instance, stopped afterwards.
+
+The server binary is ``$TORQUED_BIN`` or the workspace's ``target/release/torqued`` (build it
+with ``cargo build --release`` first).
+"""
+
+import os
+import pathlib
+import subprocess
+import time
+import uuid
+
+import pytest
+import torqued
+
+REPO = pathlib.Path(__file__).resolve().parents[3]
+
+
+def torqued_binary():
+    path = pathlib.Path(os.environ.get("TORQUED_BIN", REPO / "target" / "release" / "torqued"))
+    if not path.exists():
+        raise RuntimeError(f"{path} is missing: run `cargo build --release` first (or set TORQUED_BIN)")
+    return path
+
+
+class Server:
+    def __init__(self, *models):
+        self.instance = f"py_{os.getpid()}_{uuid.uuid4().hex[:8]}"
+        self.models = models or ("panda", "ur5", "double_pendulum")
+        self.process = None
+
+    def start(self):
+        args = [str(torqued_binary()), "--instance", self.instance, "serve", "--mode", "wait"]
+        for model in self.models:
+            args += ["--model", model]
+        self.process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 30
+        while True:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"torqued exited: {self.process.stderr.read().decode()}")
+            try:
+                torqued.Client(instance=self.instance)
+                return self
+            except torqued.ServerUnavailable:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.05)
+
+    def kill(self):
+        if self.process and self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+
+    def stop(self):
+        if self.process and self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(10)
+            except subprocess.TimeoutExpired:
+                self.kill()
+
+
+@pytest.fixture(scope="module")
+def server():
+    server = Server().start()
+    yield server
+    server.stop()
+
+
+@pytest.fixture
+def fresh_server():
+    server = Server("panda").start()
+    yield server
+    server.stop()
+
+
+def reference(name):
+    """A committed reference file (Pinocchio's values) from the engine's test data."""
+    import json
+
+    path = REPO / "server" / "dynamics" / "tests" / "data" / name
+    return json.loads(path.read_text())
