@@ -41,14 +41,10 @@ pub(crate) fn connect(target: &Target) -> Result<torqued_client::Catalog, Client
     Ok(catalog)
 }
 
-/// Runs `f` with this thread's handle on `model`, connecting and opening it first if this
-/// thread has none yet.
-pub(crate) fn with_handle<T>(
-    target: &Target,
-    model: &str,
-    f: impl FnOnce(&ModelHandle) -> Result<T, ClientError>,
-) -> Result<T, ClientError> {
-    let handle = CONNECTIONS.with(|connections| -> Result<Rc<ModelHandle>, ClientError> {
+/// This thread's handle on `model`, connecting and opening it first if this thread has none
+/// yet.
+pub(crate) fn handle(target: &Target, model: &str) -> Result<Rc<ModelHandle>, ClientError> {
+    CONNECTIONS.with(|connections| {
         let mut connections = connections.borrow_mut();
         if !connections.contains_key(&target.instance) {
             let client = Client::connect_with(&target.instance, target.options)?;
@@ -69,7 +65,16 @@ pub(crate) fn with_handle<T>(
         let handle = Rc::new(connection.client.model(model)?);
         connection.handles.insert(model.to_string(), handle.clone());
         Ok(handle)
-    })?;
+    })
+}
+
+/// Runs `f` with this thread's handle on `model` (see [`handle`]).
+pub(crate) fn with_handle<T>(
+    target: &Target,
+    model: &str,
+    f: impl FnOnce(&ModelHandle) -> Result<T, ClientError>,
+) -> Result<T, ClientError> {
     // The map is not borrowed while the call runs (it may take long, and could re-enter).
+    let handle = handle(target, model)?;
     f(&handle)
 }

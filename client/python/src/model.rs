@@ -5,7 +5,8 @@ use pyo3::prelude::*;
 use torqued_client::{ClientError, ModelHandle, Operation};
 
 use crate::arrays::{configurations, float_array, into_array, shape, values};
-use crate::connections::{with_handle, Target};
+use crate::batch::Batch;
+use crate::connections::{handle, with_handle, Target};
 use crate::errors::to_py;
 
 /// A model served by a torqued server: its description, and its dynamics computed by the
@@ -224,6 +225,28 @@ impl Model {
             Operation::ForwardDynamics,
             &[("q", q), ("qd", qd), ("tau", tau)],
         )
+    }
+
+    /// A batch of ``n`` configurations written in place: ``op`` is ``"rnea"``, ``"gravity"``,
+    /// ``"mass_matrix"``, ``"nle"`` or ``"forward"``; fill ``batch.q`` (and ``qd``, ``qdd`` or
+    /// ``tau``, the operation's inputs), writeable (n, dof) views onto shared memory, then
+    /// ``result = batch.send()``: ``result.values`` (also ``tau``, ``qdd``, ``M``) is a
+    /// read-only view onto the answer in shared memory, valid while ``result`` lives.
+    fn batch(&self, py: Python<'_>, op: &str, n: usize) -> PyResult<Batch> {
+        let (operation, fields): (Operation, &'static [&'static str]) = match op {
+            "rnea" => (Operation::InverseDynamics, &["q", "qd", "qdd"]),
+            "gravity" => (Operation::Gravity, &["q"]),
+            "mass_matrix" => (Operation::MassMatrix, &["q"]),
+            "nle" => (Operation::NonlinearEffects, &["q", "qd"]),
+            "forward" => (Operation::ForwardDynamics, &["q", "qd", "tau"]),
+            _ => {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "unknown operation '{op}' (rnea, gravity, mass_matrix, nle or forward)"
+                )))
+            }
+        };
+        let handle = handle(&self.target, &self.info.name).map_err(|e| to_py(py, e))?;
+        Batch::new(py, handle, operation, fields, n)
     }
 
     fn __repr__(&self) -> String {

@@ -153,3 +153,40 @@ def test_a_killed_server_is_an_exception_and_a_restart_is_found(fresh_server):
 def test_help_says_shapes_and_units():
     text = torqued.Model.rnea.__doc__
     assert "(n, dof)" in text and "N·m" in text and "rad/s²" in text
+
+
+def test_zero_copy_batches_write_and_read_shared_memory(panda, samples):
+    q, v, a = samples["q_angle"], samples["v"], samples["a"]
+    batch = panda.batch("rnea", len(q))
+    assert len(batch) == len(q)
+    # Zero until written, never unwritten memory.
+    assert not batch.q.any() and not batch.qdd.any()
+    batch.q[:] = q
+    batch.qd[:] = v
+    batch.qdd[:] = a
+    view = batch.q
+    result = batch.send()
+    assert not view.flags.writeable, "the request's views are read-only once sent"
+    tau = result.tau
+    assert tau.shape == (len(q), 7) and not tau.flags.writeable
+    assert relative(tau, samples["tau"]) <= TOLERANCE
+    with pytest.raises(ValueError):
+        tau[0, 0] = 1.0
+    with pytest.raises(RuntimeError, match="sent already"):
+        batch.send()
+    # A view outlives its result object safely: it keeps the answer alive.
+    del result
+    import gc
+
+    gc.collect()
+    assert relative(tau, samples["tau"]) <= TOLERANCE
+    forward = panda.batch("forward", len(q))
+    forward.q[:], forward.qd[:], forward.tau[:] = q, v, samples["tau"]
+    assert relative(forward.send().qdd, samples["qdd"]) <= TOLERANCE
+    mass = panda.batch("mass_matrix", 2)
+    mass.q[:] = q[:2]
+    assert mass.send().M.shape == (2, 7, 7)
+    with pytest.raises(ValueError, match="no field 'qd'"):
+        panda.batch("gravity", 1).qd
+    with pytest.raises(ValueError, match="unknown operation"):
+        panda.batch("jacobian", 1)

@@ -5,13 +5,16 @@
     panda = client.model("panda")
     tau = panda.rnea(q, qd, qdd)              # shape (7,) or (n, 7): one request either way
     M = panda.mass_matrix(q)                  # (7, 7) or (n, 7, 7)
+    batch = panda.batch("rnea", 4096)         # zero-copy: views onto shared memory
+    batch.q[:], batch.qd[:], batch.qdd[:] = Q, QD, QDD
+    tau = batch.send().tau                    # read-only view onto the answer
 
 Units are SI: q in rad (m for prismatic joints), q̇ in rad/s, q̈ in rad/s², τ in N·m (N);
 vectors are in the model's dof order (``Model.joint_names``). Errors raise subclasses of
 ``torqued.Error`` (see ``torqued.errors``).
 """
 
-from ._torqued import PROTOCOL_VERSION, Client, Model
+from ._torqued import PROTOCOL_VERSION, Batch, BatchResult, Client, Model
 from .errors import (
     BatchTooLarge,
     Error,
@@ -29,6 +32,8 @@ __all__ = [
     "PROTOCOL_VERSION",
     "Client",
     "Model",
+    "Batch",
+    "BatchResult",
     "Error",
     "ServerUnavailable",
     "ServerGone",

@@ -72,6 +72,13 @@ def main():
     rate = batch_rate(lambda: model.rnea(Q, QD, QDD), args.batch)
     rows.append((f"torqued from Python, batch of {args.batch}", None, None, rate))
 
+    def zero_copy():
+        batch = model.batch("rnea", args.batch)
+        batch.q[:], batch.qd[:], batch.qdd[:] = Q, QD, QDD
+        return batch.send().tau
+
+    rows.append((f"torqued zero-copy batch of {args.batch}", None, None, batch_rate(zero_copy, args.batch)))
+
     notes = []
     if args.torquectl:
         instance = client.instance
