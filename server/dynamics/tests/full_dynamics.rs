@@ -222,3 +222,78 @@ fn bad_arguments_are_errors() {
         }
     );
 }
+
+/// With `BuildOptions::armature`, the DH tables' reflected rotor inertias G²·Jm enter τ (checked
+/// against roboticstoolbox's `tau_armature`), M's diagonal (the rigid reference M plus the
+/// armature) and forward dynamics; the lane kernels agree with the scalar recursion.
+#[test]
+fn armature_from_dh_motor_columns_matches_roboticstoolbox() {
+    // Only the PUMA 560's motors have a rotor inertia (the others' Jm = 0: τ with armature
+    // is τ rigid there, which is checked too).
+    for (file, options, has_armature) in [
+        ("dh_twolink_mdh.json", LoadOptions::default(), false),
+        ("dh_panda_mdh.json", LoadOptions::default(), false),
+        ("dh_puma560_mdh.json", nonphysical_allowed(), true),
+    ] {
+        let with_armature = LoadOptions {
+            build: BuildOptions {
+                armature: true,
+                ..options.build
+            },
+            ..options
+        };
+        let model = load_file(file, with_armature);
+        let rigid = load_file(file, options);
+        assert_eq!(model.has_armature(), has_armature, "{file}");
+        assert!(!rigid.has_armature(), "{file}");
+        let n = model.dof();
+        let reference = load_json(file);
+        let (qs, vs, accs, taus) = (
+            rows(&reference, "q"),
+            rows(&reference, "v"),
+            rows(&reference, "a"),
+            rows(&reference, "tau_armature"),
+        );
+        let ms = matrices(&reference, n);
+        let mut data = Data::new(&model);
+        let (mut tau, mut qdd) = (vec![0.0; n], vec![0.0; n]);
+        let mut mass = DMatrix::zeros(n, n);
+        for k in 0..qs.len() {
+            rnea(&model, &mut data, &qs[k], &vs[k], &accs[k], &mut tau).unwrap();
+            let e = relative_error(&tau, &taus[k]);
+            assert!(e <= TOLERANCE, "{file} sample {k}: tau_armature rel {e:e}");
+            mass_matrix(&model, &mut data, &qs[k], &mut mass).unwrap();
+            let armature: Vec<f64> = model.constants().iter().map(|c| c.armature).collect();
+            let rigid_part: Vec<f64> = (0..n)
+                .flat_map(|r| (0..n).map(move |c| (r, c)))
+                .map(|(r, c)| mass[(r, c)] - if r == c { armature[r] } else { 0.0 })
+                .collect();
+            let e = relative_error(&rigid_part, &ms[k]);
+            assert!(e <= TOLERANCE, "{file} sample {k}: M - armature rel {e:e}");
+            forward_dynamics(&model, &mut data, &qs[k], &vs[k], &taus[k], &mut qdd).unwrap();
+            let e = relative_error(&qdd, &accs[k]);
+            assert!(e <= 1e-8, "{file} sample {k}: FD with armature rel {e:e}");
+        }
+        // The lanes add armature · q̈ too.
+        let batch = random_wire_batch(&model, Operation::InverseDynamics, 37, 3);
+        let mut scalar = vec![0.0; 37 * n];
+        torqued_dynamics::algorithm::batch::evaluate_scalar(
+            &model,
+            &mut Data::new(&model),
+            Operation::InverseDynamics,
+            &batch,
+            &mut scalar,
+        );
+        let mut lanes = vec![0.0; 37 * n];
+        let mut engine = torqued_dynamics::BatchEngine::new(
+            std::sync::Arc::new(model.clone()),
+            1,
+            torqued_dynamics::KernelChoice::Simd,
+        );
+        engine.evaluate(Operation::InverseDynamics, &batch, &mut lanes);
+        assert!(
+            relative_error(&lanes, &scalar) <= 1e-12,
+            "{file}: lanes with armature"
+        );
+    }
+}

@@ -134,6 +134,7 @@ proptest! {
         let piece = split.links.len();
         split.links.push(LinkDesc { name: "piece".into(), inertial: moved.transformed(&piece_from_link) });
         split.joints.push(JointDesc {
+            armature: 0.0,
             name: "weld".into(),
             kind: JointKind::Fixed,
             parent_link: link,

@@ -77,6 +77,8 @@ pub struct ConfigFile {
     pub dof_order: Option<DofOrderSetting>,
     /// Load inertias that break the triangle inequality, with warnings.
     pub allow_nonphysical_inertia: Option<bool>,
+    /// Include DH tables' armature (G²·Jm) in M and τ.
+    pub armature: Option<bool>,
     /// How often the server cleans up after crashed clients, in milliseconds.
     pub housekeeping_ms: Option<u64>,
     /// Pin the service thread and the workers to cores.
@@ -118,6 +120,8 @@ pub struct Overrides {
     pub dof_order: Option<DofOrder>,
     /// `--allow-nonphysical-inertia`.
     pub allow_nonphysical_inertia: bool,
+    /// `--armature`.
+    pub armature: bool,
     /// `--group`.
     pub group: Option<String>,
     /// `--max-shared-memory-mib`.
@@ -212,6 +216,7 @@ impl Settings {
                     } else {
                         TriangleInequality::Enforce
                     },
+                    armature: choices.armature || file.armature.unwrap_or(false),
                 },
             },
             housekeeping_period: file

@@ -71,7 +71,7 @@ pub fn mass_matrix_unchecked(model: &Model, data: &mut Data, q: &[f64], out: &mu
             Motion::Revolute => (DVec3::Z.cross(first_moment), inertia.z_axis),
             Motion::Prismatic => (DVec3::new(0.0, 0.0, mass), first_moment.cross(DVec3::Z)),
         };
-        out[i * n + i] = along_axis(joints[i].motion, force, moment);
+        out[i * n + i] = along_axis(joints[i].motion, force, moment) + joints[i].armature;
         // Down the chain: the same wrench at every ancestor's joint gives the column's entries.
         let mut j = i;
         loop {

@@ -102,10 +102,11 @@ pub fn rnea_unchecked(
         let force = data.force[slot];
         let moment = data.moment[slot];
         let joint = &model.constants()[i];
+        // The rotor's reflected inertia (0 unless the model has an armature).
         tau[i] = match joint.motion {
             Motion::Revolute => moment.z,
             Motion::Prismatic => force.z,
-        };
+        } + joint.armature * qdd[i];
         let parent = joint.parent_slot;
         let rotation = data.rotation[slot];
         let force_in_parent = rotation * force;

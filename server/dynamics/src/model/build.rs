@@ -69,6 +69,7 @@ impl Model {
         // Per moving body, in dof order.
         let mut joints: Vec<JointInfo> = Vec::new();
         let mut placements: Vec<(usize, Motion, Transform)> = Vec::new();
+        let mut armatures: Vec<f64> = Vec::new();
         let mut body_inertial: Vec<Inertial> = Vec::new();
 
         // Depth-first walk over joints; each entry: (joint, parent body slot,
@@ -103,6 +104,11 @@ impl Model {
                     motion,
                     Transform::from_mat3_translation(rotation, parent_from_aligned.translation),
                 ));
+                armatures.push(if options.armature {
+                    joint.armature
+                } else {
+                    0.0
+                });
                 joints.push(JointInfo {
                     name: joint.name.clone(),
                     kind: joint.kind,
@@ -164,6 +170,13 @@ impl Model {
                 ));
             }
         }
+        if options.armature && armatures.iter().all(|&a| a == 0.0) {
+            warnings.push(
+                "armature was asked for, but the model gives none (a DH table's Jm and G \
+                 columns): rigid bodies only"
+                    .to_string(),
+            );
+        }
         let constants = (0..dof)
             .map(|i| {
                 let (parent_slot, motion, placement) = placements[i];
@@ -184,6 +197,7 @@ impl Model {
                     inertia_about_com: inertial.inertia_about_com,
                     inertia_about_origin: inertial.inertia_about_point(DVec3::ZERO),
                     subtree_mass: subtree_mass[i],
+                    armature: armatures[i],
                 }
             })
             .collect();

@@ -96,6 +96,7 @@ pub fn chain_description(links: usize) -> RobotDescription {
             _ => DVec3::X,
         };
         joints.push(JointDesc {
+            armature: 0.0,
             name: format!("joint{}", i + 1),
             kind: JointKind::Revolute,
             parent_link: i,

@@ -146,6 +146,10 @@ pub struct JointDesc {
     pub axis: DVec3,
     /// Position limits, if the file gives usable ones.
     pub limits: Option<Limits>,
+    /// Reflected rotor inertia (armature, kg·m² or kg): G²·Jm from a DH table's motor
+    /// columns, 0 where the file gives none. Used only when the model is built with
+    /// `BuildOptions::armature`.
+    pub armature: f64,
 }
 
 /// A kinematic tree as a file describes it. Joints are listed in file order.

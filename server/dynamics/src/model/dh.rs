@@ -106,8 +106,9 @@ pub struct DhJoint {
     /// Position limits [lower, upper] (rad or m).
     pub limits: Option<[f64; 2]>,
     /// Motor parameters (roboticstoolbox's `Jm` rotor inertia, `G` gear ratio, `B` viscous and
-    /// `Tc` Coulomb friction, motor side). Read so that a toolbox export loads; the rigid-body
-    /// dynamics does not use them.
+    /// `Tc` Coulomb friction, motor side). `Jm` and `G` give the joint's armature G²·Jm, used
+    /// when the model is built with `BuildOptions::armature` (`--armature`); `B` and `Tc` are
+    /// read so that a toolbox export loads, and not used (friction is not modelled).
     #[serde(default, rename = "Jm")]
     pub motor_inertia: Option<f64>,
     #[serde(default, rename = "G")]
@@ -294,6 +295,7 @@ impl DhTable {
                     lower: l[0],
                     upper: l[1],
                 }),
+                armature: armature(row, number)?,
             });
         }
         Ok(RobotDescription {
@@ -339,5 +341,21 @@ fn fixed_parts(row: &DhJoint, kind: JointKind, number: usize) -> Result<(f64, f6
              give a constant angle as `offset`, not `theta = {theta}`"
         ))),
         _ => Ok((theta, d)),
+    }
+}
+
+/// A row's reflected rotor inertia G²·Jm (roboticstoolbox's motor columns); 0 without them.
+fn armature(row: &DhJoint, number: usize) -> Result<f64, ModelError> {
+    let value = match (row.motor_inertia, row.gear_ratio) {
+        (Some(jm), Some(g)) => g * g * jm,
+        (Some(jm), None) => jm,
+        (None, _) => 0.0,
+    };
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(ModelError::Dh(format!(
+            "joint {number}: armature G²·Jm = {value} must be a finite, non-negative inertia"
+        )))
     }
 }

@@ -54,6 +54,10 @@ pub struct BuildOptions {
     pub dof_order: DofOrder,
     /// Whether an inertia that breaks the triangle inequality is refused or a warning.
     pub triangle_inequality: TriangleInequality,
+    /// Add each joint's armature (reflected rotor inertia, from a DH table's `Jm` and `G`
+    /// columns) to the mass matrix's diagonal and armature · q̈ to τ. Off by default: rigid
+    /// bodies only, as Pinocchio's models are unless given an armature.
+    pub armature: bool,
 }
 
 /// How a degree of freedom moves its body along/about the local z axis.
@@ -125,6 +129,9 @@ pub struct JointConstants {
     pub inertia_about_origin: DMat3,
     /// Mass of the body and everything it carries (kg).
     pub subtree_mass: f64,
+    /// Reflected rotor inertia on the joint (kg·m², kg): added to M's diagonal and, times q̈,
+    /// to τ. 0 unless built with `BuildOptions::armature`.
+    pub armature: f64,
 }
 
 impl Model {
@@ -142,6 +149,12 @@ impl Model {
     /// Degrees of freedom (= moving bodies).
     pub fn dof(&self) -> usize {
         self.constants.len()
+    }
+
+    /// Whether any joint carries an armature (built with `BuildOptions::armature` from a
+    /// table that gives one).
+    pub fn has_armature(&self) -> bool {
+        self.constants.iter().any(|c| c.armature != 0.0)
     }
 
     /// Gravitational acceleration in the world (root) frame, m/s².

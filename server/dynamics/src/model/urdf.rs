@@ -117,6 +117,7 @@ pub fn from_urdf_robot(
             _ => None,
         };
         joints.push(JointDesc {
+            armature: 0.0,
             name: joint.name.clone(),
             kind,
             parent_link: link_index(&joint.parent.link, &joint.name)?,

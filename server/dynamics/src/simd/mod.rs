@@ -217,6 +217,7 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     // v · 0 is 0 for every finite v and NaN for NaN or ±∞; NaN then stays: one fused
     // operation per field vector marks any non-finite input.
     let mut poison = Lanes::ZERO;
+    let armature = model.has_armature();
     if op == Operation::NonlinearEffects {
         // C(q, q̇) q̇ + g(q) is inverse dynamics at q̈ = 0: the q̈ lanes, which an `[q | q̇]`
         // batch never loads, stay zero.
@@ -233,7 +234,15 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
         } else {
             match op {
                 Operation::InverseDynamics | Operation::NonlinearEffects => {
-                    rnea::rnea_block(model, data)
+                    rnea::rnea_block(model, data);
+                    if armature {
+                        // The rotors' reflected inertia, armature · q̈ (q̈ = 0 for nle).
+                        for (j, joint) in model.constants().iter().enumerate() {
+                            data.tau[j] = data
+                                .qdd(j)
+                                .mul_add(Lanes::splat(joint.armature), data.tau[j]);
+                        }
+                    }
                 }
                 Operation::Gravity => gravity::gravity_block(model, data),
                 // `Operation::has_lane_kernel` keeps the others from here.

@@ -210,6 +210,11 @@ pub struct ModelLoadArgs {
     /// principal moments) with a warning instead of refusing them.
     #[arg(long, global = true)]
     pub allow_nonphysical_inertia: bool,
+    /// Include each joint's armature (reflected rotor inertia G²·Jm from a DH table's `Jm`
+    /// and `G` columns): added to the mass matrix's diagonal and, times q̈, to τ. Off by
+    /// default (rigid bodies only).
+    #[arg(long, global = true)]
+    pub armature: bool,
 }
 
 impl ModelLoadArgs {
@@ -225,6 +230,7 @@ impl ModelLoadArgs {
                 } else {
                     TriangleInequality::Enforce
                 },
+                armature: self.armature,
             },
         }
     }
@@ -246,6 +252,7 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         mimic_independent: args.load.mimic_independent,
         dof_order: args.load.dof_order.map(DofOrder::from),
         allow_nonphysical_inertia: args.load.allow_nonphysical_inertia,
+        armature: args.load.armature,
         group: args.group.clone(),
         max_shared_memory_mib: args.max_shared_memory_mib,
     })?;
