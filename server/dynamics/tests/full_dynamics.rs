@@ -297,3 +297,101 @@ fn armature_from_dh_motor_columns_matches_roboticstoolbox() {
         );
     }
 }
+
+/// With armature and friction, the PUMA 560 table gives roboticstoolbox's own default model:
+/// `tau_rtb_default` (armature plus friction referred to the joint: viscous G²·B, Coulomb
+/// |G|·Tc of q̇'s sign), on the scalar and lane kernels; forward dynamics inverts it.
+#[test]
+fn friction_from_dh_motor_columns_matches_roboticstoolbox_default() {
+    let options = nonphysical_allowed();
+    let options = LoadOptions {
+        build: BuildOptions {
+            armature: true,
+            friction: true,
+            ..options.build
+        },
+        ..options
+    };
+    let model = load_file("dh_puma560_mdh.json", options);
+    assert!(model.has_friction());
+    let n = model.dof();
+    let reference = load_json("dh_puma560_mdh.json");
+    let (qs, vs, accs, taus) = (
+        rows(&reference, "q"),
+        rows(&reference, "v"),
+        rows(&reference, "a"),
+        rows(&reference, "tau_rtb_default"),
+    );
+    let mut data = Data::new(&model);
+    let (mut tau, mut qdd) = (vec![0.0; n], vec![0.0; n]);
+    for k in 0..qs.len() {
+        rnea(&model, &mut data, &qs[k], &vs[k], &accs[k], &mut tau).unwrap();
+        let e = relative_error(&tau, &taus[k]);
+        assert!(e <= TOLERANCE, "sample {k}: tau_rtb_default rel {e:e}");
+        forward_dynamics(&model, &mut data, &qs[k], &vs[k], &taus[k], &mut qdd).unwrap();
+        assert!(relative_error(&qdd, &accs[k]) <= 1e-8, "sample {k}: FD");
+    }
+    let wire: Vec<f64> = (0..qs.len())
+        .flat_map(|k| {
+            qs[k]
+                .iter()
+                .chain(&vs[k])
+                .chain(&accs[k])
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let mut lanes = vec![0.0; qs.len() * n];
+    torqued_dynamics::BatchEngine::new(
+        std::sync::Arc::new(model.clone()),
+        1,
+        torqued_dynamics::KernelChoice::Simd,
+    )
+    .evaluate(Operation::InverseDynamics, &wire, &mut lanes);
+    let want: Vec<f64> = taus.concat();
+    assert!(
+        relative_error(&lanes, &want) <= TOLERANCE,
+        "lanes with friction"
+    );
+}
+
+/// URDF `<dynamics damping friction>`: τ gains damping · q̇ + friction · sign(q̇), nothing at
+/// rest, and only when friction is asked for.
+#[test]
+fn urdf_damping_and_friction_are_added_when_asked_for() {
+    let urdf = r#"<robot name="r"><link name="base"/>
+      <link name="arm"><inertial><origin xyz="0.3 0 0"/><mass value="2"/>
+        <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+      <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
+        <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>
+        <dynamics damping="0.5" friction="0.2"/></joint></robot>"#;
+    let desc = torqued_dynamics::model::urdf::parse_urdf(urdf, Default::default()).unwrap();
+    let rigid = Model::build(&desc).unwrap();
+    let with = Model::build_with(
+        &desc,
+        BuildOptions {
+            friction: true,
+            ..BuildOptions::default()
+        },
+    )
+    .unwrap();
+    let (mut data_r, mut data_f) = (Data::new(&rigid), Data::new(&with));
+    let (mut tau_r, mut tau_f) = ([0.0], [0.0]);
+    for qd in [-2.0, 0.0, 3.0] {
+        rnea(&rigid, &mut data_r, &[0.4], &[qd], &[1.5], &mut tau_r).unwrap();
+        rnea(&with, &mut data_f, &[0.4], &[qd], &[1.5], &mut tau_f).unwrap();
+        let sign = if qd > 0.0 {
+            1.0
+        } else if qd < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let want = tau_r[0] + 0.5 * qd + 0.2 * sign;
+        assert!(
+            (tau_f[0] - want).abs() <= 1e-12,
+            "qd {qd}: {} vs {want}",
+            tau_f[0]
+        );
+    }
+}

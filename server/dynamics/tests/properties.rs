@@ -135,6 +135,7 @@ proptest! {
         split.links.push(LinkDesc { name: "piece".into(), inertial: moved.transformed(&piece_from_link) });
         split.joints.push(JointDesc {
             armature: 0.0,
+            friction: Default::default(),
             name: "weld".into(),
             kind: JointKind::Fixed,
             parent_link: link,

@@ -79,6 +79,8 @@ pub struct ConfigFile {
     pub allow_nonphysical_inertia: Option<bool>,
     /// Include DH tables' armature (G²·Jm) in M and τ.
     pub armature: Option<bool>,
+    /// Include joint friction in τ.
+    pub friction: Option<bool>,
     /// How often the server cleans up after crashed clients, in milliseconds.
     pub housekeeping_ms: Option<u64>,
     /// Pin the service thread and the workers to cores.
@@ -122,6 +124,8 @@ pub struct Overrides {
     pub allow_nonphysical_inertia: bool,
     /// `--armature`.
     pub armature: bool,
+    /// `--friction`.
+    pub friction: bool,
     /// `--group`.
     pub group: Option<String>,
     /// `--max-shared-memory-mib`.
@@ -217,6 +221,7 @@ impl Settings {
                         TriangleInequality::Enforce
                     },
                     armature: choices.armature || file.armature.unwrap_or(false),
+                    friction: choices.friction || file.friction.unwrap_or(false),
                 },
             },
             housekeeping_period: file

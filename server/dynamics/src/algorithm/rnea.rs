@@ -102,11 +102,12 @@ pub fn rnea_unchecked(
         let force = data.force[slot];
         let moment = data.moment[slot];
         let joint = &model.constants()[i];
-        // The rotor's reflected inertia (0 unless the model has an armature).
+        // The rotor's reflected inertia and the joint's friction (0 unless the model has them).
         tau[i] = match joint.motion {
             Motion::Revolute => moment.z,
             Motion::Prismatic => force.z,
-        } + joint.armature * qdd[i];
+        } + joint.armature * qdd[i]
+            + joint.friction.torque(qd[i]);
         let parent = joint.parent_slot;
         let rotation = data.rotation[slot];
         let force_in_parent = rotation * force;

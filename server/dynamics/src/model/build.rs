@@ -3,7 +3,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use super::description::{Inertial, JointKind, RobotDescription, Transform};
+use super::description::{Friction, Inertial, JointKind, RobotDescription, Transform};
 use super::{
     axes, validate, BuildOptions, DofOrder, JointConstants, JointInfo, Model, ModelError, Motion,
 };
@@ -70,6 +70,7 @@ impl Model {
         let mut joints: Vec<JointInfo> = Vec::new();
         let mut placements: Vec<(usize, Motion, Transform)> = Vec::new();
         let mut armatures: Vec<f64> = Vec::new();
+        let mut frictions: Vec<Friction> = Vec::new();
         let mut body_inertial: Vec<Inertial> = Vec::new();
 
         // Depth-first walk over joints; each entry: (joint, parent body slot,
@@ -108,6 +109,11 @@ impl Model {
                     joint.armature
                 } else {
                     0.0
+                });
+                frictions.push(if options.friction {
+                    joint.friction
+                } else {
+                    Friction::default()
                 });
                 joints.push(JointInfo {
                     name: joint.name.clone(),
@@ -177,6 +183,13 @@ impl Model {
                     .to_string(),
             );
         }
+        if options.friction && frictions.iter().all(|f| f.is_zero()) {
+            warnings.push(
+                "friction was asked for, but the model gives none (URDF <dynamics>, a DH \
+                 table's B and Tc columns): no friction"
+                    .to_string(),
+            );
+        }
         let constants = (0..dof)
             .map(|i| {
                 let (parent_slot, motion, placement) = placements[i];
@@ -198,6 +211,7 @@ impl Model {
                     inertia_about_origin: inertial.inertia_about_point(DVec3::ZERO),
                     subtree_mass: subtree_mass[i],
                     armature: armatures[i],
+                    friction: frictions[i],
                 }
             })
             .collect();

@@ -97,6 +97,7 @@ pub fn chain_description(links: usize) -> RobotDescription {
         };
         joints.push(JointDesc {
             armature: 0.0,
+            friction: Default::default(),
             name: format!("joint{}", i + 1),
             kind: JointKind::Revolute,
             parent_link: i,

@@ -150,6 +150,42 @@ pub struct JointDesc {
     /// columns, 0 where the file gives none. Used only when the model is built with
     /// `BuildOptions::armature`.
     pub armature: f64,
+    /// Joint friction as the file gives it, 0 where it gives none. Used only when the model is
+    /// built with `BuildOptions::friction`.
+    pub friction: Friction,
+}
+
+/// Joint friction, joint side: τ gains `viscous · q̇` plus `coulomb_positive` while q̇ > 0 or
+/// `coulomb_negative` (≤ 0) while q̇ < 0, nothing at rest — the torque the actuator must add to
+/// overcome it (N·m·s/rad and N·m; N·s/m and N for prismatic joints).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Friction {
+    /// Viscous coefficient (≥ 0).
+    pub viscous: f64,
+    /// Coulomb friction while moving forward (≥ 0).
+    pub coulomb_positive: f64,
+    /// Coulomb friction while moving backward (≤ 0).
+    pub coulomb_negative: f64,
+}
+
+impl Friction {
+    /// The friction torque at velocity `qd`.
+    #[inline(always)]
+    pub fn torque(&self, qd: f64) -> f64 {
+        let coulomb = if qd > 0.0 {
+            self.coulomb_positive
+        } else if qd < 0.0 {
+            self.coulomb_negative
+        } else {
+            0.0
+        };
+        self.viscous * qd + coulomb
+    }
+
+    /// Whether it adds anything.
+    pub fn is_zero(&self) -> bool {
+        *self == Friction::default()
+    }
 }
 
 /// A kinematic tree as a file describes it. Joints are listed in file order.

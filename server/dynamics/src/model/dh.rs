@@ -20,7 +20,8 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::description::{
-    Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, Transform, DEFAULT_GRAVITY,
+    Friction, Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, Transform,
+    DEFAULT_GRAVITY,
 };
 use super::ModelError;
 
@@ -296,6 +297,7 @@ impl DhTable {
                     upper: l[1],
                 }),
                 armature: armature(row, number)?,
+                friction: friction(row, number)?,
             });
         }
         Ok(RobotDescription {
@@ -356,6 +358,37 @@ fn armature(row: &DhJoint, number: usize) -> Result<f64, ModelError> {
     } else {
         Err(ModelError::Dh(format!(
             "joint {number}: armature G²·Jm = {value} must be a finite, non-negative inertia"
+        )))
+    }
+}
+
+/// A row's friction referred to the joint, as roboticstoolbox refers its motor-side columns:
+/// viscous G²·B, Coulomb |G|·Tc (Tc = [forward, backward]); none without them.
+fn friction(row: &DhJoint, number: usize) -> Result<Friction, ModelError> {
+    let g = row.gear_ratio.unwrap_or(1.0).abs();
+    let viscous = g * g * row.viscous_friction.unwrap_or(0.0);
+    let [forward, backward] = row.coulomb_friction.unwrap_or([0.0, 0.0]);
+    let friction = Friction {
+        viscous,
+        coulomb_positive: g * forward,
+        coulomb_negative: g * backward,
+    };
+    let ok = [
+        viscous,
+        friction.coulomb_positive,
+        friction.coulomb_negative,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
+        && viscous >= 0.0
+        && friction.coulomb_positive >= 0.0
+        && friction.coulomb_negative <= 0.0;
+    if ok {
+        Ok(friction)
+    } else {
+        Err(ModelError::Dh(format!(
+            "joint {number}: friction B = {:?}, Tc = {:?} must be finite, B ≥ 0, Tc = [≥ 0, ≤ 0]",
+            row.viscous_friction, row.coulomb_friction
         )))
     }
 }

@@ -22,7 +22,7 @@ pub mod validate;
 use glam::{DMat3, DVec3};
 
 pub use axes::JointAxes;
-pub use description::{Inertial, JointKind, Limits, RobotDescription, Transform};
+pub use description::{Friction, Inertial, JointKind, Limits, RobotDescription, Transform};
 pub use error::ModelError;
 pub use validate::TriangleInequality;
 
@@ -58,6 +58,9 @@ pub struct BuildOptions {
     /// columns) to the mass matrix's diagonal and armature · q̈ to τ. Off by default: rigid
     /// bodies only, as Pinocchio's models are unless given an armature.
     pub armature: bool,
+    /// Add each joint's friction (URDF `<dynamics damping friction>`, a DH table's `B` and
+    /// `Tc` columns) to τ: `Friction::torque(q̇)`. Off by default.
+    pub friction: bool,
 }
 
 /// How a degree of freedom moves its body along/about the local z axis.
@@ -132,6 +135,8 @@ pub struct JointConstants {
     /// Reflected rotor inertia on the joint (kg·m², kg): added to M's diagonal and, times q̈,
     /// to τ. 0 unless built with `BuildOptions::armature`.
     pub armature: f64,
+    /// Joint friction, added to τ (zero unless built with `BuildOptions::friction`).
+    pub friction: Friction,
 }
 
 impl Model {
@@ -155,6 +160,12 @@ impl Model {
     /// table that gives one).
     pub fn has_armature(&self) -> bool {
         self.constants.iter().any(|c| c.armature != 0.0)
+    }
+
+    /// Whether any joint has friction (built with `BuildOptions::friction` from a file that
+    /// gives some).
+    pub fn has_friction(&self) -> bool {
+        self.constants.iter().any(|c| !c.friction.is_zero())
     }
 
     /// Gravitational acceleration in the world (root) frame, m/s².

@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use glam::{DMat3, DVec3};
 
 use super::description::{
-    Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, DEFAULT_GRAVITY,
+    Friction, Inertial, JointDesc, JointKind, Limits, LinkDesc, RobotDescription, DEFAULT_GRAVITY,
 };
 use super::ModelError;
 
@@ -116,8 +116,30 @@ pub fn from_urdf_robot(
             }
             _ => None,
         };
+        // URDF's <dynamics damping friction>: viscous and symmetric Coulomb friction.
+        let friction = match &joint.dynamics {
+            Some(d) if kind != JointKind::Fixed => {
+                if !(d.damping.is_finite()
+                    && d.damping >= 0.0
+                    && d.friction.is_finite()
+                    && d.friction >= 0.0)
+                {
+                    return Err(ModelError::Invalid(format!(
+                        "joint '{}': <dynamics damping=\"{}\" friction=\"{}\"> must be finite and non-negative",
+                        joint.name, d.damping, d.friction
+                    )));
+                }
+                Friction {
+                    viscous: d.damping,
+                    coulomb_positive: d.friction,
+                    coulomb_negative: -d.friction,
+                }
+            }
+            _ => Friction::default(),
+        };
         joints.push(JointDesc {
             armature: 0.0,
+            friction,
             name: joint.name.clone(),
             kind,
             parent_link: link_index(&joint.parent.link, &joint.name)?,

@@ -218,6 +218,7 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     // operation per field vector marks any non-finite input.
     let mut poison = Lanes::ZERO;
     let armature = model.has_armature();
+    let friction = model.has_friction();
     if op == Operation::NonlinearEffects {
         // C(q, q̇) q̇ + g(q) is inverse dynamics at q̈ = 0: the q̈ lanes, which an `[q | q̇]`
         // batch never loads, stay zero.
@@ -241,6 +242,15 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
                             data.tau[j] = data
                                 .qdd(j)
                                 .mul_add(Lanes::splat(joint.armature), data.tau[j]);
+                        }
+                    }
+                    if friction {
+                        // Joint friction of each lane's q̇ (its Coulomb part has a sign).
+                        for (j, joint) in model.constants().iter().enumerate() {
+                            let qd = data.qd(j);
+                            for l in 0..W {
+                                data.tau[j].0[l] += joint.friction.torque(qd.0[l]);
+                            }
                         }
                     }
                 }

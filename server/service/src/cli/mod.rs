@@ -215,6 +215,11 @@ pub struct ModelLoadArgs {
     /// default (rigid bodies only).
     #[arg(long, global = true)]
     pub armature: bool,
+    /// Include joint friction (URDF `<dynamics damping friction>`; a DH table's `B` and `Tc`,
+    /// referred to the joint as G²·B and |G|·Tc): τ gains viscous · q̇ plus the Coulomb term
+    /// of q̇'s sign (none at rest), the torque that overcomes it. Off by default.
+    #[arg(long, global = true)]
+    pub friction: bool,
 }
 
 impl ModelLoadArgs {
@@ -231,6 +236,7 @@ impl ModelLoadArgs {
                     TriangleInequality::Enforce
                 },
                 armature: self.armature,
+                friction: self.friction,
             },
         }
     }
@@ -253,6 +259,7 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         dof_order: args.load.dof_order.map(DofOrder::from),
         allow_nonphysical_inertia: args.load.allow_nonphysical_inertia,
         armature: args.load.armature,
+        friction: args.load.friction,
         group: args.group.clone(),
         max_shared_memory_mib: args.max_shared_memory_mib,
     })?;
