@@ -152,8 +152,9 @@ pub struct EvalArgs {
     pub files: EvalFiles,
 }
 
+/// The model and configuration of every single-configuration command.
 #[derive(Debug, Args)]
-pub struct RneaArgs {
+pub struct ModelAt {
     /// A model the server serves, by name (`torquectl models` lists them).
     #[arg(long, value_name = "NAME")]
     pub model: String,
@@ -161,9 +162,29 @@ pub struct RneaArgs {
     /// order.
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
     pub q: Vector,
+}
+
+/// Joint velocities, for the commands that take them.
+#[derive(Debug, Args)]
+pub struct Velocities {
     /// Joint velocities q̇ (rad/s or m/s), same order (default zeros).
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "V1,V2,..")]
     pub qd: Option<Vector>,
+}
+
+impl Velocities {
+    /// The velocities given, or n zeros.
+    fn or_zeros(&self, n: usize) -> Vec<f64> {
+        self.qd.clone().map(|v| v.0).unwrap_or_else(|| vec![0.0; n])
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct RneaArgs {
+    #[command(flatten)]
+    pub at: ModelAt,
+    #[command(flatten)]
+    pub velocities: Velocities,
     /// Joint accelerations q̈ (rad/s² or m/s²), same order (default zeros).
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "A1,A2,..")]
     pub qdd: Option<Vector>,
@@ -174,13 +195,8 @@ pub struct RneaArgs {
 
 #[derive(Debug, Args)]
 pub struct GravityArgs {
-    /// A model the server serves, by name (`torquectl models` lists them).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
-    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
-    /// order.
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
-    pub q: Vector,
+    #[command(flatten)]
+    pub at: ModelAt,
     /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -188,13 +204,8 @@ pub struct GravityArgs {
 
 #[derive(Debug, Args)]
 pub struct MassMatrixArgs {
-    /// A model the server serves, by name (`torquectl models` lists them).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
-    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
-    /// order.
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
-    pub q: Vector,
+    #[command(flatten)]
+    pub at: ModelAt,
     /// Print {"joints": [..], "M": [[..], ..]} (rows, full precision) instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -202,16 +213,10 @@ pub struct MassMatrixArgs {
 
 #[derive(Debug, Args)]
 pub struct NleArgs {
-    /// A model the server serves, by name (`torquectl models` lists them).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
-    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
-    /// order.
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
-    pub q: Vector,
-    /// Joint velocities q̇ (rad/s or m/s), same order (default zeros).
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "V1,V2,..")]
-    pub qd: Option<Vector>,
+    #[command(flatten)]
+    pub at: ModelAt,
+    #[command(flatten)]
+    pub velocities: Velocities,
     /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -219,16 +224,10 @@ pub struct NleArgs {
 
 #[derive(Debug, Args)]
 pub struct ForwardArgs {
-    /// A model the server serves, by name (`torquectl models` lists them).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
-    /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
-    /// order.
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
-    pub q: Vector,
-    /// Joint velocities q̇ (rad/s or m/s), same order (default zeros).
-    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "V1,V2,..")]
-    pub qd: Option<Vector>,
+    #[command(flatten)]
+    pub at: ModelAt,
+    #[command(flatten)]
+    pub velocities: Velocities,
     /// Joint torques τ (N·m, or N for prismatic joints), same order (default zeros: the robot
     /// falls under gravity).
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "T1,T2,..")]
@@ -322,36 +321,31 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Rnea(args) => {
             let client = connect(&cli)?;
-            let model = client.model(&args.model)?;
+            let model = client.model(&args.at.model)?;
             let n = model.dof();
-            let zeros = vec![0.0; n];
-            let qd = args
-                .qd
-                .clone()
-                .map(|v| v.0)
-                .unwrap_or_else(|| zeros.clone());
+            let qd = args.velocities.or_zeros(n);
             let qdd = args
                 .qdd
                 .clone()
                 .map(|v| v.0)
-                .unwrap_or_else(|| zeros.clone());
+                .unwrap_or_else(|| vec![0.0; n]);
             let mut tau = vec![0.0; n];
-            model.inverse_dynamics(&args.q.0, &qd, &qdd, &mut tau)?;
+            model.inverse_dynamics(&args.at.q.0, &qd, &qdd, &mut tau)?;
             print_tau(&model, &tau, args.json);
         }
         Command::Gravity(args) => {
             let client = connect(&cli)?;
-            let model = client.model(&args.model)?;
+            let model = client.model(&args.at.model)?;
             let mut tau = vec![0.0; model.dof()];
-            model.gravity(&args.q.0, &mut tau)?;
+            model.gravity(&args.at.q.0, &mut tau)?;
             print_tau(&model, &tau, args.json);
         }
         Command::MassMatrix(args) => {
             let client = connect(&cli)?;
-            let model = client.model(&args.model)?;
+            let model = client.model(&args.at.model)?;
             let n = model.dof();
             let mut mass = vec![0.0; n * n];
-            model.mass_matrix(&args.q.0, &mut mass)?;
+            model.mass_matrix(&args.at.q.0, &mut mass)?;
             let names: Vec<&str> = model.joint_names().collect();
             let rows: Vec<&[f64]> = mass.chunks(n.max(1)).collect();
             if args.json {
@@ -366,25 +360,25 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Nle(args) => {
             let client = connect(&cli)?;
-            let model = client.model(&args.model)?;
+            let model = client.model(&args.at.model)?;
             let n = model.dof();
-            let qd = args.qd.clone().map(|v| v.0).unwrap_or_else(|| vec![0.0; n]);
+            let qd = args.velocities.or_zeros(n);
             let mut tau = vec![0.0; n];
-            model.nonlinear_effects(&args.q.0, &qd, &mut tau)?;
+            model.nonlinear_effects(&args.at.q.0, &qd, &mut tau)?;
             print_tau(&model, &tau, args.json);
         }
         Command::Forward(args) => {
             let client = connect(&cli)?;
-            let model = client.model(&args.model)?;
+            let model = client.model(&args.at.model)?;
             let n = model.dof();
-            let qd = args.qd.clone().map(|v| v.0).unwrap_or_else(|| vec![0.0; n]);
+            let qd = args.velocities.or_zeros(n);
             let tau = args
                 .tau
                 .clone()
                 .map(|v| v.0)
                 .unwrap_or_else(|| vec![0.0; n]);
             let mut qdd = vec![0.0; n];
-            model.forward_dynamics(&args.q.0, &qd, &tau, &mut qdd)?;
+            model.forward_dynamics(&args.at.q.0, &qd, &tau, &mut qdd)?;
             let names: Vec<&str> = model.joint_names().collect();
             if args.json {
                 crate::out!("{}", serde_json::json!({ "joints": names, "qdd": qdd }));

@@ -9,7 +9,7 @@ use glam::{DMat3, DVec3};
 use nalgebra::DMatrix;
 
 use super::data::Data;
-use super::input::{check_input, InputError};
+use super::input::{check_call, InputError};
 use super::joint::joint_transform;
 use crate::model::{Model, Motion};
 
@@ -22,10 +22,7 @@ pub fn mass_matrix(
     mass_matrix: &mut DMatrix<f64>,
 ) -> Result<(), InputError> {
     let n = model.dof();
-    if !data.fits(model) {
-        return Err(InputError::DataMismatch);
-    }
-    check_input("q", q, n)?;
+    check_call(model, data, &[("q", q)], None)?;
     let (rows, cols) = mass_matrix.shape();
     if (rows, cols) != (n, n) {
         return Err(InputError::WrongShape {

@@ -11,7 +11,7 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use super::crba::mass_matrix_unchecked;
 use super::data::Data;
-use super::input::{check_input, check_length, InputError};
+use super::input::{check_call, InputError};
 use super::nle::nonlinear_effects_unchecked;
 use crate::model::Model;
 
@@ -24,14 +24,12 @@ pub fn forward_dynamics(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> Result<(), InputError> {
-    let n = model.dof();
-    if !data.fits(model) {
-        return Err(InputError::DataMismatch);
-    }
-    check_input("q", q, n)?;
-    check_input("qd", qd, n)?;
-    check_input("tau", tau, n)?;
-    check_length("qdd", qdd.len(), n)?;
+    check_call(
+        model,
+        data,
+        &[("q", q), ("qd", qd), ("tau", tau)],
+        Some(("qdd", qdd.len())),
+    )?;
     if !forward_dynamics_unchecked(model, data, q, qd, tau, qdd) {
         return Err(InputError::NotPositiveDefinite);
     }

@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use super::data::Data;
-use super::input::{check_input, check_length, InputError};
+use super::input::{check_call, InputError};
 use super::joint::{joint_transform, to_child};
 use crate::model::{Model, Motion};
 
@@ -17,11 +17,7 @@ pub fn gravity(
     q: &[f64],
     tau: &mut [f64],
 ) -> Result<(), InputError> {
-    if !data.fits(model) {
-        return Err(InputError::DataMismatch);
-    }
-    check_input("q", q, model.dof())?;
-    check_length("tau", tau.len(), model.dof())?;
+    check_call(model, data, &[("q", q)], Some(("tau", tau.len())))?;
     gravity_unchecked(model, data, q, tau);
     super::input::check_result(tau)
 }

@@ -50,6 +50,27 @@ pub enum InputError {
     },
 }
 
+/// The checks every entry point makes before it computes: the workspace fits the model, every
+/// input has dof finite values, and the output (if any) has dof entries.
+pub(crate) fn check_call(
+    model: &crate::model::Model,
+    data: &super::data::Data,
+    inputs: &[(&'static str, &[f64])],
+    output: Option<(&'static str, usize)>,
+) -> Result<(), InputError> {
+    let n = model.dof();
+    if !data.fits(model) {
+        return Err(InputError::DataMismatch);
+    }
+    for &(field, values) in inputs {
+        check_input(field, values, n)?;
+    }
+    match output {
+        Some((field, len)) => check_length(field, len, n),
+        None => Ok(()),
+    }
+}
+
 /// Checks length and finiteness of one input vector.
 #[inline]
 pub fn check_input(field: &'static str, values: &[f64], dof: usize) -> Result<(), InputError> {

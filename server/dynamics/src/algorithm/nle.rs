@@ -2,7 +2,7 @@
 //! inverse dynamics, one pass out and one in).
 
 use super::data::Data;
-use super::input::{check_input, check_length, InputError};
+use super::input::{check_call, InputError};
 use super::rnea::rnea_unchecked;
 use crate::model::Model;
 
@@ -14,13 +14,12 @@ pub fn nonlinear_effects(
     qd: &[f64],
     tau: &mut [f64],
 ) -> Result<(), InputError> {
-    let n = model.dof();
-    if !data.fits(model) {
-        return Err(InputError::DataMismatch);
-    }
-    check_input("q", q, n)?;
-    check_input("qd", qd, n)?;
-    check_length("tau", tau.len(), n)?;
+    check_call(
+        model,
+        data,
+        &[("q", q), ("qd", qd)],
+        Some(("tau", tau.len())),
+    )?;
     nonlinear_effects_unchecked(model, data, q, qd, tau);
     super::input::check_result(tau)
 }

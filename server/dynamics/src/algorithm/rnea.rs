@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use super::data::Data;
-use super::input::{check_input, InputError};
+use super::input::{check_call, InputError};
 use super::joint::{joint_transform, to_child};
 use crate::model::{Model, Motion};
 
@@ -19,14 +19,12 @@ pub fn rnea(
     qdd: &[f64],
     tau: &mut [f64],
 ) -> Result<(), InputError> {
-    let n = model.dof();
-    if !data.fits(model) {
-        return Err(InputError::DataMismatch);
-    }
-    check_input("q", q, n)?;
-    check_input("qd", qd, n)?;
-    check_input("qdd", qdd, n)?;
-    super::input::check_length("tau", tau.len(), n)?;
+    check_call(
+        model,
+        data,
+        &[("q", q), ("qd", qd), ("qdd", qdd)],
+        Some(("tau", tau.len())),
+    )?;
     rnea_unchecked(model, data, q, qd, qdd, tau);
     super::input::check_result(tau)
 }
