@@ -64,6 +64,24 @@ impl Operation {
             _ => dof,
         }
     }
+
+    /// The most configurations one request of this operation may carry when the server
+    /// accepts `max_batch`: every response slot holds [`response_slot_len`] values, so the
+    /// mass matrix (dof² values per configuration) takes max(max_batch, dof) / dof.
+    pub fn max_count(self, dof: usize, max_batch: usize) -> usize {
+        let out_stride = self.output_stride(dof);
+        if out_stride > dof {
+            response_slot_len(max_batch, dof) / out_stride
+        } else {
+            max_batch
+        }
+    }
+}
+
+/// Values one response slot of a `dof`-joint model holds when the server accepts `max_batch`
+/// configurations: a batch of τ, and at least one mass matrix.
+pub fn response_slot_len(max_batch: usize, dof: usize) -> usize {
+    max_batch.max(dof) * dof
 }
 
 /// Outcome of a request.

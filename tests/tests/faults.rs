@@ -238,7 +238,7 @@ fn a_flood_past_the_shared_memory_limit_is_refused_not_fatal() {
 /// processes connect, run batches and single requests, and exit, a third of them SIGKILLed
 /// with a batch in flight. Every answer is checked; the worst round trip is reported. The
 /// bound (25 ms) is far above a healthy server's worst case on a loaded 2-core machine and
-/// far below the second-long stalls of a connection upkeep done on the service thread.
+/// far below the 0.16–0.21 s stalls measured when connection upkeep walked growable ports.
 #[test]
 fn a_control_loop_is_not_stalled_by_clients_that_come_and_go() {
     let _serial = serial();

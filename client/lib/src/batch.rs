@@ -19,16 +19,8 @@ impl ModelHandle {
         operation: Operation,
         count: usize,
     ) -> Result<BatchRequest<'_>, ClientError> {
-        // The server's response slots hold max(max_batch, dof) · dof values: a mass-matrix
-        // batch (dof² values per configuration) takes max(max_batch, dof) / dof
-        // configurations.
         let out_stride = operation.output_stride(self.dof());
-        let max_batch = self.connection.catalog.max_batch;
-        let max = if out_stride > self.dof() {
-            max_batch.max(self.dof()) * self.dof() / out_stride
-        } else {
-            max_batch
-        };
+        let max = operation.max_count(self.dof(), self.connection.catalog.max_batch);
         if count == 0 || count > max {
             return Err(ClientError::BatchSize { got: count, max });
         }

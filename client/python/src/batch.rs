@@ -84,7 +84,6 @@ impl Batch {
 
     /// The (n, dof) view of one input field (``q``, ``qd``, ``qdd`` or ``tau``).
     fn field<'py>(slf: Bound<'py, Self>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-        let py = slf.py();
         let (ptr, stride, dof, count, index) = {
             let mut this = slf.borrow_mut();
             let index = this.fields.iter().position(|f| *f == name).ok_or_else(|| {
@@ -118,7 +117,6 @@ impl Batch {
         slf.borrow_mut()
             .views
             .push(array.clone().into_any().unbind());
-        let _ = py;
         Ok(array.into_any())
     }
 

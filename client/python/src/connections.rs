@@ -25,20 +25,29 @@ thread_local! {
     static CONNECTIONS: RefCell<HashMap<String, ThreadConnection>> = RefCell::new(HashMap::new());
 }
 
+/// A fresh connection of this thread to the instance, replacing any it had.
+fn open(
+    connections: &mut HashMap<String, ThreadConnection>,
+    target: &Target,
+) -> Result<(), ClientError> {
+    let client = Client::connect_with(&target.instance, target.options)?;
+    connections.insert(
+        target.instance.clone(),
+        ThreadConnection {
+            client,
+            handles: HashMap::new(),
+        },
+    );
+    Ok(())
+}
+
 /// A fresh connection on this thread (the catalog fetched now), kept for later calls.
 pub(crate) fn connect(target: &Target) -> Result<torqued_client::Catalog, ClientError> {
-    let client = Client::connect_with(&target.instance, target.options)?;
-    let catalog = client.catalog().clone();
     CONNECTIONS.with(|connections| {
-        connections.borrow_mut().insert(
-            target.instance.clone(),
-            ThreadConnection {
-                client,
-                handles: HashMap::new(),
-            },
-        )
-    });
-    Ok(catalog)
+        let mut connections = connections.borrow_mut();
+        open(&mut connections, target)?;
+        Ok(connections[&target.instance].client.catalog().clone())
+    })
 }
 
 /// This thread's handle on `model`, connecting and opening it first if this thread has none
@@ -47,18 +56,9 @@ pub(crate) fn handle(target: &Target, model: &str) -> Result<Rc<ModelHandle>, Cl
     CONNECTIONS.with(|connections| {
         let mut connections = connections.borrow_mut();
         if !connections.contains_key(&target.instance) {
-            let client = Client::connect_with(&target.instance, target.options)?;
-            connections.insert(
-                target.instance.clone(),
-                ThreadConnection {
-                    client,
-                    handles: HashMap::new(),
-                },
-            );
+            open(&mut connections, target)?;
         }
-        let connection = connections
-            .get_mut(&target.instance)
-            .expect("inserted above");
+        let connection = connections.get_mut(&target.instance).expect("opened above");
         if let Some(handle) = connection.handles.get(model) {
             return Ok(handle.clone());
         }

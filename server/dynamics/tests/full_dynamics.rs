@@ -5,12 +5,12 @@
 
 mod common;
 
-use common::{data_path, load_json, relative_error, rows};
+use common::{builtin, load_file, load_json, nonphysical_allowed, relative_error, rows};
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
 use torqued_dynamics::inputs::random_wire_batch;
-use torqued_dynamics::model::source::{load_model, LoadOptions};
-use torqued_dynamics::model::{BuildOptions, TriangleInequality};
+use torqued_dynamics::model::source::LoadOptions;
+use torqued_dynamics::model::BuildOptions;
 use torqued_dynamics::{
     forward_dynamics, gravity, mass_matrix, nonlinear_effects, rnea, Data, InputError, Model,
     Operation,
@@ -91,27 +91,6 @@ fn check(model: &Model, file: &str, q_key: &str, tau_key: &str) {
         "{file}: worst relative error M {:e}, nle {:e}, qdd {:e}",
         worst[0], worst[1], worst[2]
     );
-}
-
-fn builtin(name: &str) -> Model {
-    load_model(name, LoadOptions::default()).unwrap()
-}
-
-fn load_file(file: &str, options: LoadOptions) -> Model {
-    let path = data_path(file);
-    load_model(path.to_str().unwrap(), options).unwrap_or_else(|e| panic!("{file}: {e}"))
-}
-
-/// Corke's PUMA 560 and Stanford inertias break the triangle inequality (loaded only when
-/// that is allowed explicitly, as in the τ reference tests).
-fn nonphysical_allowed() -> LoadOptions {
-    LoadOptions {
-        build: BuildOptions {
-            triangle_inequality: TriangleInequality::Warn,
-            ..BuildOptions::default()
-        },
-        ..LoadOptions::default()
-    }
 }
 
 #[test]

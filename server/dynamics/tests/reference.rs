@@ -4,9 +4,9 @@
 
 mod common;
 
-use common::{data_path, load_json, relative_error, rows};
+use common::{builtin, data_path, load_file, load_json, nonphysical_allowed, relative_error, rows};
 use torqued_dynamics::model::source::{load_model, LoadOptions};
-use torqued_dynamics::model::{BuildOptions, DofOrder, TriangleInequality};
+use torqued_dynamics::model::{BuildOptions, DofOrder};
 use torqued_dynamics::{gravity, rnea, Data, Model};
 
 const TOLERANCE: f64 = 1e-9;
@@ -52,10 +52,6 @@ fn check(model: &Model, reference: &str, q_key: &str, tau_key: &str) {
     );
 }
 
-fn builtin(name: &str) -> Model {
-    load_model(name, LoadOptions::default()).unwrap()
-}
-
 #[test]
 fn panda_urdf_matches_pinocchio() {
     check(&builtin("panda"), "panda_arm.json", "q_angle", "tau");
@@ -83,23 +79,6 @@ fn double_pendulum_matches_pinocchio() {
 
 fn dh_file(file: &str) -> Model {
     load_file(file, LoadOptions::default())
-}
-
-fn load_file(file: &str, options: LoadOptions) -> Model {
-    let path = data_path(file);
-    load_model(path.to_str().unwrap(), options).unwrap_or_else(|e| panic!("{file}: {e}"))
-}
-
-/// Corke's published inertias of some links break the triangle inequality: they load only when
-/// that is allowed explicitly.
-fn nonphysical_allowed() -> LoadOptions {
-    LoadOptions {
-        build: BuildOptions {
-            triangle_inequality: TriangleInequality::Warn,
-            ..BuildOptions::default()
-        },
-        ..LoadOptions::default()
-    }
 }
 
 #[test]

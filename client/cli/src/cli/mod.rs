@@ -172,11 +172,11 @@ pub struct Velocities {
     pub qd: Option<Vector>,
 }
 
-impl Velocities {
-    /// The velocities given, or n zeros.
-    fn or_zeros(&self, n: usize) -> Vec<f64> {
-        self.qd.clone().map(|v| v.0).unwrap_or_else(|| vec![0.0; n])
-    }
+/// The vector given, or n zeros.
+fn or_zeros(vector: &Option<Vector>, n: usize) -> Vec<f64> {
+    vector
+        .as_ref()
+        .map_or_else(|| vec![0.0; n], |v| v.0.clone())
 }
 
 #[derive(Debug, Args)]
@@ -253,11 +253,12 @@ pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
     Ok(Client::connect_with(&cli.instance, options(cli)?)?)
 }
 
-/// Prints one configuration's τ: JSON at full precision, or a table of joint, type, τ and unit.
-fn print_tau(model: &torqued_client::ModelHandle, tau: &[f64], json: bool) {
+/// Prints one configuration's τ (`key` "tau") or q̈ ("qdd"): JSON at full precision, or a
+/// table of joint, type, value and unit.
+fn print_joint_values(model: &torqued_client::ModelHandle, key: &str, values: &[f64], json: bool) {
     let names: Vec<&str> = model.joint_names().collect();
     if json {
-        crate::out!("{}", serde_json::json!({ "joints": names, "tau": tau }));
+        crate::out!("{}", serde_json::json!({ "joints": names, key: values }));
     } else {
         let joints: Vec<(&str, &str)> = model
             .info()
@@ -265,10 +266,12 @@ fn print_tau(model: &torqued_client::ModelHandle, tau: &[f64], json: bool) {
             .iter()
             .map(|j| (j.name.as_str(), j.kind.as_str()))
             .collect();
-        crate::out!(
-            "{}",
-            torqued_dynamics::report::joint_table("tau", &joints, tau).trim_end()
-        );
+        let table = if key == "qdd" {
+            torqued_dynamics::report::acceleration_table(key, &joints, values)
+        } else {
+            torqued_dynamics::report::joint_table(key, &joints, values)
+        };
+        crate::out!("{}", table.trim_end());
     }
 }
 
@@ -323,22 +326,18 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let client = connect(&cli)?;
             let model = client.model(&args.at.model)?;
             let n = model.dof();
-            let qd = args.velocities.or_zeros(n);
-            let qdd = args
-                .qdd
-                .clone()
-                .map(|v| v.0)
-                .unwrap_or_else(|| vec![0.0; n]);
+            let qd = or_zeros(&args.velocities.qd, n);
+            let qdd = or_zeros(&args.qdd, n);
             let mut tau = vec![0.0; n];
             model.inverse_dynamics(&args.at.q.0, &qd, &qdd, &mut tau)?;
-            print_tau(&model, &tau, args.json);
+            print_joint_values(&model, "tau", &tau, args.json);
         }
         Command::Gravity(args) => {
             let client = connect(&cli)?;
             let model = client.model(&args.at.model)?;
             let mut tau = vec![0.0; model.dof()];
             model.gravity(&args.at.q.0, &mut tau)?;
-            print_tau(&model, &tau, args.json);
+            print_joint_values(&model, "tau", &tau, args.json);
         }
         Command::MassMatrix(args) => {
             let client = connect(&cli)?;
@@ -362,38 +361,20 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let client = connect(&cli)?;
             let model = client.model(&args.at.model)?;
             let n = model.dof();
-            let qd = args.velocities.or_zeros(n);
+            let qd = or_zeros(&args.velocities.qd, n);
             let mut tau = vec![0.0; n];
             model.nonlinear_effects(&args.at.q.0, &qd, &mut tau)?;
-            print_tau(&model, &tau, args.json);
+            print_joint_values(&model, "tau", &tau, args.json);
         }
         Command::Forward(args) => {
             let client = connect(&cli)?;
             let model = client.model(&args.at.model)?;
             let n = model.dof();
-            let qd = args.velocities.or_zeros(n);
-            let tau = args
-                .tau
-                .clone()
-                .map(|v| v.0)
-                .unwrap_or_else(|| vec![0.0; n]);
+            let qd = or_zeros(&args.velocities.qd, n);
+            let tau = or_zeros(&args.tau, n);
             let mut qdd = vec![0.0; n];
             model.forward_dynamics(&args.at.q.0, &qd, &tau, &mut qdd)?;
-            let names: Vec<&str> = model.joint_names().collect();
-            if args.json {
-                crate::out!("{}", serde_json::json!({ "joints": names, "qdd": qdd }));
-            } else {
-                let joints: Vec<(&str, &str)> = model
-                    .info()
-                    .joints
-                    .iter()
-                    .map(|j| (j.name.as_str(), j.kind.as_str()))
-                    .collect();
-                crate::out!(
-                    "{}",
-                    torqued_dynamics::report::acceleration_table("qdd", &joints, &qdd).trim_end()
-                );
-            }
+            print_joint_values(&model, "qdd", &qdd, args.json);
         }
         Command::Eval(EvalArgs { model, files: args }) => {
             let text =

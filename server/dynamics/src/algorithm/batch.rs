@@ -15,13 +15,14 @@ use crate::model::Model;
 use crate::operation::Operation;
 use crate::output::{as_output, write_values};
 
-/// The first non-finite input value: configuration, field (0 q, 1 q̇, 2 q̈, as in the
-/// protocol's `FIELD_NAMES`) and dof index.
+/// The first non-finite input value: configuration, field (its position in the operation's
+/// `input_fields`) and dof index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NonFiniteInput {
     /// The configuration.
     pub config: usize,
-    /// The field: 0 q, 1 q̇, 2 q̈.
+    /// The field: its position in `Operation::input_fields` (for inverse dynamics 0 q, 1 q̇,
+    /// 2 q̈; for forward dynamics 2 is τ).
     pub field: usize,
     /// The dof.
     pub index: usize,

@@ -4,6 +4,9 @@
 use std::path::PathBuf;
 
 use serde_json::Value;
+use torqued_dynamics::model::source::{load_model, LoadOptions};
+use torqued_dynamics::model::{BuildOptions, TriangleInequality};
+use torqued_dynamics::Model;
 
 pub fn data_path(file: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -34,3 +37,26 @@ pub fn rows(value: &Value, key: &str) -> Vec<Vec<f64>> {
 }
 
 pub use torqued_tests::relative_error;
+
+/// A built-in model, by name.
+pub fn builtin(name: &str) -> Model {
+    load_model(name, LoadOptions::default()).unwrap()
+}
+
+/// A model file of the test data.
+pub fn load_file(file: &str, options: LoadOptions) -> Model {
+    let path = data_path(file);
+    load_model(path.to_str().unwrap(), options).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// Corke's published inertias of some links (PUMA 560, Stanford) break the triangle
+/// inequality: they load only when that is allowed explicitly.
+pub fn nonphysical_allowed() -> LoadOptions {
+    LoadOptions {
+        build: BuildOptions {
+            triangle_inequality: TriangleInequality::Warn,
+            ..BuildOptions::default()
+        },
+        ..LoadOptions::default()
+    }
+}

@@ -186,11 +186,12 @@ impl Server {
                 .server_builder()
                 // One fixed-size segment, room for the largest batch in every slot: a
                 // growable one is up to 255 segments, and iceoryx2 walks every slot of every
-                // segment when a client connects or leaves, on this thread (13 ms per client
-                // measured with 1024 slots). The file is sparse: only written pages are
+                // segment when a client connects or leaves, on this thread (12–15 ms per client
+                // measured on the growable catalog port). The file is sparse: only written pages are
                 // memory.
                 .initial_max_slice_len(
-                    request::response_slot_len(settings.max_batch, model.dof()).max(1),
+                    torqued_shared::protocol::response_slot_len(settings.max_batch, model.dof())
+                        .max(1),
                 )
                 .allocation_strategy(AllocationStrategy::Static)
                 // One response per request (the default, 2, sizes the segment for two).

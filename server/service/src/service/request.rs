@@ -22,12 +22,6 @@ pub fn computation(operation: wire::Operation) -> Option<Operation> {
     }
 }
 
-/// Values one response slot of a `dof`-joint model holds: a batch of `max_batch`
-/// configurations of τ, and at least one mass matrix.
-pub fn response_slot_len(max_batch: usize, dof: usize) -> usize {
-    max_batch.max(dof) * dof
-}
-
 /// A request that passed every check.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Accepted {
@@ -72,14 +66,7 @@ pub fn check_request(
     if count == 0 {
         return Err(reject(Status::EmptyBatch, 0));
     }
-    // Every response slot holds `response_slot_len` values: the mass matrix, dof² values per
-    // configuration, takes max(max_batch, dof) / dof configurations at most.
-    let out_stride = operation.output_stride(dof);
-    let limit = if out_stride > dof {
-        response_slot_len(max_batch, dof) / out_stride
-    } else {
-        max_batch
-    };
+    let limit = operation.max_count(dof, max_batch);
     if count > limit {
         return Err(reject(Status::BatchTooLarge, limit));
     }
@@ -98,7 +85,7 @@ pub fn check_request(
     Ok(Accepted {
         op,
         count,
-        response_len: count * out_stride,
+        response_len: count * operation.output_stride(dof),
     })
 }
 
