@@ -76,15 +76,6 @@ impl Operation {
             Operation::ForwardDynamics => &["q", "qd", "tau"],
         }
     }
-
-    /// Whether the lane (SIMD) kernels compute this operation; the others run the scalar
-    /// algorithms on every core.
-    pub fn has_lane_kernel(self) -> bool {
-        matches!(
-            self,
-            Operation::InverseDynamics | Operation::Gravity | Operation::NonlinearEffects
-        )
-    }
 }
 
 impl fmt::Display for Operation {

@@ -32,14 +32,15 @@ pub const SERVICE_BITE: usize = 256;
 pub const SERVICE_SHARES_FROM: usize = 2048;
 
 /// How many times a configuration of `op` costs more than one of inverse dynamics on the lane
-/// kernels, roughly (the scalar mass matrix and forward dynamics: 0.3–1 µs against 36 ns per
-/// Panda configuration): the service thread's bites and sharing threshold shrink by it, so that
-/// a control loop's request waits no longer behind a large batch of them.
+/// kernels, rounded up (Panda, one core, `torqued bench --op … --batch 4096 --threads 1`: RNEA
+/// 39 ns, mass matrix 78 ns, forward dynamics 120 ns per configuration): the service thread's
+/// bites and sharing threshold shrink by it, so that a control loop's request waits no longer
+/// behind a large batch of them.
 pub fn cost_scale(op: Operation) -> usize {
-    if op.has_lane_kernel() {
-        1
-    } else {
-        8
+    match op {
+        Operation::InverseDynamics | Operation::Gravity | Operation::NonlinearEffects => 1,
+        Operation::MassMatrix => 2,
+        Operation::ForwardDynamics => 4,
     }
 }
 

@@ -1,6 +1,9 @@
-//! The lane kernels give the scalar kernel's results to 1e-12 relative, for every joint type,
-//! trees and chains, URDF and DH models, and any batch size (partial last blocks included),
-//! also when the batch is split over worker threads.
+//! The lane kernels give the scalar kernel's results to 1e-12 relative, for every operation,
+//! every joint type, trees and chains, URDF and DH models (one with armature and friction), and
+//! any batch size (partial last blocks included), also when the batch is split over worker
+//! threads.
+
+mod common;
 
 use std::sync::Arc;
 
@@ -56,11 +59,17 @@ fn models() -> Vec<Arc<Model>> {
     .collect();
     let mixed = parse_urdf(MIXED_URDF, UrdfOptions::default()).unwrap();
     models.push(Arc::new(Model::build(&mixed).unwrap()));
+    let mut with_rotors = common::nonphysical_allowed();
+    with_rotors.build.armature = true;
+    with_rotors.build.friction = true;
+    let puma = common::load_file("dh_puma560_mdh.json", with_rotors);
+    assert!(puma.has_armature() && puma.has_friction());
+    models.push(Arc::new(puma));
     models
 }
 
 fn check(model: &Model, op: Operation, count: usize, seed: u64) -> Result<(), TestCaseError> {
-    let n = model.dof();
+    let n = op.output_stride(model.dof());
     let input = random_wire_batch(model, op, count, seed);
     let mut scalar = vec![0.0; count * n];
     evaluate_scalar(model, &mut Data::new(model), op, &input, &mut scalar);
@@ -104,11 +113,9 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     #[test]
-    fn lanes_match_scalar(which in 0usize..7, count in 1usize..41, seed in 0u64..1000, which_op in 0usize..3) {
+    fn lanes_match_scalar(which in 0usize..8, count in 1usize..41, seed in 0u64..1000, which_op in 0usize..5) {
         let models = models();
-        let op = [Operation::InverseDynamics, Operation::Gravity, Operation::NonlinearEffects][which_op];
-        assert!(op.has_lane_kernel());
-        check(&models[which], op, count, seed)?;
+        check(&models[which], Operation::ALL[which_op], count, seed)?;
     }
 }
 
@@ -117,37 +124,33 @@ fn mixed_model_has_every_joint_type() {
     let model = &models()[6];
     assert_eq!(model.dof(), 4, "the fixed joint is merged");
     for count in [1, 7, 8, 9, 100] {
-        check(model, Operation::InverseDynamics, count, 3).unwrap();
-        check(model, Operation::Gravity, count, 4).unwrap();
-        check(model, Operation::NonlinearEffects, count, 5).unwrap();
+        for (seed, op) in Operation::ALL.into_iter().enumerate() {
+            check(model, op, count, seed as u64).unwrap();
+        }
     }
 }
 
 #[test]
 fn split_over_workers_matches_one_thread() {
     for model in models() {
-        let n = model.dof();
-        for count in [1, 63, 64, 129, 1000, 4099] {
-            let input = random_wire_batch(&model, Operation::InverseDynamics, count, 11);
-            let mut one = vec![0.0; count * n];
-            let mut two = vec![f64::NAN; count * n];
-            BatchEngine::new(model.clone(), 1, KernelChoice::Scalar).evaluate(
-                Operation::InverseDynamics,
-                &input,
-                &mut one,
-            );
-            BatchEngine::new(model.clone(), 2, KernelChoice::Auto).evaluate(
-                Operation::InverseDynamics,
-                &input,
-                &mut two,
-            );
-            let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            for (a, b) in one.iter().zip(&two) {
-                assert!(
-                    (a - b).abs() <= 1e-12 * scale,
-                    "{} count {count}",
-                    model.name()
-                );
+        for op in Operation::ALL {
+            let n = op.output_stride(model.dof());
+            for count in [1, 63, 64, 129, 1000, 4099] {
+                let input = random_wire_batch(&model, op, count, 11);
+                let mut one = vec![0.0; count * n];
+                let mut two = vec![f64::NAN; count * n];
+                BatchEngine::new(model.clone(), 1, KernelChoice::Scalar)
+                    .evaluate(op, &input, &mut one);
+                BatchEngine::new(model.clone(), 2, KernelChoice::Auto)
+                    .evaluate(op, &input, &mut two);
+                let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (a, b) in one.iter().zip(&two) {
+                    assert!(
+                        (a - b).abs() <= 1e-12 * scale,
+                        "{} {op} count {count}",
+                        model.name()
+                    );
+                }
             }
         }
     }
@@ -158,15 +161,11 @@ fn every_kernel_reports_a_non_finite_input_anywhere_in_the_batch() {
     let models = models();
     let model = &models[5]; // chain17: a configuration spans several transposition groups
     let n = model.dof();
-    for op in [Operation::InverseDynamics, Operation::Gravity] {
-        let stride = if op == Operation::InverseDynamics {
-            3 * n
-        } else {
-            n
-        };
+    for op in Operation::ALL {
+        let stride = op.input_stride(n);
         for count in [1, 8, 13, 300] {
             let clean = random_wire_batch(model, op, count, 5);
-            let mut out = vec![0.0; count * n];
+            let mut out = vec![0.0; count * op.output_stride(n)];
             for isa in [Isa::Avx512, Isa::Avx2, Isa::Portable]
                 .into_iter()
                 .filter(|i| i.supported())

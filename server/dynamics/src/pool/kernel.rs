@@ -69,11 +69,10 @@ impl Workspace {
         output: &mut [MaybeUninit<f64>],
     ) -> bool {
         match kernel {
-            Kernel::Simd if op.has_lane_kernel() => {
+            Kernel::Simd => {
                 evaluate_simd_into(detected_isa(), model, &mut self.lanes, op, input, output)
             }
-            // Operations without lane kernels run the scalar algorithms whatever was chosen.
-            _ => {
+            Kernel::Scalar => {
                 let outputs_finite = evaluate_scalar_into(model, &mut self.data, op, input, output);
                 outputs_finite & all_finite(input)
             }

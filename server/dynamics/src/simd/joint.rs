@@ -3,8 +3,21 @@
 //! cross it in two steps: r (pick and negate components, or a matrix product) and the turn by q
 //! (four fused operations). The inward pass only needs cos q and sin q kept from the outward one.
 
-use super::lanes::{const_mat_mul_add, const_tr_mul, Lanes, V3};
-use crate::model::{JointAxes, JointConstants, Motion};
+use super::data::{SimdData, Turn};
+use super::lanes::{const_mat_mul, const_mat_mul_add, const_tr_mul, lanes_sin_cos, Lanes, V3};
+use crate::model::{JointAxes, JointConstants, Model, Motion};
+
+/// cos q and sin q of every revolute joint of the block, into `data.turns`. Independent of
+/// the recursions, they fill the pipelines better in one run than interleaved with them.
+#[inline(always)]
+pub(crate) fn update_turns(model: &Model, data: &mut SimdData) {
+    for (i, joint) in model.constants().iter().enumerate() {
+        if joint.motion == Motion::Revolute {
+            let (sin, cos) = lanes_sin_cos(data.q(i));
+            data.turns[i] = Turn { cos, sin };
+        }
+    }
+}
 
 /// A parent-frame vector in the joint's axes at q = 0: rᵀ v.
 #[inline(always)]
@@ -32,6 +45,21 @@ pub(crate) fn add_in_parent_axes(joint: &JointConstants, v: V3, parent: &mut V3)
         JointAxes::General => {
             *parent = const_mat_mul_add(&joint.parent_from_joint_rotation, v, *parent)
         }
+    }
+}
+
+/// r v: a vector in the joint's zero-position axes in the parent's axes.
+#[inline(always)]
+pub(crate) fn in_parent_axes(joint: &JointConstants, v: V3) -> V3 {
+    match joint.axes {
+        JointAxes::SignedPermutation { source, sign } => {
+            let mut parent = V3::ZERO;
+            for (k, (&j, &sign)) in source.iter().zip(&sign).enumerate() {
+                *parent.component_mut(j) = v.component(k).scale(sign);
+            }
+            parent
+        }
+        JointAxes::General => const_mat_mul(&joint.parent_from_joint_rotation, v),
     }
 }
 

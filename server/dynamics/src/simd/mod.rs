@@ -3,9 +3,12 @@
 //! code — and the variant is picked at run time from what the processor reports, so a binary
 //! built on one x86-64 machine runs correctly on another.
 
+mod crba;
 pub mod data;
+mod forward;
 mod gravity;
 mod joint;
+mod joint_terms;
 mod lanes;
 mod rnea;
 mod transpose;
@@ -117,13 +120,13 @@ pub fn evaluate_simd_into(
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
     let stride = op.input_stride(model.dof());
-    assert!(op.has_lane_kernel(), "{op} has no lane kernel");
     if model.dof() == 0 {
         assert!(input.is_empty() && output.is_empty(), "batch lengths");
         return true;
     }
     assert!(
-        input.len().is_multiple_of(stride) && output.len() == input.len() / stride * model.dof(),
+        input.len().is_multiple_of(stride)
+            && output.len() == input.len() / stride * op.output_stride(model.dof()),
         "batch lengths"
     );
     if input.is_empty() {
@@ -217,58 +220,59 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     // v · 0 is 0 for every finite v and NaN for NaN or ±∞; NaN then stays: one fused
     // operation per field vector marks any non-finite input.
     let mut poison = Lanes::ZERO;
-    let armature = model.has_armature();
-    let friction = model.has_friction();
+    let n = model.dof();
     if op == Operation::NonlinearEffects {
         // C(q, q̇) q̇ + g(q) is inverse dynamics at q̈ = 0: the q̈ lanes, which an `[q | q̇]`
         // batch never loads, stay zero.
-        let n = model.dof();
         data.input[2 * n..3 * n].fill(Lanes::ZERO);
     }
     while base < count {
         prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
         let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count, &mut poison);
         if LAYOUT_ONLY {
-            for j in 0..model.dof() {
+            for j in 0..n {
                 data.tau[j] = data.q(j) + data.qd(j);
             }
         } else {
             match op {
                 Operation::InverseDynamics | Operation::NonlinearEffects => {
                     rnea::rnea_block(model, data);
-                    if armature {
-                        // The rotors' reflected inertia, armature · q̈ (q̈ = 0 for nle).
-                        for (j, joint) in model.constants().iter().enumerate() {
-                            data.tau[j] = data
-                                .qdd(j)
-                                .mul_add(Lanes::splat(joint.armature), data.tau[j]);
-                        }
-                    }
-                    if friction {
-                        // Joint friction of each lane's q̇ (its Coulomb part has a sign).
-                        for (j, joint) in model.constants().iter().enumerate() {
-                            let qd = data.qd(j);
-                            for l in 0..W {
-                                data.tau[j].0[l] += joint.friction.torque(qd.0[l]);
-                            }
-                        }
-                    }
+                    // q̈ = 0 for nle, so its armature term vanishes.
+                    joint_terms::add_joint_terms(model, data);
                 }
                 Operation::Gravity => gravity::gravity_block(model, data),
-                // `Operation::has_lane_kernel` keeps the others from here.
-                Operation::MassMatrix | Operation::ForwardDynamics => {
-                    unreachable!("{op} has no lane kernel")
-                }
+                Operation::MassMatrix => crba::crba_block(model, data),
+                Operation::ForwardDynamics => forward::forward_block(model, data),
             }
         }
+        let results = if op == Operation::MassMatrix && !LAYOUT_ONLY {
+            &data.mass[..n * n]
+        } else {
+            &data.tau[..n]
+        };
         // The results too: finite inputs can overflow (q̇ = 1e200 gives NaN/∞ in τ).
-        for tau in &data.tau[..model.dof()] {
-            poison = tau.mul_add(Lanes::ZERO, poison);
-        }
-        store_block::<AVX512_LAYOUT>(model, data, output, base, valid);
+        poison = poison + poison_of(results);
+        store_block::<AVX512_LAYOUT>(results, output, base, valid);
         base += W;
     }
     poison.0.iter().all(|v| *v == 0.0)
+}
+
+/// NaN in each lane where some value of `values` is NaN or infinite, 0 elsewhere: v · 0 summed
+/// in four independent chains rather than one chain of n² dependent operations.
+#[inline(always)]
+fn poison_of(values: &[Lanes]) -> Lanes {
+    let mut marks = [Lanes::ZERO; 4];
+    let mut chunks = values.chunks_exact(4);
+    for chunk in &mut chunks {
+        for (mark, value) in marks.iter_mut().zip(chunk) {
+            *mark = value.mul_add(Lanes::ZERO, *mark);
+        }
+    }
+    for (mark, value) in marks.iter_mut().zip(chunks.remainder()) {
+        *mark = value.mul_add(Lanes::ZERO, *mark);
+    }
+    (marks[0] + marks[1]) + (marks[2] + marks[3])
 }
 
 /// Blocks ahead whose input is fetched into the cache while the current block computes: a
@@ -337,27 +341,27 @@ fn load_block<const AVX512_LAYOUT: bool>(
     valid
 }
 
-/// Lanes → wire layout for the `valid` real configurations of the block at `base`.
+/// Lanes → wire layout for the `valid` real configurations of the block at `base`: `results`
+/// holds one vector per output value of a configuration.
 #[inline(always)]
 fn store_block<const AVX512_LAYOUT: bool>(
-    model: &Model,
-    data: &SimdData,
+    results: &[Lanes],
     output: &mut [MaybeUninit<f64>],
     base: usize,
     valid: usize,
 ) {
-    let n = model.dof();
-    let out = &mut output[base * n..(base + valid) * n];
+    let width = results.len();
+    let out = &mut output[base * width..(base + valid) * width];
     #[cfg(target_arch = "x86_64")]
     if AVX512_LAYOUT {
         // SAFETY: as in `load_block`.
-        unsafe { transpose::lanes_to_rows(&data.tau, n, out, valid) };
+        unsafe { transpose::lanes_to_rows(results, width, out, valid) };
         return;
     }
     for l in 0..valid {
-        let tau = &mut out[l * n..][..n];
-        for j in 0..n {
-            tau[j].write(data.tau[j].0[l]);
+        let row = &mut out[l * width..][..width];
+        for (value, lanes) in row.iter_mut().zip(results) {
+            value.write(lanes.0[l]);
         }
     }
 }

@@ -2,8 +2,9 @@
 //! recursion as `dynamics::rnea`, every multiply a SIMD multiply.
 
 use super::data::{SimdData, Turn};
-use super::joint::{add_in_parent_axes, lever, to_joint_axes, turn_from_joint, turn_to_joint};
-use super::lanes::lanes_sin_cos;
+use super::joint::{
+    add_in_parent_axes, lever, to_joint_axes, turn_from_joint, turn_to_joint, update_turns,
+};
 use super::lanes::{const_mat_mul, Lanes, V3};
 use crate::model::{Model, Motion};
 
@@ -22,14 +23,7 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
     data.bodies[0].omega = V3::ZERO;
     data.bodies[0].omega_dot = V3::ZERO;
     data.bodies[0].accel = V3::splat(-model.gravity());
-    // The joint angles' sin and cos first: independent of the recursion, they fill the
-    // pipelines better in one run than interleaved with its dependent chain.
-    for (i, joint) in joints.iter().enumerate() {
-        if joint.motion == Motion::Revolute {
-            let (sin, cos) = lanes_sin_cos(data.q(i));
-            data.turns[i] = Turn { cos, sin };
-        }
-    }
+    update_turns(model, data);
     for (i, joint) in joints.iter().enumerate() {
         let q = data.q(i);
         let (qd, qdd) = (data.qd(i), data.qdd(i));

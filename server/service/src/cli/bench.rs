@@ -102,12 +102,7 @@ fn measure(model: std::sync::Arc<Model>, args: &BenchArgs) -> anyhow::Result<Ben
     let op = Operation::from(args.op);
     let mut output = vec![0.0; args.batch * op.output_stride(n)];
     let mut engine = BatchEngine::new(model.clone(), args.threads, KernelChoice::from(args.kernel));
-    // Operations without lane kernels run the scalar algorithms whatever --kernel says.
-    let kernel = if op.has_lane_kernel() {
-        engine.kernel_for(args.batch).name().to_string()
-    } else {
-        "scalar".to_string()
-    };
+    let kernel = engine.kernel_for(args.batch).name().to_string();
 
     // Each timed sample covers enough calls (≥ 1024 configurations) that the clock's own cost
     // does not count.

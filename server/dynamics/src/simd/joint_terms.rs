@@ -1,0 +1,27 @@
+//! The joint-side terms added to the rigid-body τ of a block: the rotors' reflected inertia
+//! (armature · q̈) and joint friction, each only where the model was built with it.
+
+use super::data::SimdData;
+use super::lanes::{Lanes, W};
+use crate::model::Model;
+
+/// τ += armature · q̈ (q̈ from the block's third field) and friction(q̇), per the model.
+#[inline(always)]
+pub(crate) fn add_joint_terms(model: &Model, data: &mut SimdData) {
+    if model.has_armature() {
+        for (j, joint) in model.constants().iter().enumerate() {
+            data.tau[j] = data
+                .qdd(j)
+                .mul_add(Lanes::splat(joint.armature), data.tau[j]);
+        }
+    }
+    if model.has_friction() {
+        // Its Coulomb part has a sign: lane by lane.
+        for (j, joint) in model.constants().iter().enumerate() {
+            let qd = data.qd(j);
+            for l in 0..W {
+                data.tau[j].0[l] += joint.friction.torque(qd.0[l]);
+            }
+        }
+    }
+}
