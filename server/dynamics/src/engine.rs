@@ -35,4 +35,16 @@ impl BatchEngine {
     pub fn evaluate(&mut self, op: Operation, input: &[f64], output: &mut [f64]) -> bool {
         self.pool.evaluate(0, op, input, as_output(output))
     }
+
+    /// See [`Pool::evaluate_loaded`].
+    pub fn evaluate_loaded(
+        &mut self,
+        op: Operation,
+        loads: &crate::loads::Loads,
+        input: &[f64],
+        output: &mut [f64],
+    ) -> bool {
+        self.pool
+            .evaluate_loaded(0, op, loads, input, as_output(output))
+    }
 }

@@ -18,6 +18,7 @@ pub mod algorithm;
 pub mod batch_json;
 pub mod engine;
 pub mod inputs;
+pub mod loads;
 pub mod model;
 pub mod operation;
 pub mod output;

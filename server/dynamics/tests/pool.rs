@@ -84,6 +84,7 @@ fn concurrent_batches_on_many_threads_are_complete_and_separate() {
                     pool.submit(
                         *model,
                         Operation::InverseDynamics,
+                        &torqued_dynamics::loads::Loads::NONE,
                         input.as_ptr(),
                         count,
                         output.as_mut_ptr(),

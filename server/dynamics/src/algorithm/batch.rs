@@ -7,10 +7,11 @@ use std::mem::MaybeUninit;
 
 use super::crba::mass_matrix_unchecked;
 use super::data::Data;
-use super::forward::forward_dynamics_unchecked;
+use super::forward::forward_dynamics_loaded_unchecked;
 use super::gravity::gravity_unchecked;
-use super::nle::nonlinear_effects_unchecked;
-use super::rnea::rnea_unchecked;
+use super::nle::nonlinear_effects_loaded_unchecked;
+use super::rnea::rnea_loaded_unchecked;
+use crate::loads::Loads;
 use crate::model::Model;
 use crate::operation::Operation;
 use crate::output::{as_output, write_values};
@@ -88,6 +89,19 @@ pub fn evaluate_scalar_into(
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
+    evaluate_scalar_loaded_into(model, data, op, &Loads::NONE, input, output)
+}
+
+/// [`evaluate_scalar_into`] with `loads` on every configuration (inverse dynamics, nonlinear
+/// effects and forward dynamics; gravity and the mass matrix do not depend on them).
+pub fn evaluate_scalar_loaded_into(
+    model: &Model,
+    data: &mut Data,
+    op: Operation,
+    loads: &Loads,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
     let n = model.dof();
     let (stride, out_stride) = (op.input_stride(n), op.output_stride(n));
     if n == 0 {
@@ -107,21 +121,33 @@ pub fn evaluate_scalar_into(
     {
         let field = |k: usize| &config[k * n..(k + 1) * n];
         match op {
-            Operation::InverseDynamics => {
-                rnea_unchecked(model, data, field(0), field(1), field(2), &mut result)
-            }
+            Operation::InverseDynamics => rnea_loaded_unchecked(
+                model,
+                data,
+                field(0),
+                field(1),
+                field(2),
+                loads,
+                &mut result,
+            ),
             Operation::Gravity => gravity_unchecked(model, data, config, &mut result),
             Operation::MassMatrix => mass_matrix_unchecked(model, data, config, &mut result),
-            Operation::NonlinearEffects => {
-                nonlinear_effects_unchecked(model, data, field(0), field(1), &mut result)
-            }
+            Operation::NonlinearEffects => nonlinear_effects_loaded_unchecked(
+                model,
+                data,
+                field(0),
+                field(1),
+                loads,
+                &mut result,
+            ),
             Operation::ForwardDynamics => {
-                if !forward_dynamics_unchecked(
+                if !forward_dynamics_loaded_unchecked(
                     model,
                     data,
                     field(0),
                     field(1),
                     field(2),
+                    loads,
                     &mut result,
                 ) {
                     result.fill(f64::NAN);

@@ -12,7 +12,8 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use super::crba::mass_matrix_unchecked;
 use super::data::Data;
 use super::input::{check_call, InputError};
-use super::nle::nonlinear_effects_unchecked;
+use super::nle::nonlinear_effects_loaded_unchecked;
+use crate::loads::Loads;
 use crate::model::Model;
 
 /// q̈ (rad/s², m/s²) that the torques τ (N·m, N) produce at (q, q̇).
@@ -36,6 +37,29 @@ pub fn forward_dynamics(
     super::input::check_result(qdd)
 }
 
+/// [`forward_dynamics`] with the external wrenches and friction switch of `loads`: the motion
+/// under τ while the wrenches act.
+pub fn forward_dynamics_with_loads(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    loads: &Loads,
+    qdd: &mut [f64],
+) -> Result<(), InputError> {
+    check_call(
+        model,
+        data,
+        &[("q", q), ("qd", qd), ("tau", tau)],
+        Some(("qdd", qdd.len())),
+    )?;
+    if !forward_dynamics_loaded_unchecked(model, data, q, qd, tau, loads, qdd) {
+        return Err(InputError::NotPositiveDefinite);
+    }
+    super::input::check_result(qdd)
+}
+
 /// The kernel behind [`forward_dynamics`]; same contract as `rnea_unchecked`. Returns false
 /// (and leaves `qdd` zero) if M(q) is not positive definite.
 pub fn forward_dynamics_unchecked(
@@ -46,10 +70,24 @@ pub fn forward_dynamics_unchecked(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> bool {
+    forward_dynamics_loaded_unchecked(model, data, q, qd, tau, &Loads::NONE, qdd)
+}
+
+/// The kernel behind [`forward_dynamics_with_loads`]; same contract as
+/// [`forward_dynamics_unchecked`].
+pub fn forward_dynamics_loaded_unchecked(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    loads: &Loads,
+    qdd: &mut [f64],
+) -> bool {
     let n = model.dof();
     let qdd = &mut qdd[..n];
     // qdd holds the right-hand side τ − nle until the solve overwrites it.
-    nonlinear_effects_unchecked(model, data, q, qd, qdd);
+    nonlinear_effects_loaded_unchecked(model, data, q, qd, loads, qdd);
     for (rhs, &t) in qdd.iter_mut().zip(&tau[..n]) {
         *rhs = t - *rhs;
     }

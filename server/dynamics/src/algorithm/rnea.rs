@@ -8,6 +8,7 @@ use glam::DVec3;
 use super::data::Data;
 use super::input::{check_call, InputError};
 use super::joint::{joint_transform, to_child};
+use crate::loads::Loads;
 use crate::model::{Model, Motion};
 
 /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q). Checks every input; writes `tau`.
@@ -29,6 +30,27 @@ pub fn rnea(
     super::input::check_result(tau)
 }
 
+/// [`rnea`] with external wrenches and the friction switch of `loads`: the torques that give
+/// q̈ while the wrenches act.
+pub fn rnea_with_loads(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    loads: &Loads,
+    tau: &mut [f64],
+) -> Result<(), InputError> {
+    check_call(
+        model,
+        data,
+        &[("q", q), ("qd", qd), ("qdd", qdd)],
+        Some(("tau", tau.len())),
+    )?;
+    rnea_loaded_unchecked(model, data, q, qd, qdd, loads, tau);
+    super::input::check_result(tau)
+}
+
 /// The kernel behind [`rnea`]; inputs must have `model.dof()` finite entries and `data` must
 /// fit the model (slices are still bounds-checked, so a violation panics rather than misreads).
 pub fn rnea_unchecked(
@@ -39,7 +61,21 @@ pub fn rnea_unchecked(
     qdd: &[f64],
     tau: &mut [f64],
 ) {
+    rnea_loaded_unchecked(model, data, q, qd, qdd, &Loads::NONE, tau)
+}
+
+/// The kernel behind [`rnea_with_loads`]; same contract as [`rnea_unchecked`].
+pub fn rnea_loaded_unchecked(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    loads: &Loads,
+    tau: &mut [f64],
+) {
     let n = model.dof();
+    let friction = loads.applies_friction(model);
     let (q, qd, qdd, tau) = (&q[..n], &qd[..n], &qdd[..n], &mut tau[..n]);
     data.omega[0] = DVec3::ZERO;
     data.omega_dot[0] = DVec3::ZERO;
@@ -94,18 +130,26 @@ pub fn rnea_unchecked(
         data.moment[slot] = moment_com + com.cross(force);
     }
 
+    // What the environment applies to a body, it need not get from its joint.
+    for wrench in loads.wrenches() {
+        data.force[wrench.body + 1] -= wrench.force;
+        data.moment[wrench.body + 1] -= wrench.moment;
+    }
+
     // Inward: joint torque, then hand the joint wrench to the parent.
     for i in (0..n).rev() {
         let slot = i + 1;
         let force = data.force[slot];
         let moment = data.moment[slot];
         let joint = &model.constants()[i];
-        // The rotor's reflected inertia and the joint's friction (0 unless the model has them).
+        // The rotor's reflected inertia (0 unless the model has it) and the joint's friction.
         tau[i] = match joint.motion {
             Motion::Revolute => moment.z,
             Motion::Prismatic => force.z,
-        } + joint.armature * qdd[i]
-            + joint.friction.torque(qd[i]);
+        } + joint.armature * qdd[i];
+        if friction {
+            tau[i] += joint.friction.torque(qd[i]);
+        }
         let parent = joint.parent_slot;
         let rotation = data.rotation[slot];
         let force_in_parent = rotation * force;

@@ -5,7 +5,8 @@ use glam::{DMat3, DQuat, DVec3};
 
 use super::description::{Friction, Inertial, JointKind, RobotDescription, Transform};
 use super::{
-    axes, validate, BuildOptions, DofOrder, JointConstants, JointInfo, Model, ModelError, Motion,
+    axes, validate, BuildOptions, DofOrder, JointConstants, JointInfo, LinkFrame, Model,
+    ModelError, Motion,
 };
 
 impl Model {
@@ -72,6 +73,13 @@ impl Model {
         let mut armatures: Vec<f64> = Vec::new();
         let mut frictions: Vec<Friction> = Vec::new();
         let mut body_inertial: Vec<Inertial> = Vec::new();
+        let mut link_frames = vec![
+            LinkFrame {
+                body: None,
+                body_from_link: Transform::IDENTITY,
+            };
+            n_links
+        ];
 
         // Depth-first walk over joints; each entry: (joint, parent body slot,
         // body_from_parent_link). Slots are handed out when a joint is popped, so bodies come
@@ -110,11 +118,7 @@ impl Model {
                 } else {
                     0.0
                 });
-                frictions.push(if options.friction {
-                    joint.friction
-                } else {
-                    Friction::default()
-                });
+                frictions.push(joint.friction);
                 joints.push(JointInfo {
                     name: joint.name.clone(),
                     kind: joint.kind,
@@ -127,6 +131,10 @@ impl Model {
                     joints.len(),
                     Transform::from_mat3(joint_from_aligned.transpose()),
                 )
+            };
+            link_frames[joint.child_link] = LinkFrame {
+                body: child_slot.checked_sub(1),
+                body_from_link: body_from_child,
             };
             if child_slot > 0 {
                 let inertial = desc.links[joint.child_link]
@@ -222,7 +230,11 @@ impl Model {
             constants,
             root_link: desc.links[root].name.clone(),
             link_names: desc.links.iter().map(|l| l.name.clone()).collect(),
+            link_frames,
             total_mass: desc.links.iter().map(|l| l.inertial.mass).sum(),
+            friction_by_default: options.friction,
+            source: std::sync::Arc::new((desc.clone(), options)),
+            payloads: Vec::new(),
             dof_order: options.dof_order,
             warnings,
         })

@@ -15,11 +15,14 @@ pub mod description;
 pub mod dh;
 pub mod error;
 pub mod info;
+pub mod payload;
 pub mod source;
 pub mod urdf;
 pub mod validate;
 
 use glam::{DMat3, DVec3};
+
+pub use description::LinkDesc;
 
 pub use axes::JointAxes;
 pub use description::{Friction, Inertial, JointKind, Limits, RobotDescription, Transform};
@@ -97,9 +100,28 @@ pub struct Model {
     constants: Vec<JointConstants>,
     root_link: String,
     link_names: Vec<String>,
+    /// Where each link (same order as `link_names`) is fixed: its body and pose there.
+    link_frames: Vec<LinkFrame>,
     total_mass: f64,
+    /// Whether τ includes joint friction unless a request says otherwise.
+    friction_by_default: bool,
+    /// What the model was built from and how, for rebuilding it with a payload.
+    source: std::sync::Arc<(RobotDescription, BuildOptions)>,
+    /// Payloads attached since it was loaded (link, payload in the link frame).
+    payloads: Vec<(String, Inertial)>,
     dof_order: DofOrder,
     warnings: Vec<String>,
+}
+
+/// Where a link is fixed in the model: to the body of dof `body` (`None`: to the fixed root),
+/// at pose `body_from_link` in that body's frame (a joint's body frame has the joint axis as z,
+/// so it can differ from the link's own frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkFrame {
+    /// The dof whose body the link is part of; `None` for links fixed to the root.
+    pub body: Option<usize>,
+    /// The link's frame in the body's frame.
+    pub body_from_link: Transform,
 }
 
 /// What the kernels read of one degree of freedom, built once from the description.
@@ -135,7 +157,8 @@ pub struct JointConstants {
     /// Reflected rotor inertia on the joint (kg·m², kg): added to M's diagonal and, times q̈,
     /// to τ. 0 unless built with `BuildOptions::armature`.
     pub armature: f64,
-    /// Joint friction, added to τ (zero unless built with `BuildOptions::friction`).
+    /// Joint friction as the file gives it; added to τ when the model is built with
+    /// `BuildOptions::friction` or a request asks for it (see [`crate::loads::Loads`]).
     pub friction: Friction,
 }
 
@@ -162,10 +185,31 @@ impl Model {
         self.constants.iter().any(|c| c.armature != 0.0)
     }
 
-    /// Whether any joint has friction (built with `BuildOptions::friction` from a file that
-    /// gives some).
+    /// Whether τ includes joint friction unless a request says otherwise: built with
+    /// `BuildOptions::friction` from a file that gives some.
     pub fn has_friction(&self) -> bool {
+        self.friction_by_default && self.gives_friction()
+    }
+
+    /// Whether the file gives any joint friction (applied by default or on request).
+    pub fn gives_friction(&self) -> bool {
         self.constants.iter().any(|c| !c.friction.is_zero())
+    }
+
+    /// Where each link of [`Model::link_names`] is fixed (same order).
+    pub fn link_frames(&self) -> &[LinkFrame] {
+        &self.link_frames
+    }
+
+    /// The index of a link in [`Model::link_names`].
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.link_names.iter().position(|l| l == name)
+    }
+
+    /// The payloads attached with [`Model::with_payload`]: (link, mass properties in the link
+    /// frame).
+    pub fn payloads(&self) -> &[(String, Inertial)] {
+        &self.payloads
     }
 
     /// Gravitational acceleration in the world (root) frame, m/s².

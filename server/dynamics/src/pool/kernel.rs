@@ -2,11 +2,12 @@
 
 use std::mem::MaybeUninit;
 
-use crate::algorithm::batch::{all_finite, evaluate_scalar_into};
+use crate::algorithm::batch::{all_finite, evaluate_scalar_loaded_into};
 use crate::algorithm::Data;
+use crate::loads::Loads;
 use crate::model::Model;
 use crate::operation::Operation;
-use crate::simd::{detected_isa, evaluate_simd_into, Isa, SimdData};
+use crate::simd::{detected_isa, evaluate_simd_loaded_into, Isa, SimdData};
 
 /// Which kernel evaluates a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -65,15 +66,23 @@ impl Workspace {
         model: &Model,
         kernel: Kernel,
         op: Operation,
+        loads: &Loads,
         input: &[f64],
         output: &mut [MaybeUninit<f64>],
     ) -> bool {
         match kernel {
-            Kernel::Simd => {
-                evaluate_simd_into(detected_isa(), model, &mut self.lanes, op, input, output)
-            }
+            Kernel::Simd => evaluate_simd_loaded_into(
+                detected_isa(),
+                model,
+                &mut self.lanes,
+                op,
+                loads,
+                input,
+                output,
+            ),
             Kernel::Scalar => {
-                let outputs_finite = evaluate_scalar_into(model, &mut self.data, op, input, output);
+                let outputs_finite =
+                    evaluate_scalar_loaded_into(model, &mut self.data, op, loads, input, output);
                 outputs_finite & all_finite(input)
             }
         }

@@ -25,6 +25,7 @@ use shared::{encode_op, Shared};
 use slot::{Slot, CLOSED};
 use worker::worker_loop;
 
+use crate::loads::Loads;
 use crate::model::Model;
 use crate::operation::Operation;
 use crate::routing;
@@ -49,6 +50,8 @@ pub struct Ticket {
 /// Evaluates batches for a fixed set of models on `threads` threads, the owner included.
 pub struct Pool {
     shared: Arc<Shared>,
+    /// The current version of each model (see [`Pool::replace_model`]).
+    models: Vec<Arc<Model>>,
     local: Vec<Workspace>,
     running: [Option<Running>; MAX_RUNNING],
     /// Whether the inputs and results the owner evaluated itself were finite, per slot, since
@@ -116,6 +119,7 @@ impl Pool {
         started.wait();
         let local = shared.models.iter().map(|m| Workspace::new(m)).collect();
         Pool {
+            models: shared.models.clone(),
             shared,
             local,
             running: [None; MAX_RUNNING],
@@ -133,7 +137,21 @@ impl Pool {
 
     /// The models, by index.
     pub fn models(&self) -> &[Arc<Model>] {
-        &self.shared.models
+        &self.models
+    }
+
+    /// Evaluates model `index` as `model` from now on (the same model with a payload changed,
+    /// say). Only while no batch runs, and only for a model of the same dof (the threads'
+    /// workspaces are sized by it): otherwise nothing changes and the reason is returned.
+    pub fn replace_model(&mut self, index: usize, model: Arc<Model>) -> Result<(), &'static str> {
+        if self.busy() {
+            return Err("batches are running");
+        }
+        if model.dof() != self.models[index].dof() {
+            return Err("the model's dof differs");
+        }
+        self.models[index] = model;
+        Ok(())
     }
 
     /// How many times a worker has gone to sleep for want of work since the pool started.
@@ -169,7 +187,19 @@ impl Pool {
         input: &[f64],
         output: &mut [MaybeUninit<f64>],
     ) -> bool {
-        let n = self.shared.models[model].dof();
+        self.evaluate_loaded(model, op, &Loads::NONE, input, output)
+    }
+
+    /// [`Pool::evaluate`] with `loads` on every configuration.
+    pub fn evaluate_loaded(
+        &mut self,
+        model: usize,
+        op: Operation,
+        loads: &Loads,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
+        let n = self.models[model].dof();
         let stride = op.input_stride(n).max(1);
         assert!(
             input.len().is_multiple_of(stride)
@@ -181,7 +211,7 @@ impl Pool {
         }
         let count = input.len() / stride;
         if !self.shares(count) {
-            return self.evaluate_here(model, op, input, output);
+            return self.evaluate_here_loaded(model, op, loads, input, output);
         }
         // SAFETY: both buffers outlive the batch and are not touched by this thread outside the
         // pool until it is done: this function returns only then. Their lengths are asserted
@@ -190,6 +220,7 @@ impl Pool {
             self.submit(
                 model,
                 op,
+                loads,
                 input.as_ptr(),
                 count,
                 output.as_mut_ptr().cast::<f64>(),
@@ -204,7 +235,7 @@ impl Pool {
                 }
                 self.values_finite(ticket)
             }
-            None => self.evaluate_here(model, op, input, output),
+            None => self.evaluate_here_loaded(model, op, loads, input, output),
         }
     }
 
@@ -218,12 +249,24 @@ impl Pool {
         input: &[f64],
         output: &mut [MaybeUninit<f64>],
     ) -> bool {
-        let n = self.shared.models[model].dof();
+        self.evaluate_here_loaded(model, op, &Loads::NONE, input, output)
+    }
+
+    /// [`Pool::evaluate_here`] with `loads` on every configuration.
+    pub fn evaluate_here_loaded(
+        &mut self,
+        model: usize,
+        op: Operation,
+        loads: &Loads,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
+        let n = self.models[model].dof();
         if n == 0 || input.is_empty() {
             return true;
         }
         let kernel = self.kernel_for(input.len() / op.input_stride(n));
-        self.local[model].run(&self.shared.models[model], kernel, op, input, output)
+        self.local[model].run(&self.models[model], kernel, op, loads, input, output)
     }
 
     /// Whether every input and every result of a batch was finite; meaningful once
@@ -242,13 +285,13 @@ impl Pool {
     /// # Safety
     /// `input` must point to `count · stride` readable, initialised values and `output` to
     /// `count · op.output_stride(dof)` writable ones (initialised or not: the pool only writes
-    /// them, every one),
-    /// both valid and not otherwise accessed until [`Pool::is_done`] returns true for the
-    /// ticket.
+    /// them, every one), both valid and not otherwise accessed until [`Pool::is_done`] returns
+    /// true for the ticket; `loads` must stay alive and unchanged until then too.
     pub unsafe fn submit(
         &mut self,
         model: usize,
         op: Operation,
+        loads: &Loads,
         input: *const f64,
         count: usize,
         output: *mut f64,
@@ -265,6 +308,18 @@ impl Pool {
         let batch = &slot.batch;
         batch.count.store(count, Ordering::Relaxed);
         batch.model.store(model, Ordering::Relaxed);
+        // Alive while the batch runs: `self.models` keeps the Arc, and it is replaced only
+        // while no batch runs.
+        batch.model_ptr.store(
+            Arc::as_ptr(&self.models[model]).cast_mut(),
+            Ordering::Relaxed,
+        );
+        let loads: *const Loads = if loads.is_none() {
+            std::ptr::null()
+        } else {
+            loads
+        };
+        batch.loads.store(loads.cast_mut(), Ordering::Relaxed);
         batch.op.store(encode_op(op), Ordering::Relaxed);
         batch
             .kernel

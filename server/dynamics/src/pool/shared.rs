@@ -7,11 +7,16 @@ use std::sync::{Arc, Condvar, Mutex};
 
 use super::kernel::{Kernel, Workspace};
 use super::slot::{Claim, Slot, CLOSED, MAX_CLAIM, MIN_CLAIM};
+use crate::loads::Loads;
 use crate::model::Model;
 use crate::operation::Operation;
 use crate::simd::W as SIMD_W;
 
+/// What a batch without loads is evaluated with.
+static NO_LOADS: Loads = Loads::NONE;
+
 pub(crate) struct Shared {
+    /// The models as the pool was made (for sizing workspaces; batches carry the current ones).
     pub(crate) models: Vec<Arc<Model>>,
     pub(crate) slots: Vec<Slot>,
     /// Bumped on every publication; idle workers sleep until it changes.
@@ -109,7 +114,17 @@ impl Shared {
     pub(crate) fn work(&self, claim: &Claim, workspaces: &mut [Workspace]) -> bool {
         let batch = &self.slots[claim.slot].batch;
         let model_index = batch.model.load(Ordering::Relaxed);
-        let model = &self.models[model_index];
+        let loads = batch.loads.load(Ordering::Relaxed);
+        // SAFETY: the owner stored pointers to a model and (if not null) loads that it keeps
+        // alive and unchanged until the whole batch is reported done (`Pool::submit`'s
+        // contract; a model is replaced only while no batch runs), which cannot happen before
+        // this range is.
+        let (model, loads) = unsafe {
+            (
+                &*batch.model_ptr.load(Ordering::Relaxed),
+                loads.as_ref().unwrap_or(&NO_LOADS),
+            )
+        };
         let op = decode_op(batch.op.load(Ordering::Relaxed));
         let kernel = if batch.kernel.load(Ordering::Relaxed) == 0 {
             Kernel::Scalar
@@ -141,7 +156,7 @@ impl Shared {
                 ),
             )
         };
-        workspaces[model_index].run(model, kernel, op, input, output)
+        workspaces[model_index].run(model, kernel, op, loads, input, output)
     }
 
     /// Reports a worker's finished ranges of one batch.

@@ -5,6 +5,8 @@ use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicU8, AtomicUsize,
 
 use crossbeam_utils::CachePadded;
 
+use crate::loads::Loads;
+use crate::model::Model;
 use crate::simd::W as SIMD_W;
 
 /// `next` value of a segment that takes no claims (also the largest batch a slot accepts + 1).
@@ -24,6 +26,10 @@ pub(crate) struct Segment {
 pub(crate) struct Batch {
     pub(crate) count: AtomicUsize,
     pub(crate) model: AtomicUsize,
+    /// The model's current version (the owner keeps it alive while the batch runs).
+    pub(crate) model_ptr: AtomicPtr<Model>,
+    /// The request's loads; null for none.
+    pub(crate) loads: AtomicPtr<Loads>,
     pub(crate) op: AtomicU8,
     pub(crate) kernel: AtomicU8,
     pub(crate) input: AtomicPtr<f64>,
@@ -57,6 +63,8 @@ impl Slot {
             batch: CachePadded::new(Batch {
                 count: AtomicUsize::new(0),
                 model: AtomicUsize::new(0),
+                model_ptr: AtomicPtr::new(std::ptr::null_mut()),
+                loads: AtomicPtr::new(std::ptr::null_mut()),
                 op: AtomicU8::new(0),
                 kernel: AtomicU8::new(0),
                 input: AtomicPtr::new(std::ptr::null_mut()),

@@ -8,19 +8,20 @@ use super::data::SimdData;
 use super::joint_terms::add_joint_terms;
 use super::lanes::Lanes;
 use super::rnea::rnea_block;
+use crate::loads::Loads;
 use crate::model::Model;
 
 /// q̈ for the block held in `data.input` (`[q | q̇ | τ]`), into `data.tau`. Where M(q) is not
 /// positive definite the lane's q̈ is NaN (a square root of a negative number), which the
 /// block loop's finiteness check reports.
 #[inline(always)]
-pub(crate) fn forward_block(model: &Model, data: &mut SimdData) {
+pub(crate) fn forward_block(model: &Model, loads: &Loads, data: &mut SimdData) {
     let n = model.dof();
     // The τ lanes move aside; Newton–Euler then runs at q̈ = 0, giving the nonlinear effects.
     data.rhs[..n].copy_from_slice(&data.input[2 * n..3 * n]);
     data.input[2 * n..3 * n].fill(Lanes::ZERO);
-    rnea_block(model, data);
-    add_joint_terms(model, data);
+    rnea_block(model, loads, data);
+    add_joint_terms(model, loads, data);
     for (rhs, nle) in data.rhs[..n].iter_mut().zip(&data.tau[..n]) {
         *rhs = *rhs - *nle;
     }

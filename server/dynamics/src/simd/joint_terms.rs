@@ -3,11 +3,12 @@
 
 use super::data::SimdData;
 use super::lanes::{Lanes, W};
+use crate::loads::Loads;
 use crate::model::Model;
 
-/// τ += armature · q̈ (q̈ from the block's third field) and friction(q̇), per the model.
+/// τ += armature · q̈ (q̈ from the block's third field), and friction(q̇) where `loads` apply it.
 #[inline(always)]
-pub(crate) fn add_joint_terms(model: &Model, data: &mut SimdData) {
+pub(crate) fn add_joint_terms(model: &Model, loads: &Loads, data: &mut SimdData) {
     if model.has_armature() {
         for (j, joint) in model.constants().iter().enumerate() {
             data.tau[j] = data
@@ -15,7 +16,7 @@ pub(crate) fn add_joint_terms(model: &Model, data: &mut SimdData) {
                 .mul_add(Lanes::splat(joint.armature), data.tau[j]);
         }
     }
-    if model.has_friction() {
+    if loads.applies_friction(model) {
         // Its Coulomb part has a sign: lane by lane.
         for (j, joint) in model.constants().iter().enumerate() {
             let qd = data.qd(j);

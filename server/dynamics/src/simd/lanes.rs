@@ -122,6 +122,16 @@ impl V3 {
     }
 
     #[inline(always)]
+    #[allow(clippy::should_implement_trait)]
+    pub fn add(self, b: V3) -> V3 {
+        V3 {
+            x: self.x + b.x,
+            y: self.y + b.y,
+            z: self.z + b.z,
+        }
+    }
+
+    #[inline(always)]
     pub fn cross(self, b: V3) -> V3 {
         V3 {
             x: self.y.mul_sub(b.z, self.z * b.y),

@@ -19,6 +19,7 @@ pub use lanes::W;
 
 use std::mem::MaybeUninit;
 
+use crate::loads::Loads;
 use crate::model::Model;
 use crate::operation::Operation;
 use crate::output::as_output;
@@ -108,7 +109,7 @@ pub fn evaluate_simd_on(
 }
 
 /// [`evaluate_simd_on`] into memory that need not be initialised (a loaned response): every
-/// one of the `count · dof` output values is written (each block stores its `valid`
+/// one of the `count · output_stride` output values is written (each block stores its `valid`
 /// configurations, and the blocks cover the batch), none is read. Panics if the lengths do
 /// not match, so that no output value can be left unwritten.
 pub fn evaluate_simd_into(
@@ -116,6 +117,20 @@ pub fn evaluate_simd_into(
     model: &Model,
     data: &mut SimdData,
     op: Operation,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
+    evaluate_simd_loaded_into(isa, model, data, op, &Loads::NONE, input, output)
+}
+
+/// [`evaluate_simd_into`] with `loads` on every configuration (inverse dynamics, nonlinear
+/// effects and forward dynamics; gravity and the mass matrix do not depend on them).
+pub fn evaluate_simd_loaded_into(
+    isa: Isa,
+    model: &Model,
+    data: &mut SimdData,
+    op: Operation,
+    loads: &Loads,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
@@ -133,7 +148,7 @@ pub fn evaluate_simd_into(
         return true;
     }
     assert!(data.fits(model), "SimdData made for another model");
-    dispatch::<false>(isa, model, data, op, input, output)
+    dispatch::<false>(isa, model, data, op, loads, input, output)
 }
 
 /// Only the layout work of [`evaluate_simd`]: wire layout into lanes and lanes back out, no
@@ -154,7 +169,15 @@ pub fn transpose_only(
         input.len() / op.input_stride(model.dof()) * model.dof(),
         "batch lengths"
     );
-    dispatch::<true>(detected_isa(), model, data, op, input, as_output(output));
+    dispatch::<true>(
+        detected_isa(),
+        model,
+        data,
+        op,
+        &Loads::NONE,
+        input,
+        as_output(output),
+    );
 }
 
 fn dispatch<const LAYOUT_ONLY: bool>(
@@ -162,6 +185,7 @@ fn dispatch<const LAYOUT_ONLY: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Operation,
+    loads: &Loads,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
@@ -169,15 +193,15 @@ fn dispatch<const LAYOUT_ONLY: bool>(
     {
         if isa == Isa::Avx512 && isa.supported() {
             // SAFETY: the processor has every feature the function is compiled for.
-            return unsafe { blocks_avx512::<LAYOUT_ONLY>(model, data, op, input, output) };
+            return unsafe { blocks_avx512::<LAYOUT_ONLY>(model, data, op, loads, input, output) };
         }
         if isa != Isa::Portable && Isa::Avx2.supported() {
             // SAFETY: as above.
-            return unsafe { blocks_avx2::<LAYOUT_ONLY>(model, data, op, input, output) };
+            return unsafe { blocks_avx2::<LAYOUT_ONLY>(model, data, op, loads, input, output) };
         }
     }
     let _ = isa;
-    blocks::<LAYOUT_ONLY, false>(model, data, op, input, output)
+    blocks::<LAYOUT_ONLY, false>(model, data, op, loads, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -186,10 +210,11 @@ fn blocks_avx512<const LAYOUT_ONLY: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Operation,
+    loads: &Loads,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    blocks::<LAYOUT_ONLY, true>(model, data, op, input, output)
+    blocks::<LAYOUT_ONLY, true>(model, data, op, loads, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -198,10 +223,11 @@ fn blocks_avx2<const LAYOUT_ONLY: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Operation,
+    loads: &Loads,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    blocks::<LAYOUT_ONLY, false>(model, data, op, input, output)
+    blocks::<LAYOUT_ONLY, false>(model, data, op, loads, input, output)
 }
 
 /// The block loop; inlined into each instruction-set variant above. `AVX512_LAYOUT` selects the
@@ -211,6 +237,7 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Operation,
+    loads: &Loads,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
@@ -236,13 +263,13 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
         } else {
             match op {
                 Operation::InverseDynamics | Operation::NonlinearEffects => {
-                    rnea::rnea_block(model, data);
+                    rnea::rnea_block(model, loads, data);
                     // q̈ = 0 for nle, so its armature term vanishes.
-                    joint_terms::add_joint_terms(model, data);
+                    joint_terms::add_joint_terms(model, loads, data);
                 }
                 Operation::Gravity => gravity::gravity_block(model, data),
                 Operation::MassMatrix => crba::crba_block(model, data),
-                Operation::ForwardDynamics => forward::forward_block(model, data),
+                Operation::ForwardDynamics => forward::forward_block(model, loads, data),
             }
         }
         let results = if op == Operation::MassMatrix && !LAYOUT_ONLY {

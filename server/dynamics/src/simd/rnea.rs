@@ -6,6 +6,7 @@ use super::joint::{
     add_in_parent_axes, lever, to_joint_axes, turn_from_joint, turn_to_joint, update_turns,
 };
 use super::lanes::{const_mat_mul, Lanes, V3};
+use crate::loads::Loads;
 use crate::model::{Model, Motion};
 
 /// τ for the block held in `data.input`, into `data.tau`.
@@ -17,7 +18,7 @@ use crate::model::{Model, Motion};
 /// The parent's motion is first read in the joint's zero-position axes (see `joint`), where
 /// the joint origin's acceleration is formed, then turned by q.
 #[inline(always)]
-pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
+pub(crate) fn rnea_block(model: &Model, loads: &Loads, data: &mut SimdData) {
     let n = model.dof();
     let joints = &model.constants()[..n];
     data.bodies[0].omega = V3::ZERO;
@@ -93,6 +94,12 @@ pub(crate) fn rnea_block(model: &Model, data: &mut SimdData) {
                 const_mat_mul(inertia, omega_dot),
             ),
         );
+    }
+    // What the environment applies to a body, it need not get from its joint.
+    for wrench in loads.wrenches() {
+        let body = &mut data.bodies[wrench.body + 1];
+        body.force = V3::splat(-wrench.force).add(body.force);
+        body.moment = V3::splat(-wrench.moment).add(body.moment);
     }
     for (i, joint) in joints.iter().enumerate().rev() {
         let body = &data.bodies[i + 1];

@@ -86,8 +86,14 @@ impl Server {
             // SAFETY: both buffers stay alive and untouched until the pool reports the batch
             // done (see above).
             let ticket = unsafe {
-                self.pool
-                    .submit(model, op, input.as_ptr(), count, output.as_mut_ptr().cast())
+                self.pool.submit(
+                    model,
+                    op,
+                    &torqued_dynamics::loads::Loads::NONE,
+                    input.as_ptr(),
+                    count,
+                    output.as_mut_ptr().cast(),
+                )
             };
             if let Some(ticket) = ticket {
                 return Some(Progress::Shared(ticket));
