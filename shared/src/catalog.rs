@@ -31,6 +31,29 @@ pub struct CatalogModel {
     pub total_mass: f64,
     /// The joints, in dof order.
     pub joints: Vec<CatalogJoint>,
+    /// The links, by the index wrenches and payloads name them with.
+    pub links: Vec<String>,
+    /// 0 as loaded, one more after each payload change (every answer carries the version it
+    /// was computed with).
+    pub version: u32,
+    /// Payloads attached at run time.
+    pub payloads: Vec<CatalogPayload>,
+    /// Whether the model file gives joint friction (which requests may switch on or off).
+    pub friction_available: bool,
+}
+
+/// A payload attached to a link at run time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CatalogPayload {
+    /// The link it is fixed to.
+    pub link: String,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the link frame (m).
+    pub com: [f64; 3],
+    /// Inertia about the centre of mass in the link's axes (kg·m²): ixx, ixy, ixz, iyy, iyz,
+    /// izz.
+    pub inertia: [f64; 6],
 }
 
 /// What a server holds and how it runs.

@@ -3,7 +3,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever a header or payload layout changes.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// What a request asks for.
 #[repr(u32)]
@@ -24,7 +24,28 @@ pub enum Operation {
     /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)); payload `[q | q̇ | τ]` per
     /// configuration, reply q̈.
     ForwardDynamics = 6,
+    /// Attaches, replaces or removes the payload of a link (a tool change): `count` 1, payload
+    /// [`PAYLOAD_VALUES`] values `[link, m, cx, cy, cz, ixx, ixy, ixz, iyy, iyz, izz]` — the
+    /// link's index in the catalog's `links`, mass (kg), centre of mass in the link frame (m),
+    /// inertia about the centre of mass in the link's axes (kg·m²). All-zero mass properties
+    /// remove the link's payload. The reply has no values; its `model_version` is the new one.
+    SetPayload = 7,
 }
+
+/// Values of a [`Operation::SetPayload`] request.
+pub const PAYLOAD_VALUES: usize = 11;
+
+/// Values of one external wrench after a request's configurations: `[link, fx, fy, fz, mx, my,
+/// mz]` — the link's index in the catalog's `links`, then the force (N) and the moment about
+/// the link origin (N·m) the environment applies to the link, in the link's frame.
+pub const WRENCH_VALUES: usize = 7;
+
+/// [`RequestHeader::friction`]: as the server was started (`--friction`).
+pub const FRICTION_MODEL_DEFAULT: u32 = 0;
+/// [`RequestHeader::friction`]: rigid bodies only.
+pub const FRICTION_OFF: u32 = 1;
+/// [`RequestHeader::friction`]: with the model file's joint friction.
+pub const FRICTION_ON: u32 = 2;
 
 impl Operation {
     /// The operation a header's code names, if any.
@@ -36,8 +57,18 @@ impl Operation {
             4 => Some(Operation::MassMatrix),
             5 => Some(Operation::NonlinearEffects),
             6 => Some(Operation::ForwardDynamics),
+            7 => Some(Operation::SetPayload),
             _ => None,
         }
+    }
+
+    /// Whether external wrenches and the friction switch apply (inverse dynamics, nonlinear
+    /// effects, forward dynamics).
+    pub fn takes_loads(self) -> bool {
+        matches!(
+            self,
+            Operation::InverseDynamics | Operation::NonlinearEffects | Operation::ForwardDynamics
+        )
     }
 
     /// Request values per configuration (`None` for echo, which takes any length).
@@ -46,21 +77,23 @@ impl Operation {
     }
 
     /// The request's fields per configuration, in layout order, as indices into
-    /// [`FIELD_NAMES`] (`None` for echo).
+    /// [`FIELD_NAMES`] (`None` for echo and set-payload, which have their own layouts).
     pub fn input_fields(self) -> Option<&'static [u32]> {
         match self {
             Operation::InverseDynamics => Some(&[0, 1, 2]),
             Operation::Gravity | Operation::MassMatrix => Some(&[0]),
             Operation::NonlinearEffects => Some(&[0, 1]),
             Operation::ForwardDynamics => Some(&[0, 1, 3]),
-            Operation::Echo => None,
+            Operation::Echo | Operation::SetPayload => None,
         }
     }
 
-    /// Reply values per configuration: dof·dof for the mass matrix, dof otherwise.
+    /// Reply values per configuration: dof·dof for the mass matrix, none for set-payload, dof
+    /// otherwise.
     pub fn output_stride(self, dof: usize) -> usize {
         match self {
             Operation::MassMatrix => dof * dof,
+            Operation::SetPayload => 0,
             _ => dof,
         }
     }
@@ -93,7 +126,8 @@ pub enum Status {
     /// `dof` in the header is not the model's; `detail_expected` holds the model's dof.
     DofMismatch = 1,
     /// A value is NaN or infinite: configuration `detail_config`, field `detail_field`
-    /// (0 q, 1 q̇, 2 q̈, 3 τ: [`FIELD_NAMES`]), dof `detail_index`.
+    /// (0 q, 1 q̇, 2 q̈, 3 τ: [`FIELD_NAMES`]), dof `detail_index`; or value `detail_index` of
+    /// wrench `detail_config` (field 4) or of a set-payload request (field 5).
     NonFiniteInput = 2,
     /// The header's operation code is none of [`Operation`]'s.
     UnknownOperation = 3,
@@ -118,6 +152,17 @@ pub enum Status {
     /// use: nothing was computed; retry later or with a smaller batch. `detail_expected`: the
     /// MiB still available.
     OutOfMemory = 10,
+    /// A wrench or payload names a link the model does not have: `detail_config` the wrench
+    /// (0 for a payload), `detail_expected` the number of links in the catalog.
+    UnknownLink = 11,
+    /// The model refused the payload (negative mass, an inertia that is not positive
+    /// semi-definite or breaks the triangle inequality); the model is unchanged.
+    InvalidPayload = 12,
+    /// The request's loads do not fit it: wrenches or a friction switch on an operation that
+    /// takes none (gravity, mass matrix, echo, set-payload), an unknown friction code, or a
+    /// payload that is not `count · stride + wrench_count · WRENCH_VALUES` values.
+    /// `detail_expected`: the payload length due, where that is what is wrong.
+    InvalidLoads = 13,
 }
 
 impl Status {
@@ -134,6 +179,9 @@ impl Status {
             7 => Status::EmptyBatch,
             9 => Status::NonFiniteResult,
             10 => Status::OutOfMemory,
+            11 => Status::UnknownLink,
+            12 => Status::InvalidPayload,
+            13 => Status::InvalidLoads,
             _ => Status::Internal,
         }
     }
@@ -152,13 +200,17 @@ impl Status {
             Status::Internal => "internal server error",
             Status::NonFiniteResult => "non-finite result",
             Status::OutOfMemory => "out of shared memory",
+            Status::UnknownLink => "unknown link",
+            Status::InvalidPayload => "invalid payload",
+            Status::InvalidLoads => "invalid loads",
         }
     }
 }
 
 /// Names of the request fields, indexed by `detail_field` (and by
-/// [`Operation::input_fields`]).
-pub const FIELD_NAMES: [&str; 4] = ["q", "qd", "qdd", "tau"];
+/// [`Operation::input_fields`]): a configuration's fields, then a wrench's values and a
+/// set-payload request's values.
+pub const FIELD_NAMES: [&str; 6] = ["q", "qd", "qdd", "tau", "wrench", "payload"];
 
 /// The user header of a request (its payload: `count` configurations of `f64`).
 #[repr(C)]
@@ -174,6 +226,11 @@ pub struct RequestHeader {
     pub dof: u32,
     /// Echoed in the response.
     pub request_id: u64,
+    /// Joint friction: [`FRICTION_MODEL_DEFAULT`], [`FRICTION_OFF`] or [`FRICTION_ON`].
+    pub friction: u32,
+    /// External wrenches after the configurations ([`WRENCH_VALUES`] values each), applied to
+    /// every configuration of the request.
+    pub wrench_count: u32,
 }
 
 impl Default for RequestHeader {
@@ -184,6 +241,8 @@ impl Default for RequestHeader {
             count: 0,
             dof: 0,
             request_id: 0,
+            friction: FRICTION_MODEL_DEFAULT,
+            wrench_count: 0,
         }
     }
 }
@@ -205,12 +264,16 @@ pub struct ResponseHeader {
     pub dof: u32,
     /// Where an error was found: the configuration (see [`Status`]).
     pub detail_config: u32,
-    /// Where an error was found: the field, 0 q, 1 q̇, 2 q̈, 3 τ ([`FIELD_NAMES`]).
+    /// Where an error was found: the field, 0 q, 1 q̇, 2 q̈, 3 τ, 4 a wrench, 5 a payload
+    /// ([`FIELD_NAMES`]).
     pub detail_field: u32,
     /// Where an error was found: the dof.
     pub detail_index: u32,
     /// What was expected (a dof, a length, a limit, a version), see [`Status`].
     pub detail_expected: u32,
+    /// The version of the model the answer was computed with: 0 as loaded, one more after each
+    /// payload change.
+    pub model_version: u32,
     /// Time the server spent computing, in nanoseconds.
     pub compute_ns: u64,
 }
@@ -227,6 +290,7 @@ impl Default for ResponseHeader {
             detail_field: 0,
             detail_index: 0,
             detail_expected: 0,
+            model_version: 0,
             compute_ns: 0,
         }
     }

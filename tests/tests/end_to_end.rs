@@ -152,11 +152,11 @@ impl RawClient {
 
 fn header(operation: u32, count: u32, dof: u32) -> RequestHeader {
     RequestHeader {
-        version: PROTOCOL_VERSION,
         operation,
         count,
         dof,
         request_id: 77,
+        ..RequestHeader::default()
     }
 }
 
@@ -926,19 +926,20 @@ fn a_clean_exit_leaves_nothing_and_cleanup_removes_a_dead_servers_leftovers() {
 /// finite values in ±1e3 (no overflow) unless `non_finite` is true.
 fn expected_status(
     header: &RequestHeader,
-    payload_len: usize,
-    non_finite: bool,
+    payload: &[f64],
+    links: usize,
     max_batch: u32,
 ) -> Status {
     let (count, dof) = (header.count as usize, 7usize);
     if header.version != PROTOCOL_VERSION {
         return Status::VersionMismatch;
     }
-    // Inverse dynamics, gravity, echo, mass matrix, nonlinear effects, forward dynamics.
+    // Inverse dynamics, gravity, echo, mass matrix, nonlinear effects, forward dynamics,
+    // set-payload.
     let stride = match header.operation {
         1 | 6 => Some(3 * dof),
         2 | 4 => Some(dof),
-        3 => None,
+        3 | 7 => None,
         5 => Some(2 * dof),
         _ => return Status::UnknownOperation,
     };
@@ -957,13 +958,44 @@ fn expected_status(
     if header.count > limit {
         return Status::BatchTooLarge;
     }
-    match stride {
-        Some(stride) if payload_len != count * stride => return Status::PayloadSizeMismatch,
-        None if payload_len < count * dof => return Status::PayloadSizeMismatch,
-        None => return Status::Ok, // echo computes nothing, checks no value
-        _ => {}
+    let takes_loads = matches!(header.operation, 1 | 5 | 6);
+    if header.friction > 2 || (!takes_loads && (header.friction != 0 || header.wrench_count != 0)) {
+        return Status::InvalidLoads;
     }
-    if non_finite {
+    let configs_len = match (header.operation, stride) {
+        (7, _) if count != 1 => return Status::BatchTooLarge,
+        (7, _) => 11,
+        (_, Some(stride)) => count * stride,
+        (_, None) if payload.len() < count * dof => return Status::PayloadSizeMismatch,
+        (_, None) => payload.len(),
+    };
+    if payload.len() != configs_len + 7 * header.wrench_count as usize {
+        return Status::PayloadSizeMismatch;
+    }
+    let is_link = |v: f64| v >= 0.0 && v.fract() == 0.0 && v < links as f64;
+    if header.operation == 7 {
+        // Checked values first, then the link; these payloads never name a link with valid
+        // mass properties (value 0 is −1).
+        return if payload.iter().any(|v| !v.is_finite()) {
+            Status::NonFiniteInput
+        } else if !is_link(payload[0]) {
+            Status::UnknownLink
+        } else {
+            Status::InvalidPayload
+        };
+    }
+    for wrench in payload[configs_len..].chunks(7) {
+        if wrench.iter().any(|v| !v.is_finite()) {
+            return Status::NonFiniteInput;
+        }
+        if !is_link(wrench[0]) {
+            return Status::UnknownLink;
+        }
+    }
+    if header.operation == 3 {
+        return Status::Ok; // echo computes nothing, checks no value
+    }
+    if payload[..configs_len].iter().any(|v| !v.is_finite()) {
         Status::NonFiniteInput
     } else {
         Status::Ok
@@ -980,6 +1012,10 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
     const MAX_BATCH: u32 = 4;
     let server = ServerProcess::start("fuzz", &["--model", "panda", "--max-batch", "4"]);
     let raw = RawClient::open(&server.instance, "panda");
+    let links = torqued_dynamics::model::source::load_model("panda", Default::default())
+        .unwrap()
+        .link_names()
+        .len();
     let field = prop_oneof![
         Just(0u32),
         Just(1),
@@ -994,19 +1030,33 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
     // Weighted towards valid fields, so that each check is reached with the others passing.
     let strategy = (
         prop_oneof![8 => Just(PROTOCOL_VERSION), 1 => Just(0u32), 1 => Just(PROTOCOL_VERSION + 1)],
-        prop_oneof![4 => 1u32..=6, 1 => field.clone()],
+        prop_oneof![4 => 1u32..=7, 1 => field.clone()],
         prop_oneof![3 => 1u32..=MAX_BATCH, 1 => field.clone()],
         prop_oneof![4 => Just(7u32), 1 => field],
         any::<u64>(),
-        // Any length, and the lengths that fit a count of 1 to 4 (so that ok answers and
-        // non-finite values are reached too).
+        // Any length, and the lengths that fit a count of 1 to 4 and up to two wrenches (so
+        // that ok answers and non-finite values are reached too).
         prop_oneof![
             0usize..90,
-            (1usize..5).prop_map(|c| 21 * c),
-            (1usize..5).prop_map(|c| 14 * c),
-            (1usize..5).prop_map(|c| 7 * c)
+            (1usize..5, 0usize..3).prop_map(|(c, w)| 21 * c + 7 * w),
+            (1usize..5, 0usize..3).prop_map(|(c, w)| 14 * c + 7 * w),
+            (1usize..5, 0usize..3).prop_map(|(c, w)| 7 * c + 7 * w),
+            Just(11usize)
         ],
         proptest::option::of(0usize..90),
+        (
+            prop_oneof![6 => Just(0u32), 1 => 1u32..=2, 1 => Just(3u32), 1 => any::<u32>()],
+            prop_oneof![6 => Just(0u32), 2 => 1u32..=2, 1 => any::<u32>()],
+            // The link the first wrench names (others follow the payload's pattern).
+            prop_oneof![
+                Just(-1.0f64),
+                Just(0.0),
+                Just(7.0),
+                Just(12.0),
+                Just(2.5),
+                Just(1e9)
+            ],
+        ),
     );
     let seen = std::cell::RefCell::new(std::collections::BTreeMap::<u32, usize>::new());
     // A fixed seed: the same 600 cases on every run (the check that every status was reached
@@ -1024,25 +1074,37 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
     runner
         .run(
             &strategy,
-            |(version, operation, count, dof, request_id, len, bad_at)| {
+            |(
+                version,
+                operation,
+                count,
+                dof,
+                request_id,
+                len,
+                bad_at,
+                (friction, wrench_count, link),
+            )| {
                 let header = RequestHeader {
                     version,
                     operation,
                     count,
                     dof,
                     request_id,
+                    friction,
+                    wrench_count,
                 };
                 let mut payload: Vec<f64> = (0..len)
                     .map(|i| ((i * 37) % 200) as f64 / 100.0 - 1.0)
                     .collect();
-                let non_finite = match bad_at {
-                    Some(at) if at < len => {
-                        payload[at] = f64::NAN;
-                        true
-                    }
-                    _ => false,
-                };
-                let want = expected_status(&header, len, non_finite, MAX_BATCH);
+                // Where the wrenches would start, if this is a well-formed loaded request.
+                let wrenches_at = len.checked_sub(7 * wrench_count.min(1000) as usize);
+                if let Some(at) = wrenches_at.filter(|&at| at < len && operation != 7) {
+                    payload[at] = link;
+                }
+                if let Some(at) = bad_at.filter(|&at| at < len) {
+                    payload[at] = f64::NAN;
+                }
+                let want = expected_status(&header, &payload, links, MAX_BATCH);
                 let (got, values) = raw.send(header, &payload);
                 *seen.borrow_mut().entry(got.status).or_default() += 1;
                 prop_assert_eq!(got.request_id, request_id);
@@ -1084,6 +1146,8 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
         Status::VersionMismatch,
         Status::PayloadSizeMismatch,
         Status::EmptyBatch,
+        Status::UnknownLink,
+        Status::InvalidLoads,
     ] {
         assert!(
             seen.contains_key(&(status as u32)),

@@ -93,6 +93,12 @@ impl Loads {
         Ok(())
     }
 
+    /// Back to [`Loads::NONE`], keeping the wrenches' memory for reuse.
+    pub fn clear(&mut self) {
+        self.friction = FrictionSwitch::ModelDefault;
+        self.wrenches.clear();
+    }
+
     /// The wrenches, one per body at most.
     pub fn wrenches(&self) -> &[BodyWrench] {
         &self.wrenches

@@ -11,7 +11,7 @@ use tracing::{debug, warn};
 
 use super::batches::InFlight;
 use super::ports::{ActiveRequest, LoanedResponse};
-use super::request::{self, check_request, Accepted};
+use super::request::{self, check_request, read_loads, Accepted};
 use super::Server;
 use torqued_dynamics::operation::Operation;
 
@@ -61,6 +61,12 @@ impl Server {
     fn answer(&mut self, index: usize, active: ActiveRequest) {
         let header = *active.user_header();
         let dof = self.pool.models()[index].dof();
+        let model_version = self.model_versions[index];
+        // Every answer says which version of the model it comes from.
+        let stamp = |header: ResponseHeader| ResponseHeader {
+            model_version,
+            ..header
+        };
         let payload: &[f64] = active.payload();
         let (accepted, mut response_header) =
             match check_request(&header, payload, dof, self.max_batch) {
@@ -75,18 +81,36 @@ impl Server {
                 ),
                 Err(rejected) => (None, rejected),
             };
+        response_header = stamp(response_header);
         let Some(Accepted {
+            operation,
             op,
             count,
+            configs_len,
             response_len: len,
         }) = accepted
         else {
             send_header_only(&active, response_header);
             return;
         };
+        if operation == torqued_shared::protocol::Operation::SetPayload {
+            let answer = self.set_payload(index, &header, payload);
+            send_header_only(&active, answer);
+            return;
+        }
+        if let Err(rejected) = read_loads(
+            &header,
+            &payload[configs_len..],
+            &self.pool.models()[index],
+            &mut self.loads,
+        ) {
+            send_header_only(&active, stamp(rejected));
+            return;
+        }
+        let payload = &payload[..configs_len];
         if let Err(available_mib) = self.memory.admit(len * std::mem::size_of::<f64>()) {
             debug!(len, available_mib, "response refused: shared memory limit");
-            let mut rejection = request::rejection(&header, Status::OutOfMemory);
+            let mut rejection = stamp(request::rejection(&header, Status::OutOfMemory));
             rejection.detail_expected = available_mib;
             send_header_only(&active, rejection);
             return;
@@ -115,7 +139,7 @@ impl Server {
                         Status::Internal
                     }
                 };
-                send_header_only(&active, request::rejection(&header, status));
+                send_header_only(&active, stamp(request::rejection(&header, status)));
                 return;
             }
         };
@@ -128,7 +152,11 @@ impl Server {
                 write_values(out, &payload[..out.len()]);
             }
             Some(op) => {
-                if let Some(progress) = self.start_batch(index, op, count, payload, out) {
+                // A batch in progress keeps its own copy of the loads (the workers read it).
+                let loads = (!self.loads.is_none()).then(|| Box::new(self.loads.clone()));
+                if let Some(progress) =
+                    self.start_batch(index, op, count, loads.as_deref(), payload, out)
+                {
                     self.in_flight.push(InFlight {
                         progress,
                         header: response_header,
@@ -136,14 +164,18 @@ impl Server {
                         started,
                         op,
                         dof,
+                        loads,
                         request: active,
                     });
                     return;
                 }
                 // Writes every one of the `len` values (or reports a non-finite input).
-                if !self.pool.evaluate(index, op, payload, out) {
+                if !self
+                    .pool
+                    .evaluate_loaded(index, op, &self.loads, payload, out)
+                {
                     // SAFETY: `Pool::evaluate` has returned, having written every value.
-                    unsafe { reject_non_finite(&active, response, op, dof) };
+                    unsafe { reject_non_finite(&active, response, op, dof, model_version) };
                     return;
                 }
             }
@@ -168,20 +200,27 @@ pub(crate) unsafe fn reject_non_finite(
     response: LoanedResponse,
     op: Operation,
     dof: usize,
+    model_version: u32,
 ) {
     let written = response.payload();
     // SAFETY: every value is initialised (the caller's promise), and `MaybeUninit<f64>` has the
     // layout of `f64`, so the slice may be read as `[f64]`.
     let output =
         unsafe { std::slice::from_raw_parts(written.as_ptr().cast::<f64>(), written.len()) };
-    let rejection =
-        request::non_finite_rejection(active.user_header(), active.payload(), output, op, dof);
+    let header = active.user_header();
+    // The configurations only (the wrenches after them were checked when they were read).
+    let configs = &active.payload()[..header.count as usize * op.input_stride(dof)];
+    let rejection = ResponseHeader {
+        model_version,
+        ..request::non_finite_rejection(header, configs, output, op, dof)
+    };
     drop(response);
     send_header_only(active, rejection);
 }
 
-/// Answers with a header and an empty payload (a rejection, or an internal error).
-fn send_header_only(active: &ActiveRequest, header: ResponseHeader) {
+/// Answers with a header and an empty payload (a rejection, an internal error, a payload
+/// change).
+pub(crate) fn send_header_only(active: &ActiveRequest, header: ResponseHeader) {
     match active.loan_slice_uninit(0) {
         Ok(response) if response.payload().is_empty() => {
             // SAFETY: an empty payload has no value to initialise.

@@ -3,6 +3,7 @@
 
 use std::time::Instant;
 
+use torqued_dynamics::loads::Loads;
 use torqued_dynamics::operation::Operation;
 use torqued_dynamics::pool::{Pool, Ticket, MAX_RUNNING};
 use torqued_dynamics::routing::{service_bite, service_shares_from, SERVICE_BITE};
@@ -11,6 +12,9 @@ use torqued_shared::protocol::ResponseHeader;
 use super::answer::{reject_non_finite, send_written};
 use super::ports::{ActiveRequest, LoanedResponse};
 use super::Server;
+
+/// What a batch without loads is evaluated with.
+static NO_LOADS: Loads = Loads::NONE;
 
 /// How a large batch is being evaluated.
 pub(crate) enum Progress {
@@ -33,6 +37,9 @@ pub(crate) struct InFlight {
     pub(crate) started: Instant,
     pub(crate) op: Operation,
     pub(crate) dof: usize,
+    /// The request's wrenches and friction switch, if any (the workers read them: boxed, so
+    /// that they stay where they are while this record moves).
+    pub(crate) loads: Option<Box<Loads>>,
     /// Owns the request's shared memory, which the workers are reading.
     pub(crate) request: ActiveRequest,
 }
@@ -59,7 +66,8 @@ impl InFlight {
         let input = &self.request.payload()[*next * stride..(*next + len) * stride];
         let out_stride = op.output_stride(dof);
         let out = &mut self.response.payload_mut()[*next * out_stride..(*next + len) * out_stride];
-        *finite &= pool.evaluate_here(*model, op, input, out);
+        let loads = self.loads.as_deref().unwrap_or(&NO_LOADS);
+        *finite &= pool.evaluate_here_loaded(*model, op, loads, input, out);
         *next += len;
         true
     }
@@ -76,6 +84,7 @@ impl Server {
         model: usize,
         op: Operation,
         count: usize,
+        loads: Option<&Loads>,
         input: &[f64],
         output: &mut [std::mem::MaybeUninit<f64>],
     ) -> Option<Progress> {
@@ -83,13 +92,13 @@ impl Server {
             return None;
         }
         if count >= service_shares_from(op) && self.pool.shares(count) {
-            // SAFETY: both buffers stay alive and untouched until the pool reports the batch
-            // done (see above).
+            // SAFETY: both buffers and the loads stay alive and untouched until the pool reports
+            // the batch done (see above; the loads are boxed in the batch's `InFlight`).
             let ticket = unsafe {
                 self.pool.submit(
                     model,
                     op,
-                    &torqued_dynamics::loads::Loads::NONE,
+                    loads.unwrap_or(&NO_LOADS),
                     input.as_ptr(),
                     count,
                     output.as_mut_ptr().cast(),
@@ -143,7 +152,15 @@ impl Server {
             let done = self.in_flight.swap_remove(k);
             if !finite {
                 // SAFETY: the batch is complete (see the send below): every value is written.
-                unsafe { reject_non_finite(&done.request, done.response, done.op, done.dof) };
+                unsafe {
+                    reject_non_finite(
+                        &done.request,
+                        done.response,
+                        done.op,
+                        done.dof,
+                        done.header.model_version,
+                    )
+                };
                 continue;
             }
             let header = ResponseHeader {

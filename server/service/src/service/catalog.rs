@@ -1,10 +1,11 @@
 //! The catalog: what the server tells clients about each model it serves.
 
 use torqued_dynamics::model::Model;
-use torqued_shared::catalog::{CatalogJoint, CatalogModel};
+use torqued_shared::catalog::{CatalogJoint, CatalogModel, CatalogPayload};
 use torqued_shared::services::model_service_name;
 
-pub(crate) fn catalog_entry(model: &Model) -> CatalogModel {
+/// The catalog entry of `model` at version `version`.
+pub(crate) fn catalog_entry(model: &Model, version: u32) -> CatalogModel {
     CatalogModel {
         name: model.name().to_string(),
         service: model_service_name(model.name()),
@@ -21,5 +22,25 @@ pub(crate) fn catalog_entry(model: &Model) -> CatalogModel {
                 upper: j.limits.map(|l| l.upper),
             })
             .collect(),
+        links: model.link_names().to_vec(),
+        version,
+        payloads: model
+            .payloads()
+            .iter()
+            .map(|(link, p)| CatalogPayload {
+                link: link.clone(),
+                mass: p.mass,
+                com: p.com.to_array(),
+                inertia: [
+                    p.inertia_about_com.x_axis.x,
+                    p.inertia_about_com.y_axis.x,
+                    p.inertia_about_com.z_axis.x,
+                    p.inertia_about_com.y_axis.y,
+                    p.inertia_about_com.z_axis.y,
+                    p.inertia_about_com.z_axis.z,
+                ],
+            })
+            .collect(),
+        friction_available: model.gives_friction(),
     }
 }

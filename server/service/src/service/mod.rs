@@ -10,6 +10,7 @@ mod answer;
 mod batches;
 mod catalog;
 mod memory;
+mod payload;
 mod ports;
 pub mod request;
 mod serve_loop;
@@ -41,6 +42,9 @@ const RESPONSES_IN_FLIGHT: usize = torqued_shared::services::MAX_CLIENTS
 
 /// Catalog requests one client may have in flight (the catalog service's QoS).
 const CATALOG_REQUESTS_PER_CLIENT: usize = 2;
+/// Room in the catalog's slots beyond its JSON at start-up, for the payloads attached later
+/// (each adds its link, mass and inertia: a few hundred bytes).
+const CATALOG_HEADROOM: usize = 16 * 1024;
 
 /// Longest model name (bytes): it becomes part of a service name and of file names.
 pub const MAX_MODEL_NAME: usize = 64;
@@ -131,7 +135,14 @@ pub struct Server {
     node: Node<ipc::Service>,
     model_servers: Vec<ModelServer>,
     catalog_server: CatalogServer,
+    catalog: Catalog,
     catalog_json: Vec<u8>,
+    /// The catalog port's slot size: the JSON at start-up plus room for payloads.
+    catalog_capacity: usize,
+    /// Each model's version: payload changes so far.
+    model_versions: Vec<u32>,
+    /// The current request's loads (reused: no allocation per request).
+    loads: torqued_dynamics::loads::Loads,
     wake_listener: Option<iceoryx2::port::listener::Listener<ipc::Service>>,
     pool: Pool,
     memory: memory::MemoryGuard,
@@ -207,20 +218,22 @@ impl Server {
             services.push(service);
             model_servers.push(server);
         }
-        let catalog_json = serde_json::to_vec(&Catalog {
+        let catalog_document = Catalog {
             protocol_version: torqued_shared::PROTOCOL_VERSION,
             mode: settings.mode.name().to_string(),
             max_batch: settings.max_batch,
             workers: settings.workers,
-            models: models.iter().map(|m| catalog_entry(m)).collect(),
-        })?;
+            models: models.iter().map(|m| catalog_entry(m, 0)).collect(),
+        };
+        let catalog_json = serde_json::to_vec(&catalog_document)?;
+        let catalog_capacity = catalog_json.len() + CATALOG_HEADROOM;
         let catalog = catalog_service(&node, true)
             .map_err(|e| anyhow!("cannot open the catalog service: {e}"))?;
         let catalog_server = catalog
             .server_builder()
             // Every answer is the same JSON: one fixed-size segment (a growable one is 255
             // segments, and iceoryx2 walks every slot of every segment when a client leaves).
-            .initial_max_slice_len(catalog_json.len().max(1))
+            .initial_max_slice_len(catalog_capacity)
             .allocation_strategy(AllocationStrategy::Static)
             .max_loaned_responses_per_request(1)
             .override_response_preallocation(|_| {
@@ -270,7 +283,11 @@ impl Server {
             node,
             model_servers,
             catalog_server,
+            catalog: catalog_document,
             catalog_json,
+            catalog_capacity,
+            model_versions: vec![0; models.len()],
+            loads: torqued_dynamics::loads::Loads::default(),
             wake_listener,
             pool,
             memory: memory::MemoryGuard::new(instance, settings.max_shared_memory),

@@ -4,13 +4,23 @@
 //! separate pass over a large batch costs as much as reading it), and located afterwards only
 //! when something was wrong.
 
+use glam::{DMat3, DVec3};
 use torqued_dynamics::algorithm::batch::{find_non_finite, find_non_finite_output};
+use torqued_dynamics::loads::{FrictionSwitch, Loads};
+use torqued_dynamics::model::{Inertial, Model};
 use torqued_dynamics::Operation;
 use torqued_shared::protocol::{
-    self as wire, RequestHeader, ResponseHeader, Status, PROTOCOL_VERSION,
+    self as wire, RequestHeader, ResponseHeader, Status, FRICTION_MODEL_DEFAULT, FRICTION_OFF,
+    FRICTION_ON, PAYLOAD_VALUES, PROTOCOL_VERSION, WRENCH_VALUES,
 };
 
-/// The computation a protocol operation asks for (`None` for echo, which computes nothing).
+/// `FIELD_NAMES` index of a wrench's values.
+const WRENCH_FIELD: u32 = 4;
+/// `FIELD_NAMES` index of a set-payload request's values.
+const PAYLOAD_FIELD: u32 = 5;
+
+/// The computation a protocol operation asks for (`None` for echo and set-payload, which
+/// compute nothing).
 pub fn computation(operation: wire::Operation) -> Option<Operation> {
     match operation {
         wire::Operation::InverseDynamics => Some(Operation::InverseDynamics),
@@ -18,17 +28,21 @@ pub fn computation(operation: wire::Operation) -> Option<Operation> {
         wire::Operation::MassMatrix => Some(Operation::MassMatrix),
         wire::Operation::NonlinearEffects => Some(Operation::NonlinearEffects),
         wire::Operation::ForwardDynamics => Some(Operation::ForwardDynamics),
-        wire::Operation::Echo => None,
+        wire::Operation::Echo | wire::Operation::SetPayload => None,
     }
 }
 
 /// A request that passed every check.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Accepted {
-    /// What to compute; `None` for echo.
+    /// What the request asks for.
+    pub operation: wire::Operation,
+    /// What to compute; `None` for echo and set-payload.
     pub op: Option<Operation>,
     /// Configurations in the request.
     pub count: usize,
+    /// Values of the configurations (the wrenches follow them).
+    pub configs_len: usize,
     /// Values in the response payload: count · output stride (dof, or dof² for M).
     pub response_len: usize,
 }
@@ -71,22 +85,123 @@ pub fn check_request(
         return Err(reject(Status::BatchTooLarge, limit));
     }
     let op = computation(operation);
-    match operation.input_stride(dof) {
-        Some(stride) if payload.len() != count * stride => {
-            return Err(reject(Status::PayloadSizeMismatch, count * stride));
+    let takes_loads = operation.takes_loads();
+    if header.friction > FRICTION_ON
+        || (!takes_loads && (header.friction != FRICTION_MODEL_DEFAULT || header.wrench_count != 0))
+    {
+        return Err(reject(Status::InvalidLoads, 0));
+    }
+    let configs_len = match (operation, operation.input_stride(dof)) {
+        (wire::Operation::SetPayload, _) => {
+            if count != 1 {
+                return Err(reject(Status::BatchTooLarge, 1));
+            }
+            PAYLOAD_VALUES
         }
+        (_, Some(stride)) => count * stride,
         // Echo: any payload of at least count · dof values, so that no reply is larger than
         // its request.
-        None if payload.len() < count * dof => {
-            return Err(reject(Status::PayloadSizeMismatch, count * dof));
+        (_, None) => {
+            if payload.len() < count * dof {
+                return Err(reject(Status::PayloadSizeMismatch, count * dof));
+            }
+            payload.len()
         }
-        _ => {}
+    };
+    let due = configs_len + header.wrench_count as usize * WRENCH_VALUES;
+    if payload.len() != due {
+        return Err(reject(Status::PayloadSizeMismatch, due));
     }
     Ok(Accepted {
+        operation,
         op,
         count,
+        configs_len,
         response_len: count * operation.output_stride(dof),
     })
+}
+
+/// A link index sent as a value: a whole number naming one of the model's links.
+fn link_index(value: f64, model: &Model) -> Option<usize> {
+    let links = model.link_names().len();
+    (value >= 0.0 && value.fract() == 0.0 && value < links as f64).then_some(value as usize)
+}
+
+/// Fills `loads` with what an accepted request asks for: its friction switch and the wrenches
+/// after its configurations (`wrenches`, checked to be whole entries by [`check_request`]).
+pub fn read_loads(
+    header: &RequestHeader,
+    wrenches: &[f64],
+    model: &Model,
+    loads: &mut Loads,
+) -> Result<(), ResponseHeader> {
+    loads.clear();
+    loads.friction = match header.friction {
+        FRICTION_OFF => FrictionSwitch::Off,
+        FRICTION_ON => FrictionSwitch::On,
+        _ => FrictionSwitch::ModelDefault,
+    };
+    for (k, wrench) in wrenches.chunks_exact(WRENCH_VALUES).enumerate() {
+        if let Some(bad) = wrench.iter().position(|v| !v.is_finite()) {
+            return Err(ResponseHeader {
+                detail_config: k as u32,
+                detail_field: WRENCH_FIELD,
+                detail_index: bad as u32,
+                ..rejection(header, Status::NonFiniteInput)
+            });
+        }
+        let unknown = ResponseHeader {
+            detail_config: k as u32,
+            detail_expected: model.link_names().len() as u32,
+            ..rejection(header, Status::UnknownLink)
+        };
+        let link = link_index(wrench[0], model).ok_or(unknown)?;
+        let force = DVec3::new(wrench[1], wrench[2], wrench[3]);
+        let moment = DVec3::new(wrench[4], wrench[5], wrench[6]);
+        loads
+            .add_link_wrench(model, link, force, moment)
+            .map_err(|_| unknown)?;
+    }
+    Ok(())
+}
+
+/// The link and mass properties of an accepted set-payload request (`None`: remove the link's
+/// payload).
+pub fn read_payload(
+    header: &RequestHeader,
+    values: &[f64],
+    model: &Model,
+) -> Result<(String, Option<Inertial>), ResponseHeader> {
+    if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
+        return Err(ResponseHeader {
+            detail_field: PAYLOAD_FIELD,
+            detail_index: bad as u32,
+            ..rejection(header, Status::NonFiniteInput)
+        });
+    }
+    let link = link_index(values[0], model).ok_or(ResponseHeader {
+        detail_expected: model.link_names().len() as u32,
+        ..rejection(header, Status::UnknownLink)
+    })?;
+    let name = model.link_names()[link].clone();
+    let v = &values[1..];
+    if v.iter().all(|&x| x == 0.0) {
+        return Ok((name, None));
+    }
+    let (ixx, ixy, ixz, iyy, iyz, izz) = (v[4], v[5], v[6], v[7], v[8], v[9]);
+    let inertia = DMat3::from_cols(
+        DVec3::new(ixx, ixy, ixz),
+        DVec3::new(ixy, iyy, iyz),
+        DVec3::new(ixz, iyz, izz),
+    );
+    Ok((
+        name,
+        Some(Inertial {
+            mass: v[0],
+            com: DVec3::new(v[1], v[2], v[3]),
+            inertia_about_com: inertia,
+        }),
+    ))
 }
 
 /// The rejection of a request whose evaluation reported a non-finite value: the first
