@@ -225,6 +225,8 @@ impl PendingBatch<'_> {
             SPIN_BEFORE_YIELD
         };
         let response = wait_for(&self.handle.connection, &self.pending, spin)?;
+        self.handle
+            .record_model_version(response.user_header().model_version);
         let len = response.payload().len();
         if len != self.count * self.out_stride {
             return Err(ClientError::Transport(format!(
@@ -274,6 +276,12 @@ impl BatchResponse {
     /// Configuration k's torques (the same as [`result`](Self::result)).
     pub fn tau(&self, k: usize) -> &[f64] {
         self.result(k)
+    }
+
+    /// The version of the model the batch was computed with (see
+    /// [`ModelHandle::model_version`]).
+    pub fn model_version(&self) -> u32 {
+        self.response.user_header().model_version
     }
 
     /// Time the server spent computing.

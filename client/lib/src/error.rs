@@ -99,6 +99,14 @@ pub enum ClientError {
         /// The batch's size.
         count: usize,
     },
+    /// A wrench or payload names a link the model does not have.
+    #[error("model '{model}' has no link '{link}' (its links are in the catalog)")]
+    UnknownLink {
+        /// The model.
+        model: String,
+        /// The link asked for.
+        link: String,
+    },
     /// A batch sent before every value was written (never sent: no request carries memory it
     /// did not write).
     #[error("only {written} of the batch's {count} configurations were written; a batch is sent only when every value was written")]
@@ -122,6 +130,16 @@ impl ClientError {
 
 fn describe(status: Status, header: &ResponseHeader) -> String {
     match status {
+        Status::NonFiniteInput if header.detail_field >= 4 => format!(
+            "{}: value {} of {} {} is not finite",
+            status.name(),
+            header.detail_index,
+            FIELD_NAMES
+                .get(header.detail_field as usize)
+                .copied()
+                .unwrap_or("?"),
+            header.detail_config
+        ),
         Status::NonFiniteInput => format!(
             "{} at configuration {}: {}[{}] is not finite",
             status.name(),
@@ -151,6 +169,12 @@ fn describe(status: Status, header: &ResponseHeader) -> String {
                 header.detail_expected
             )
         }
+        Status::UnknownLink => format!(
+            "{} (wrench {}; the model has {} links)",
+            status.name(),
+            header.detail_config,
+            header.detail_expected
+        ),
         Status::OutOfMemory => format!(
             "{} ({} MiB available; retry later or with a smaller batch)",
             status.name(),

@@ -6,12 +6,13 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use torqued_shared::catalog::CatalogModel;
-use torqued_shared::protocol::{Operation, RequestHeader};
+use torqued_shared::protocol::{Operation, RequestHeader, PAYLOAD_VALUES, WRENCH_VALUES};
 use torqued_shared::services::{model_service, ModelServiceFactory};
 
 use crate::connection::Connection;
 use crate::error::{transport, ClientError};
-use crate::ports::{Port, RequestUninit};
+use crate::loads::Loads;
+use crate::ports::{Pending, Port, RequestUninit, Response};
 use crate::wait::{wait_for, SPIN_BEFORE_YIELD};
 
 /// Requests for one model of a connected server.
@@ -20,6 +21,8 @@ pub struct ModelHandle {
     pub(crate) info: CatalogModel,
     port: Port,
     next_id: Cell<u64>,
+    /// The model version of the last answer.
+    model_version: Cell<u32>,
     service: ModelServiceFactory<ipc::Service>,
 }
 
@@ -49,11 +52,13 @@ impl ModelHandle {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| transport("client port", e))?;
+        let version = info.version;
         let handle = ModelHandle {
             connection,
             info,
             port,
             next_id: Cell::new(1),
+            model_version: Cell::new(version),
             service,
         };
         let q = vec![0.0; handle.dof()];
@@ -79,9 +84,16 @@ impl ModelHandle {
         self.info.joints.iter().map(|j| j.name.as_str())
     }
 
-    /// Everything the server said about this model (limits, gravity, mass).
+    /// Everything the server said about this model when the handle was opened (limits,
+    /// gravity, mass, links).
     pub fn info(&self) -> &CatalogModel {
         &self.info
+    }
+
+    /// The version of the model the last answer was computed with: the catalog's at opening,
+    /// then each answer's (one more after each payload change on the server).
+    pub fn model_version(&self) -> u32 {
+        self.model_version.get()
     }
 
     /// τ = M(q) q̈ + C(q, q̇) q̇ + g(q) for one configuration.
@@ -148,9 +160,24 @@ impl ModelHandle {
         &self,
         operation: Operation,
         fields: &[(&'static str, &[f64])],
+        out: (&'static str, &mut [f64]),
+    ) -> Result<(), ClientError> {
+        self.single_loaded(operation, fields, None, out)
+    }
+
+    /// One configuration, with the wrenches and friction switch of `loads` if given.
+    pub(crate) fn single_loaded(
+        &self,
+        operation: Operation,
+        fields: &[(&'static str, &[f64])],
+        loads: Option<&Loads>,
         (out_field, out): (&'static str, &mut [f64]),
     ) -> Result<(), ClientError> {
         let n = self.dof();
+        let wrenches = match loads {
+            Some(loads) => self.wrench_values(loads)?,
+            None => Vec::new(),
+        };
         for &(field, values) in fields {
             self.check_len(field, values.len())?;
         }
@@ -163,27 +190,38 @@ impl ModelHandle {
                 got: out.len(),
             });
         }
-        let mut request = self.loan(operation, 1, fields.len() * n)?;
+        let configs_len = fields.len() * n;
+        let mut request = self.loan(operation, 1, configs_len + wrenches.len())?;
+        if let Some(loads) = loads {
+            let header = request.user_header_mut();
+            header.friction = loads.friction_code();
+            header.wrench_count = (wrenches.len() / WRENCH_VALUES) as u32;
+        }
         let payload = request.payload_mut();
-        if payload.len() != fields.len() * n {
+        if payload.len() != configs_len + wrenches.len() {
             return Err(ClientError::Transport(format!(
                 "loaned {} values for a request of {}",
                 payload.len(),
-                fields.len() * n
+                configs_len + wrenches.len()
             )));
         }
-        for (slot, &(_, values)) in payload.chunks_exact_mut(n.max(1)).zip(fields) {
+        let (configs, tail) = payload.split_at_mut(configs_len);
+        for (slot, &(_, values)) in configs.chunks_exact_mut(n.max(1)).zip(fields) {
             for (dst, &src) in slot.iter_mut().zip(values) {
                 dst.write(src);
             }
         }
-        // SAFETY: the payload holds exactly fields.len() · n values (checked above), and the
-        // loop wrote each of them: `fields` has fields.len() slices of n values each (every
-        // length checked against dof at the top), one per chunk of n.
+        for (dst, &src) in tail.iter_mut().zip(&wrenches) {
+            dst.write(src);
+        }
+        // SAFETY: the payload holds exactly fields.len() · n + wrenches.len() values (checked
+        // above), and the loops wrote each of them: `fields` has fields.len() slices of n
+        // values each (every length checked against dof at the top), one per chunk of n of
+        // the first part, and the rest is `tail`, as long as `wrenches`.
         let request = unsafe { request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.wake_server();
-        let response = wait_for(&self.connection, &pending, SPIN_BEFORE_YIELD)?;
+        let response = self.answer_of(&pending)?;
         let answer = response.payload();
         if answer.len() != out_len {
             return Err(ClientError::Transport(format!(
@@ -193,6 +231,40 @@ impl ModelHandle {
         }
         out.copy_from_slice(answer);
         Ok(())
+    }
+
+    pub(crate) fn record_model_version(&self, version: u32) {
+        self.model_version.set(version);
+    }
+
+    /// Waits for the answer and records its model version.
+    pub(crate) fn answer_of(&self, pending: &Pending) -> Result<Response, ClientError> {
+        let response = wait_for(&self.connection, pending, SPIN_BEFORE_YIELD);
+        if let Ok(response) = &response {
+            self.model_version.set(response.user_header().model_version);
+        }
+        response
+    }
+
+    /// Sends a set-payload request; returns the model's new version.
+    pub(crate) fn send_payload(&self, values: &[f64; PAYLOAD_VALUES]) -> Result<u32, ClientError> {
+        let mut request = self.loan(Operation::SetPayload, 1, PAYLOAD_VALUES)?;
+        let payload = request.payload_mut();
+        if payload.len() != PAYLOAD_VALUES {
+            return Err(ClientError::Transport(format!(
+                "loaned {} values for a payload of {PAYLOAD_VALUES}",
+                payload.len()
+            )));
+        }
+        for (dst, &src) in payload.iter_mut().zip(values) {
+            dst.write(src);
+        }
+        // SAFETY: all PAYLOAD_VALUES values were just written (the lengths match, checked).
+        let request = unsafe { request.assume_init() };
+        let pending = request.send().map_err(|e| transport("send", e))?;
+        self.wake_server();
+        self.answer_of(&pending)?;
+        Ok(self.model_version())
     }
 
     fn check_len(&self, field: &'static str, got: usize) -> Result<(), ClientError> {

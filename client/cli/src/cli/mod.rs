@@ -4,7 +4,7 @@ pub mod bench;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
-use torqued_client::{Client, ClientOptions};
+use torqued_client::{Client, ClientOptions, Friction, Loads, Payload, Wrench};
 use torqued_dynamics::batch_json::{format_output, parse_batch, read_input, write_output};
 use torqued_dynamics::Operation;
 
@@ -59,6 +59,9 @@ pub enum Command {
     /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) for one configuration (rad/s² /
     /// m/s²).
     Forward(ForwardArgs),
+    /// Attach, replace or remove the payload of a link on the server (a tool change), for every
+    /// client of the model; prints the model's new version.
+    Payload(PayloadArgs),
     /// Evaluate a JSON batch on the server (same format as `torqued eval`).
     Eval(EvalArgs),
     /// Benchmark the server against same-run baselines.
@@ -172,6 +175,85 @@ pub struct Velocities {
     pub qd: Option<Vector>,
 }
 
+/// External wrenches and the friction switch, for the commands that take them.
+#[derive(Debug, Args)]
+pub struct LoadArgs {
+    /// An external wrench the environment applies to a link, in the link's frame: force (N)
+    /// and moment about the link origin (N·m), e.g. `--wrench panda_hand:0,0,-10,0,0,0`.
+    /// Repeat for several links.
+    #[arg(long, value_parser = parse_wrench, allow_hyphen_values = true, value_name = "LINK:FX,FY,FZ,MX,MY,MZ")]
+    pub wrench: Vec<Wrench>,
+    /// Joint friction from the model file: `on`, `off`, or as the server was started
+    /// (`default`).
+    #[arg(long, value_enum, default_value_t = FrictionArg::Default)]
+    pub friction: FrictionArg,
+}
+
+/// `--friction`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FrictionArg {
+    /// As the server was started (`torqued --friction`).
+    Default,
+    /// With the model file's joint friction.
+    On,
+    /// Rigid bodies only.
+    Off,
+}
+
+fn parse_wrench(text: &str) -> Result<Wrench, String> {
+    let (link, values) = text
+        .rsplit_once(':')
+        .ok_or_else(|| format!("'{text}': expected LINK:FX,FY,FZ,MX,MY,MZ"))?;
+    let values = parse_vector(values)?.0;
+    if link.is_empty() || values.len() != 6 {
+        return Err(format!(
+            "'{text}': expected a link name and 6 values (force N, moment N·m), got {}",
+            values.len()
+        ));
+    }
+    Ok(Wrench {
+        link: link.to_string(),
+        force: [values[0], values[1], values[2]],
+        moment: [values[3], values[4], values[5]],
+    })
+}
+
+impl LoadArgs {
+    fn loads(&self) -> Loads {
+        Loads {
+            friction: match self.friction {
+                FrictionArg::Default => Friction::ServerDefault,
+                FrictionArg::On => Friction::On,
+                FrictionArg::Off => Friction::Off,
+            },
+            wrenches: self.wrench.clone(),
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct PayloadArgs {
+    /// A model the server serves, by name.
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// The link the payload is fixed to (`torquectl models --json` lists each model's links).
+    #[arg(long, value_name = "LINK")]
+    pub link: String,
+    /// Remove the link's payload instead.
+    #[arg(long, conflicts_with_all = ["mass", "com", "inertia"])]
+    pub clear: bool,
+    /// Mass (kg).
+    #[arg(long, required_unless_present = "clear", allow_hyphen_values = true)]
+    pub mass: Option<f64>,
+    /// Centre of mass in the link frame (m), default the link origin.
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "X,Y,Z")]
+    pub com: Option<Vector>,
+    /// Inertia about the centre of mass in the link's axes (kg·m²): ixx,ixy,ixz,iyy,iyz,izz
+    /// (default zero: a point mass).
+    #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "IXX,IXY,IXZ,IYY,IYZ,IZZ")]
+    pub inertia: Option<Vector>,
+}
+
 /// The vector given, or n zeros.
 fn or_zeros(vector: &Option<Vector>, n: usize) -> Vec<f64> {
     vector
@@ -185,6 +267,8 @@ pub struct RneaArgs {
     pub at: ModelAt,
     #[command(flatten)]
     pub velocities: Velocities,
+    #[command(flatten)]
+    pub loads: LoadArgs,
     /// Joint accelerations q̈ (rad/s² or m/s²), same order (default zeros).
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "A1,A2,..")]
     pub qdd: Option<Vector>,
@@ -217,6 +301,8 @@ pub struct NleArgs {
     pub at: ModelAt,
     #[command(flatten)]
     pub velocities: Velocities,
+    #[command(flatten)]
+    pub loads: LoadArgs,
     /// Print {"joints": [..], "tau": [..]} (full precision) instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -228,6 +314,8 @@ pub struct ForwardArgs {
     pub at: ModelAt,
     #[command(flatten)]
     pub velocities: Velocities,
+    #[command(flatten)]
+    pub loads: LoadArgs,
     /// Joint torques τ (N·m, or N for prismatic joints), same order (default zeros: the robot
     /// falls under gravity).
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "T1,T2,..")]
@@ -258,7 +346,10 @@ pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
 fn print_joint_values(model: &torqued_client::ModelHandle, key: &str, values: &[f64], json: bool) {
     let names: Vec<&str> = model.joint_names().collect();
     if json {
-        crate::out!("{}", serde_json::json!({ "joints": names, key: values }));
+        crate::out!(
+            "{}",
+            serde_json::json!({ "joints": names, key: values, "model_version": model.model_version() })
+        );
     } else {
         let joints: Vec<(&str, &str)> = model
             .info()
@@ -329,7 +420,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let qd = or_zeros(&args.velocities.qd, n);
             let qdd = or_zeros(&args.qdd, n);
             let mut tau = vec![0.0; n];
-            model.inverse_dynamics(&args.at.q.0, &qd, &qdd, &mut tau)?;
+            model.inverse_dynamics_with(&args.at.q.0, &qd, &qdd, &args.loads.loads(), &mut tau)?;
             print_joint_values(&model, "tau", &tau, args.json);
         }
         Command::Gravity(args) => {
@@ -363,7 +454,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let n = model.dof();
             let qd = or_zeros(&args.velocities.qd, n);
             let mut tau = vec![0.0; n];
-            model.nonlinear_effects(&args.at.q.0, &qd, &mut tau)?;
+            model.nonlinear_effects_with(&args.at.q.0, &qd, &args.loads.loads(), &mut tau)?;
             print_joint_values(&model, "tau", &tau, args.json);
         }
         Command::Forward(args) => {
@@ -373,8 +464,44 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let qd = or_zeros(&args.velocities.qd, n);
             let tau = or_zeros(&args.tau, n);
             let mut qdd = vec![0.0; n];
-            model.forward_dynamics(&args.at.q.0, &qd, &tau, &mut qdd)?;
+            model.forward_dynamics_with(&args.at.q.0, &qd, &tau, &args.loads.loads(), &mut qdd)?;
             print_joint_values(&model, "qdd", &qdd, args.json);
+        }
+        Command::Payload(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.model)?;
+            let version = if args.clear {
+                model.clear_payload(&args.link)?
+            } else {
+                let com = args.com.as_ref().map_or(vec![0.0; 3], |v| v.0.clone());
+                let inertia = args.inertia.as_ref().map_or(vec![0.0; 6], |v| v.0.clone());
+                anyhow::ensure!(
+                    com.len() == 3,
+                    "--com needs 3 values (m), got {}",
+                    com.len()
+                );
+                anyhow::ensure!(
+                    inertia.len() == 6,
+                    "--inertia needs 6 values (ixx,ixy,ixz,iyy,iyz,izz; kg·m²), got {}",
+                    inertia.len()
+                );
+                model.set_payload(
+                    &args.link,
+                    Payload {
+                        mass: args.mass.unwrap_or(0.0),
+                        com: [com[0], com[1], com[2]],
+                        inertia: [
+                            inertia[0], inertia[1], inertia[2], inertia[3], inertia[4], inertia[5],
+                        ],
+                    },
+                )?
+            };
+            crate::out!(
+                "model {}: payload on {} {} (model version {version})",
+                model.name(),
+                args.link,
+                if args.clear { "removed" } else { "set" }
+            );
         }
         Command::Eval(EvalArgs { model, files: args }) => {
             let text =

@@ -1,0 +1,161 @@
+//! What a request may add to a model's rigid-body dynamics — external wrenches on named links
+//! and the joint-friction switch — and payloads fixed to a link at run time.
+
+use torqued_shared::protocol::{
+    Operation, FRICTION_MODEL_DEFAULT, FRICTION_OFF, FRICTION_ON, PAYLOAD_VALUES, WRENCH_VALUES,
+};
+
+use crate::error::ClientError;
+use crate::model::ModelHandle;
+
+/// Whether τ includes the model file's joint friction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Friction {
+    /// As the server was started (`--friction`).
+    #[default]
+    ServerDefault,
+    /// With friction.
+    On,
+    /// Rigid bodies only.
+    Off,
+}
+
+/// A wrench the environment applies to a link: force (N) and moment about the link's origin
+/// (N·m), both in the link's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wrench {
+    /// The link's name (one of the catalog's `links`).
+    pub link: String,
+    /// Force, N.
+    pub force: [f64; 3],
+    /// Moment about the link origin, N·m.
+    pub moment: [f64; 3],
+}
+
+/// External wrenches and the friction switch for a call (inverse dynamics, nonlinear effects,
+/// forward dynamics). Inverse dynamics gives the torques that produce q̈ while the wrenches act
+/// (a push along a joint's motion lowers its torque), forward dynamics the motion under τ and
+/// the wrenches.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Loads {
+    /// Joint friction.
+    pub friction: Friction,
+    /// Wrenches, at most one list entry per link is not required: they add up.
+    pub wrenches: Vec<Wrench>,
+}
+
+/// Mass properties of a payload fixed to a link (a tool, a grasped object).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Payload {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass in the link frame, m.
+    pub com: [f64; 3],
+    /// Inertia about the centre of mass in the link's axes, kg·m²: ixx, ixy, ixz, iyy, iyz, izz.
+    pub inertia: [f64; 6],
+}
+
+impl Loads {
+    /// The header's friction code.
+    pub(crate) fn friction_code(&self) -> u32 {
+        match self.friction {
+            Friction::ServerDefault => FRICTION_MODEL_DEFAULT,
+            Friction::Off => FRICTION_OFF,
+            Friction::On => FRICTION_ON,
+        }
+    }
+}
+
+impl ModelHandle {
+    /// The index of a link in the catalog's `links`.
+    pub fn link_index(&self, link: &str) -> Result<usize, ClientError> {
+        self.info
+            .links
+            .iter()
+            .position(|l| l == link)
+            .ok_or_else(|| ClientError::UnknownLink {
+                model: self.info.name.clone(),
+                link: link.to_string(),
+            })
+    }
+
+    /// The wire form of `loads`' wrenches ([`WRENCH_VALUES`] values each).
+    pub(crate) fn wrench_values(&self, loads: &Loads) -> Result<Vec<f64>, ClientError> {
+        let mut values = Vec::with_capacity(loads.wrenches.len() * WRENCH_VALUES);
+        for wrench in &loads.wrenches {
+            values.push(self.link_index(&wrench.link)? as f64);
+            values.extend_from_slice(&wrench.force);
+            values.extend_from_slice(&wrench.moment);
+        }
+        Ok(values)
+    }
+
+    /// [`ModelHandle::inverse_dynamics`] with external wrenches and the friction switch.
+    pub fn inverse_dynamics_with(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        loads: &Loads,
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.single_loaded(
+            Operation::InverseDynamics,
+            &[("q", q), ("qd", qd), ("qdd", qdd)],
+            Some(loads),
+            ("tau", tau),
+        )
+    }
+
+    /// [`ModelHandle::nonlinear_effects`] with external wrenches and the friction switch.
+    pub fn nonlinear_effects_with(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        loads: &Loads,
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.single_loaded(
+            Operation::NonlinearEffects,
+            &[("q", q), ("qd", qd)],
+            Some(loads),
+            ("tau", tau),
+        )
+    }
+
+    /// [`ModelHandle::forward_dynamics`] with external wrenches and the friction switch.
+    pub fn forward_dynamics_with(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        loads: &Loads,
+        qdd: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.single_loaded(
+            Operation::ForwardDynamics,
+            &[("q", q), ("qd", qd), ("tau", tau)],
+            Some(loads),
+            ("qdd", qdd),
+        )
+    }
+
+    /// Fixes `payload` to `link` on the server (replacing the payload the link had), for every
+    /// client of the model from its next request on; returns the model's new version, which
+    /// every later answer carries ([`ModelHandle::model_version`]).
+    pub fn set_payload(&self, link: &str, payload: Payload) -> Result<u32, ClientError> {
+        let mut values = [0.0; PAYLOAD_VALUES];
+        values[0] = self.link_index(link)? as f64;
+        values[1] = payload.mass;
+        values[2..5].copy_from_slice(&payload.com);
+        values[5..].copy_from_slice(&payload.inertia);
+        self.send_payload(&values)
+    }
+
+    /// Removes the payload of `link`; returns the model's new version.
+    pub fn clear_payload(&self, link: &str) -> Result<u32, ClientError> {
+        let mut values = [0.0; PAYLOAD_VALUES];
+        values[0] = self.link_index(link)? as f64;
+        self.send_payload(&values)
+    }
+}
