@@ -175,6 +175,7 @@ impl Batch {
             Operation::NonlinearEffects => "nle",
             Operation::ForwardDynamics => "forward",
             Operation::Echo => "echo",
+            Operation::SetPayload => "set_payload",
         }
     }
 }

@@ -31,6 +31,7 @@ pub(crate) fn to_py(py: Python<'_>, error: ClientError) -> PyErr {
         }
         ClientError::ModelNotFound { .. } => raise(py, "ModelNotFound", message),
         ClientError::WrongLength { .. }
+        | ClientError::UnknownLink { .. }
         | ClientError::BatchSize { .. }
         | ClientError::WrongBatchLength { .. } => PyValueError::new_err(message),
         ClientError::Rejected { status, header } => {

@@ -2,7 +2,7 @@
 //! configuration or (n, dof) for a batch of n, and returns a new numpy array.
 
 use pyo3::prelude::*;
-use torqued_client::{ClientError, ModelHandle, Operation};
+use torqued_client::{ClientError, Friction, Loads, ModelHandle, Operation, Payload, Wrench};
 
 use crate::arrays::{configurations, float_array, into_array, shape, values};
 use crate::batch::Batch;
@@ -31,6 +31,16 @@ impl Model {
         op: Operation,
         inputs: &[(&str, &Bound<'py, PyAny>)],
     ) -> PyResult<Bound<'py, PyAny>> {
+        self.evaluate_loaded(py, op, inputs, None)
+    }
+
+    fn evaluate_loaded<'py>(
+        &self,
+        py: Python<'py>,
+        op: Operation,
+        inputs: &[(&str, &Bound<'py, PyAny>)],
+        loads: Option<Loads>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let dof = self.info.dof;
         let arrays = inputs
             .iter()
@@ -49,8 +59,11 @@ impl Model {
         }
         let fields: Vec<&[f64]> = arrays.iter().map(values).collect();
         let (target, name) = (&self.target, self.info.name.as_str());
-        let result = py
-            .allow_threads(|| with_handle(target, name, |handle| run(handle, op, &fields, batch)));
+        let result = py.allow_threads(|| {
+            with_handle(target, name, |handle| {
+                run(handle, op, &fields, batch, loads.as_ref())
+            })
+        });
         let values = result.map_err(|e| to_py(py, e))?;
         let result_shape: Vec<usize> = match (batch, op) {
             (None, Operation::MassMatrix) => vec![dof, dof],
@@ -69,8 +82,30 @@ fn run(
     op: Operation,
     fields: &[&[f64]],
     batch: Option<usize>,
+    loads: Option<&Loads>,
 ) -> Result<Vec<f64>, ClientError> {
     let dof = handle.dof();
+    if let Some(loads) = loads {
+        // One request per configuration, each with the loads.
+        let count = batch.unwrap_or(1);
+        let mut out = vec![0.0; count * dof];
+        for (k, result) in out.chunks_exact_mut(dof.max(1)).enumerate() {
+            let row = |f: &[f64]| -> Vec<f64> { f[k * dof..(k + 1) * dof].to_vec() };
+            match (op, fields) {
+                (Operation::InverseDynamics, [q, qd, qdd]) => {
+                    handle.inverse_dynamics_with(&row(q), &row(qd), &row(qdd), loads, result)?
+                }
+                (Operation::NonlinearEffects, [q, qd]) => {
+                    handle.nonlinear_effects_with(&row(q), &row(qd), loads, result)?
+                }
+                (Operation::ForwardDynamics, [q, qd, tau]) => {
+                    handle.forward_dynamics_with(&row(q), &row(qd), &row(tau), loads, result)?
+                }
+                _ => unreachable!("only rnea, nle and forward take loads"),
+            }
+        }
+        return Ok(out);
+    }
     let Some(count) = batch else {
         let mut out = vec![0.0; op.output_stride(dof)];
         match (op, fields) {
@@ -109,6 +144,32 @@ fn run(
         out.extend_from_slice(part.wait()?.as_slice());
     }
     Ok(out)
+}
+
+/// The loads of a call's keywords (`None` when it has none).
+fn loads_of(
+    wrenches: Option<std::collections::BTreeMap<String, [f64; 6]>>,
+    friction: Option<bool>,
+) -> Option<Loads> {
+    if wrenches.is_none() && friction.is_none() {
+        return None;
+    }
+    Some(Loads {
+        friction: match friction {
+            None => Friction::ServerDefault,
+            Some(true) => Friction::On,
+            Some(false) => Friction::Off,
+        },
+        wrenches: wrenches
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(link, w)| Wrench {
+                link,
+                force: [w[0], w[1], w[2]],
+                moment: [w[3], w[4], w[5]],
+            })
+            .collect(),
+    })
 }
 
 /// Batches of at least twice this many configurations are sent in parts.
@@ -170,17 +231,27 @@ impl Model {
     ///
     /// q (rad, m), qd (rad/s, m/s), qdd (rad/s², m/s²): shape (dof,) or (n, dof), all the
     /// same. Returns τ (N·m, N) of the same shape.
+    ///
+    /// ``wrenches``: ``{link: (fx, fy, fz, mx, my, mz)}``, what the environment applies to each
+    /// link, in the link's frame (N; N·m about the link origin): τ then produces q̈ while they
+    /// act. ``friction``: ``True``/``False`` switches the model file's joint friction on or off
+    /// (``None``: as the server was started). With either, each configuration of an (n, dof)
+    /// input is its own request.
+    #[pyo3(signature = (q, qd, qdd, *, wrenches=None, friction=None))]
     fn rnea<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
+        wrenches: Option<std::collections::BTreeMap<String, [f64; 6]>>,
+        friction: Option<bool>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.evaluate(
+        self.evaluate_loaded(
             py,
             Operation::InverseDynamics,
             &[("q", q), ("qd", qd), ("qdd", qdd)],
+            loads_of(wrenches, friction),
         )
     }
 
@@ -202,29 +273,89 @@ impl Model {
 
     /// Nonlinear effects C(q, q̇) q̇ + g(q) (N·m, N): q, qd shape (dof,) or (n, dof); returns
     /// the same shape.
+    /// ``wrenches`` and ``friction`` as for ``rnea``.
+    #[pyo3(signature = (q, qd, *, wrenches=None, friction=None))]
     fn nle<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
+        wrenches: Option<std::collections::BTreeMap<String, [f64; 6]>>,
+        friction: Option<bool>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.evaluate(py, Operation::NonlinearEffects, &[("q", q), ("qd", qd)])
+        self.evaluate_loaded(
+            py,
+            Operation::NonlinearEffects,
+            &[("q", q), ("qd", qd)],
+            loads_of(wrenches, friction),
+        )
     }
 
     /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (rad/s², m/s²): q, qd, tau (N·m,
-    /// N) shape (dof,) or (n, dof); returns the same shape.
+    /// N) shape (dof,) or (n, dof); returns the same shape. ``wrenches`` and ``friction`` as
+    /// for ``rnea`` (the motion under τ while the wrenches act).
+    #[pyo3(signature = (q, qd, tau, *, wrenches=None, friction=None))]
     fn forward<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
+        wrenches: Option<std::collections::BTreeMap<String, [f64; 6]>>,
+        friction: Option<bool>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.evaluate(
+        self.evaluate_loaded(
             py,
             Operation::ForwardDynamics,
             &[("q", q), ("qd", qd), ("tau", tau)],
+            loads_of(wrenches, friction),
         )
+    }
+
+    /// The links, by name (what ``wrenches`` and payloads name).
+    #[getter]
+    fn links(&self) -> Vec<String> {
+        self.info.links.clone()
+    }
+
+    /// The version of the model this thread's last answer was computed with: 0 as loaded, one
+    /// more after each payload change on the server.
+    #[getter]
+    fn model_version(&self, py: Python<'_>) -> PyResult<u32> {
+        with_handle(&self.target, &self.info.name, |h| Ok(h.model_version()))
+            .map_err(|e| to_py(py, e))
+    }
+
+    /// Fixes a payload to ``link`` on the server (a tool change, for every client of the
+    /// model), replacing the one it had: ``mass`` (kg), ``com`` the centre of mass in the link
+    /// frame (m), ``inertia`` about the centre of mass in the link's axes, ``(ixx, ixy, ixz,
+    /// iyy, iyz, izz)`` (kg·m²). Returns the model's new version.
+    #[pyo3(signature = (link, mass, com=(0.0, 0.0, 0.0), inertia=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)))]
+    fn set_payload(
+        &self,
+        py: Python<'_>,
+        link: &str,
+        mass: f64,
+        com: (f64, f64, f64),
+        inertia: (f64, f64, f64, f64, f64, f64),
+    ) -> PyResult<u32> {
+        let payload = Payload {
+            mass,
+            com: [com.0, com.1, com.2],
+            inertia: [
+                inertia.0, inertia.1, inertia.2, inertia.3, inertia.4, inertia.5,
+            ],
+        };
+        let (target, name) = (&self.target, self.info.name.as_str());
+        py.allow_threads(|| with_handle(target, name, |h| h.set_payload(link, payload)))
+            .map_err(|e| to_py(py, e))
+    }
+
+    /// Removes the payload of ``link``; returns the model's new version.
+    fn clear_payload(&self, py: Python<'_>, link: &str) -> PyResult<u32> {
+        let (target, name) = (&self.target, self.info.name.as_str());
+        py.allow_threads(|| with_handle(target, name, |h| h.clear_payload(link)))
+            .map_err(|e| to_py(py, e))
     }
 
     /// A batch of ``n`` configurations written in place: ``op`` is ``"rnea"``, ``"gravity"``,

@@ -190,3 +190,40 @@ def test_zero_copy_batches_write_and_read_shared_memory(panda, samples):
         panda.batch("gravity", 1).qd
     with pytest.raises(ValueError, match="unknown operation"):
         panda.batch("jacobian", 1)
+
+
+def test_wrenches_friction_and_payloads_match_pinocchio(fresh_server):
+    """External wrenches (per call) and a payload change (for every client) against Pinocchio's
+    fext and appendBodyToJoint values; the model version follows each change."""
+    data = reference("panda_loads.json")
+    s = {k: np.array(v, dtype=np.float64) for k, v in data["samples"].items()}
+    links = data["wrench_links"]
+    model = torqued.Client(instance=fresh_server.instance).model("panda")
+    assert set(links) <= set(model.links)
+    for k in range(5):
+        wrenches = {link: s["wrenches"][k][6 * j : 6 * j + 6] for j, link in enumerate(links)}
+        tau = model.rnea(s["q"][k], s["v"][k], s["a"][k], wrenches=wrenches)
+        assert relative(tau, s["tau_wrench"][k]) <= TOLERANCE
+        qdd = model.forward(s["q"][k], s["v"][k], s["tau"][k], wrenches=wrenches)
+        assert relative(qdd, s["qdd_wrench"][k]) <= TOLERANCE
+    # Rows of an (n, dof) call each carry the loads; the Panda's file gives no friction.
+    both = model.nle(s["q"][:2], s["v"][:2], wrenches=wrenches, friction=True)
+    assert both.shape == (2, 7)
+    with pytest.raises(ValueError, match="no link"):
+        model.rnea(s["q"][0], s["v"][0], s["a"][0], wrenches={"nowhere": [0.0] * 6})
+    payload = data["payload"]
+    inertia = np.array(payload["inertia"])
+    version = model.set_payload(
+        payload["link"],
+        payload["mass"],
+        tuple(payload["com"]),
+        (inertia[0, 0], inertia[0, 1], inertia[0, 2], inertia[1, 1], inertia[1, 2], inertia[2, 2]),
+    )
+    assert version == 1
+    other = torqued.Client(instance=fresh_server.instance).model("panda")
+    tau = other.rnea(s["q"][:10], s["v"][:10], s["a"][:10])
+    assert relative(tau, s["tau_payload"][:10]) <= TOLERANCE
+    assert other.model_version == 1
+    with pytest.raises(torqued.Rejected, match="invalid payload"):
+        model.set_payload(payload["link"], -1.0)
+    assert model.clear_payload(payload["link"]) == 2

@@ -1,6 +1,6 @@
 """Type stubs of torqued's extension module (see the package docstring for units)."""
 
-from typing import Optional, Sequence, Tuple, Union
+from typing import Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -26,16 +26,54 @@ class Model:
     def gravity_vector(self) -> Tuple[float, float, float]: ...
     @property
     def mass(self) -> float: ...
-    def rnea(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> npt.NDArray[np.float64]:
-        """τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (N·m, N); shape (dof,) or (n, dof)."""
+    @property
+    def links(self) -> list[str]: ...
+    @property
+    def model_version(self) -> int: ...
+    def rnea(
+        self,
+        q: ArrayLike,
+        qd: ArrayLike,
+        qdd: ArrayLike,
+        *,
+        wrenches: Optional[Mapping[str, Sequence[float]]] = None,
+        friction: Optional[bool] = None,
+    ) -> npt.NDArray[np.float64]:
+        """τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (N·m, N); shape (dof,) or (n, dof). wrenches:
+        {link: (fx, fy, fz, mx, my, mz)} in the link frame (N, N·m); friction on/off/None."""
     def gravity(self, q: ArrayLike) -> npt.NDArray[np.float64]:
         """g(q) (N·m, N); shape (dof,) or (n, dof)."""
     def mass_matrix(self, q: ArrayLike) -> npt.NDArray[np.float64]:
         """M(q): (dof, dof) or (n, dof, dof)."""
-    def nle(self, q: ArrayLike, qd: ArrayLike) -> npt.NDArray[np.float64]:
+    def nle(
+        self,
+        q: ArrayLike,
+        qd: ArrayLike,
+        *,
+        wrenches: Optional[Mapping[str, Sequence[float]]] = None,
+        friction: Optional[bool] = None,
+    ) -> npt.NDArray[np.float64]:
         """C(q, q̇) q̇ + g(q) (N·m, N); shape (dof,) or (n, dof)."""
-    def forward(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> npt.NDArray[np.float64]:
+    def forward(
+        self,
+        q: ArrayLike,
+        qd: ArrayLike,
+        tau: ArrayLike,
+        *,
+        wrenches: Optional[Mapping[str, Sequence[float]]] = None,
+        friction: Optional[bool] = None,
+    ) -> npt.NDArray[np.float64]:
         """q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (rad/s², m/s²); shape (dof,) or (n, dof)."""
+    def set_payload(
+        self,
+        link: str,
+        mass: float,
+        com: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+        inertia: Tuple[float, float, float, float, float, float] = (0.0,) * 6,
+    ) -> int:
+        """Fix a payload to a link on the server (kg, m, kg·m²); returns the new model version."""
+    def clear_payload(self, link: str) -> int:
+        """Remove a link's payload; returns the new model version."""
     def batch(self, op: str, n: int) -> "Batch":
         """A zero-copy batch of n configurations: op rnea, gravity, mass_matrix, nle, forward."""
 
