@@ -11,8 +11,8 @@ use serde::Serialize;
 use serde_json::json;
 use torqued_client::{Client, ClientOptions, ModelHandle, Polling};
 use torqued_dynamics::algorithm::rnea::rnea_unchecked;
-use torqued_dynamics::Data;
 use torqued_dynamics::Operation;
+use torqued_dynamics::{forward_dynamics, gravity, mass_matrix, nonlinear_effects, Data};
 
 use super::local_model::{local_model, served_inputs};
 use super::machine::Machine;
@@ -35,6 +35,10 @@ pub struct LatencyArgs {
     /// A model the server serves, by name.
     #[arg(long, value_name = "NAME", default_value = "panda")]
     pub model: String,
+    /// What each request computes (the echo baseline and the Unix-socket peer stay inverse
+    /// dynamics' size and computation; the socket peer runs only for `rnea`).
+    #[arg(long, value_enum, default_value = "rnea")]
+    pub op: crate::cli::OpArg,
     /// Timed requests per measurement.
     #[arg(long, default_value_t = 100_000)]
     pub n: usize,
@@ -166,20 +170,35 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
     let n = handle.dof();
     // The same model in this process, for the socket peer and the in-process kernel.
     let local = local_model(&handle, args.model_file.as_deref())?;
+    let op = Operation::from(args.op);
     let inputs = served_inputs(&handle, Operation::InverseDynamics, PAYLOADS, 42);
     let config = |i: usize| &inputs[(i % PAYLOADS) * 3 * n..][..3 * n];
     let mut tau = vec![0.0; n];
+    // The operation's result (dof² values for M) and, in process, its workspaces.
+    let mut result = vec![0.0; op.output_stride(n)];
+    let mut mass = nalgebra::DMatrix::zeros(n, n);
 
     let echo = measure("echo", args.n, args.warmup, args.rate, |i| {
         let c = config(i);
         Ok(handle.echo(&c[..n], &mut tau)?)
     })?;
+    // Forward dynamics reads the third field as τ.
     let torqued = measure("torqued", args.n, args.warmup, args.rate, |i| {
-        let c = config(i);
-        Ok(handle.inverse_dynamics(&c[..n], &c[n..2 * n], &c[2 * n..], &mut tau)?)
+        let (q, qd, third) = {
+            let c = config(i);
+            (&c[..n], &c[n..2 * n], &c[2 * n..])
+        };
+        match op {
+            Operation::InverseDynamics => handle.inverse_dynamics(q, qd, third, &mut result)?,
+            Operation::Gravity => handle.gravity(q, &mut result)?,
+            Operation::MassMatrix => handle.mass_matrix(q, &mut result)?,
+            Operation::NonlinearEffects => handle.nonlinear_effects(q, qd, &mut result)?,
+            Operation::ForwardDynamics => handle.forward_dynamics(q, qd, third, &mut result)?,
+        }
+        Ok(())
     })?;
     let uds = match &local {
-        Some(local) if !args.no_uds => {
+        Some(local) if !args.no_uds && op == Operation::InverseDynamics => {
             let mut peer = UdsPeer::start(&local.spec, n)?;
             Some(measure("uds", args.n, args.warmup, args.rate, |i| {
                 peer.round_trip(config(i), &mut tau)
@@ -192,15 +211,22 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
             let mut data = Data::new(&local.model);
             Some(measure("in-process", args.n, args.warmup, None, |i| {
                 let c = config(i);
-                rnea_unchecked(
-                    &local.model,
-                    &mut data,
-                    &c[..n],
-                    &c[n..2 * n],
-                    &c[2 * n..],
-                    &mut tau,
-                );
-                std::hint::black_box(&tau);
+                let (q, qd, third) = (&c[..n], &c[n..2 * n], &c[2 * n..]);
+                let model = &local.model;
+                match op {
+                    Operation::InverseDynamics => {
+                        rnea_unchecked(model, &mut data, q, qd, third, &mut result)
+                    }
+                    Operation::Gravity => gravity(model, &mut data, q, &mut result)?,
+                    Operation::MassMatrix => mass_matrix(model, &mut data, q, &mut mass)?,
+                    Operation::NonlinearEffects => {
+                        nonlinear_effects(model, &mut data, q, qd, &mut result)?
+                    }
+                    Operation::ForwardDynamics => {
+                        forward_dynamics(model, &mut data, q, qd, third, &mut result)?
+                    }
+                }
+                std::hint::black_box((&result, &mass));
                 Ok(())
             })?)
         }
@@ -247,6 +273,7 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
     let server_mode = client.catalog().mode.clone();
     let report = json!({
         "model": args.model,
+        "op": op.name(),
         "dof": n,
         "n": args.n,
         "warmup": args.warmup,
