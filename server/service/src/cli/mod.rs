@@ -217,7 +217,8 @@ pub struct ModelLoadArgs {
     pub armature: bool,
     /// Include joint friction (URDF `<dynamics damping friction>`; a DH table's `B` and `Tc`,
     /// referred to the joint as G²·B and |G|·Tc): τ gains viscous · q̇ plus the Coulomb term
-    /// of q̇'s sign (none at rest), the torque that overcomes it. Off by default.
+    /// of q̇'s sign (none at rest), the torque that overcomes it. Off by default; a request
+    /// can switch it on or off for itself (protocol `friction`, torquectl `--friction`).
     #[arg(long, global = true)]
     pub friction: bool,
 }
