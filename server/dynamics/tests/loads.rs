@@ -282,3 +282,82 @@ fn the_friction_switch_overrides_the_model_default() {
         }
     }
 }
+
+/// A URDF's side-file `<stem>.joints.toml` gives armature and friction per joint: M's diagonal
+/// gains the armature, τ the armature · q̈ and the friction of q̇'s sign; mistakes in it are
+/// errors naming the file and joint.
+#[test]
+fn a_side_file_gives_a_urdf_armature_and_friction() {
+    let dir = std::env::temp_dir().join(format!("torqued_side_file_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("arm.urdf");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/models/panda_arm.urdf"),
+        &urdf,
+    )
+    .unwrap();
+    let side = dir.join("arm.joints.toml");
+    std::fs::write(
+        &side,
+        "[panda_joint2]\narmature = 0.25\nviscous = 0.5\ncoulomb = 0.2\n\
+         [panda_joint7]\ncoulomb_positive = 0.1\ncoulomb_negative = -0.3\n",
+    )
+    .unwrap();
+    let mut options = LoadOptions::default();
+    options.build.armature = true;
+    options.build.friction = true;
+    let path = urdf.to_str().unwrap();
+    let model = load_model(path, options).unwrap();
+    let rigid = panda();
+    let c = model.constants();
+    assert_eq!(c[1].armature, 0.25);
+    assert_eq!(
+        (c[1].friction.viscous, c[1].friction.coulomb_positive),
+        (0.5, 0.2)
+    );
+    assert_eq!(c[1].friction.coulomb_negative, -0.2);
+    assert_eq!(
+        (
+            c[6].friction.coulomb_positive,
+            c[6].friction.coulomb_negative
+        ),
+        (0.1, -0.3)
+    );
+    let n = model.dof();
+    let (q, qd, qdd) = (vec![0.3; n], vec![-0.7; n], vec![1.5; n]);
+    let mut data = Data::new(&model);
+    let (mut with, mut without) = (vec![0.0; n], vec![0.0; n]);
+    rnea(&model, &mut data, &q, &qd, &qdd, &mut with).unwrap();
+    rnea(&rigid, &mut data, &q, &qd, &qdd, &mut without).unwrap();
+    // The file's own <dynamics> where the side-file says nothing.
+    for j in 0..n {
+        let expected = without[j] + c[j].armature * qdd[j] + c[j].friction.torque(qd[j]);
+        assert!((with[j] - expected).abs() <= 1e-12, "joint {j}");
+    }
+    assert!((with[1] - (without[1] + 0.25 * 1.5 + 0.5 * -0.7 - 0.2)).abs() <= 1e-12);
+    assert!((with[6] - without[6] - c[6].friction.viscous * -0.7 + 0.3).abs() <= 1e-12);
+    let (mut m, mut m_rigid) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+    mass_matrix(&model, &mut data, &q, &mut m).unwrap();
+    mass_matrix(&rigid, &mut data, &q, &mut m_rigid).unwrap();
+    assert!((m[(1, 1)] - m_rigid[(1, 1)] - 0.25).abs() <= 1e-12);
+    assert!((m[(0, 0)] - m_rigid[(0, 0)]).abs() <= 1e-12);
+    for (text, says) in [
+        ("[nope]\narmature = 1.0\n", "no joint 'nope'"),
+        ("[panda_joint8]\narmature = 1.0\n", "is fixed"),
+        ("[panda_joint1]\narmature = -1.0\n", "non-negative"),
+        ("[panda_joint1]\ncoulomb_negative = 0.5\n", "non-positive"),
+        ("[panda_joint1]\ninertia = 1.0\n", "unknown field"),
+        (
+            "[panda_joint1]\ncoulomb = 1.0\ncoulomb_positive = 1.0\n",
+            "not both",
+        ),
+    ] {
+        std::fs::write(&side, text).unwrap();
+        let error = load_model(path, options).unwrap_err().to_string();
+        assert!(
+            error.contains(says) && error.contains("arm.joints.toml"),
+            "{text}: {error}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -15,6 +15,7 @@ pub mod description;
 pub mod dh;
 pub mod error;
 pub mod info;
+pub mod joint_parameters;
 pub mod payload;
 pub mod source;
 pub mod urdf;

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use super::builtin::{builtin, builtin_names};
 use super::dh::DhTable;
+use super::joint_parameters::{apply_joint_parameters, side_file_of};
 use super::urdf::{parse_urdf, UrdfOptions};
 use super::{BuildOptions, Model, ModelError};
 
@@ -52,7 +53,15 @@ pub fn load_model(spec: &str, options: LoadOptions) -> Result<Model, ModelError>
         .unwrap_or("model")
         .to_string();
     let mut description = match path.extension().and_then(|e| e.to_str()) {
-        Some("urdf") | Some("xml") => parse_urdf(&text, options.urdf)?,
+        Some("urdf") | Some("xml") => {
+            let mut description = parse_urdf(&text, options.urdf)?;
+            let side_file = side_file_of(path);
+            if side_file.exists() {
+                let side_text = read_model_file(&side_file)?;
+                apply_joint_parameters(&side_text, &side_file, &mut description)?;
+            }
+            description
+        }
         Some("toml") => DhTable::parse_toml(&text)?.to_description(&stem)?,
         Some("json") => DhTable::parse_json(&text)?.to_description(&stem)?,
         _ => {
