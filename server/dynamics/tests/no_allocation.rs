@@ -41,6 +41,17 @@ fn kernels_and_pool_do_not_allocate() {
         })
         .collect();
         let mut others = others;
+        // A wrench on the last link and friction switched on: the loaded paths too.
+        let mut loads = torqued_dynamics::loads::Loads::default();
+        loads.friction = torqued_dynamics::loads::FrictionSwitch::On;
+        loads
+            .add_link_wrench(
+                &model,
+                model.link_names().len() - 1,
+                glam::DVec3::new(1.0, -2.0, 3.0),
+                glam::DVec3::new(0.1, 0.2, -0.3),
+            )
+            .unwrap();
         let mut data = Data::new(&model);
         let mut tau = vec![0.0; n];
         let mut out = vec![0.0; 256 * n];
@@ -58,6 +69,7 @@ fn kernels_and_pool_do_not_allocate() {
                 engine.evaluate(Operation::Gravity, &gravity_wire, &mut out);
                 for (op, input, output) in &mut others {
                     engine.evaluate(*op, input, output);
+                    engine.evaluate_loaded(*op, &loads, input, output);
                 }
             }
         }
@@ -87,6 +99,7 @@ fn kernels_and_pool_do_not_allocate() {
                     engine.evaluate(Operation::Gravity, &gravity_wire, &mut out);
                     for (op, input, output) in &mut others {
                         engine.evaluate(*op, input, output);
+                        engine.evaluate_loaded(*op, &loads, input, output);
                     }
                 }
             }
