@@ -25,16 +25,7 @@ pub fn forward_dynamics(
     tau: &[f64],
     qdd: &mut [f64],
 ) -> Result<(), InputError> {
-    check_call(
-        model,
-        data,
-        &[("q", q), ("qd", qd), ("tau", tau)],
-        Some(("qdd", qdd.len())),
-    )?;
-    if !forward_dynamics_unchecked(model, data, q, qd, tau, qdd) {
-        return Err(InputError::NotPositiveDefinite);
-    }
-    super::input::check_result(qdd)
+    forward_dynamics_with_loads(model, data, q, qd, tau, &Loads::NONE, qdd)
 }
 
 /// [`forward_dynamics`] with the external wrenches and friction switch of `loads`: the motion

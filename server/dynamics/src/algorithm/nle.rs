@@ -15,14 +15,7 @@ pub fn nonlinear_effects(
     qd: &[f64],
     tau: &mut [f64],
 ) -> Result<(), InputError> {
-    check_call(
-        model,
-        data,
-        &[("q", q), ("qd", qd)],
-        Some(("tau", tau.len())),
-    )?;
-    nonlinear_effects_unchecked(model, data, q, qd, tau);
-    super::input::check_result(tau)
+    nonlinear_effects_with_loads(model, data, q, qd, &Loads::NONE, tau)
 }
 
 /// [`nonlinear_effects`] with the external wrenches and friction switch of `loads`.

@@ -20,14 +20,7 @@ pub fn rnea(
     qdd: &[f64],
     tau: &mut [f64],
 ) -> Result<(), InputError> {
-    check_call(
-        model,
-        data,
-        &[("q", q), ("qd", qd), ("qdd", qdd)],
-        Some(("tau", tau.len())),
-    )?;
-    rnea_unchecked(model, data, q, qd, qdd, tau);
-    super::input::check_result(tau)
+    rnea_with_loads(model, data, q, qd, qdd, &Loads::NONE, tau)
 }
 
 /// [`rnea`] with external wrenches and the friction switch of `loads`: the torques that give
