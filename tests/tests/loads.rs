@@ -86,6 +86,71 @@ fn wrenches_and_payloads_through_the_server_match_pinocchio() {
         let e = relative_error(&out, &rows(&data, "qdd_wrench")[k]);
         assert!(e <= 1e-9, "sample {k}: qdd with wrenches rel {e:e}");
     }
+    // A batch carries one set of loads for all its configurations: sample 0's wrenches on 300
+    // configurations (samples repeated), each checked against Pinocchio where the sample is 0
+    // and against the in-process engine with the same loads elsewhere.
+    let loads = Loads {
+        friction: Friction::ServerDefault,
+        wrenches: links
+            .iter()
+            .enumerate()
+            .map(|(j, link)| Wrench {
+                link: link.clone(),
+                force: [
+                    wrenches[0][6 * j],
+                    wrenches[0][6 * j + 1],
+                    wrenches[0][6 * j + 2],
+                ],
+                moment: [
+                    wrenches[0][6 * j + 3],
+                    wrenches[0][6 * j + 4],
+                    wrenches[0][6 * j + 5],
+                ],
+            })
+            .collect(),
+    };
+    let mut batch = panda
+        .batch_with(torqued_client::Operation::InverseDynamics, 300, &loads)
+        .unwrap();
+    for k in 0..300 {
+        let s = k % qs.len();
+        batch.push_fields(&[&qs[s], &vs[s], &accs[s]]).unwrap();
+    }
+    let answer = batch.send().unwrap();
+    let e = relative_error(answer.result(0), &rows(&data, "tau_wrench")[0]);
+    assert!(e <= 1e-9, "batch with wrenches, configuration 0: rel {e:e}");
+    let engine = torqued_dynamics::model::source::load_model(urdf, Default::default()).unwrap();
+    let mut engine_loads = torqued_dynamics::loads::Loads::default();
+    for (j, link) in links.iter().enumerate() {
+        let w = &wrenches[0][6 * j..6 * j + 6];
+        engine_loads
+            .add_link_wrench(
+                &engine,
+                engine.link_index(link).unwrap(),
+                glam::DVec3::new(w[0], w[1], w[2]),
+                glam::DVec3::new(w[3], w[4], w[5]),
+            )
+            .unwrap();
+    }
+    let mut engine_data = torqued_dynamics::Data::new(&engine);
+    for k in [1, 17, 299] {
+        let s = k % qs.len();
+        torqued_dynamics::algorithm::rnea::rnea_with_loads(
+            &engine,
+            &mut engine_data,
+            &qs[s],
+            &vs[s],
+            &accs[s],
+            &engine_loads,
+            &mut out,
+        )
+        .unwrap();
+        let e = relative_error(answer.result(k), &out);
+        assert!(
+            e <= 1e-12,
+            "batch with wrenches, configuration {k}: rel {e:e}"
+        );
+    }
     // A tool change: every client sees the new model and its version from its next answer.
     let (link, payload) = payload_of(&data);
     assert_eq!(panda.set_payload(&link, payload).unwrap(), 1);
@@ -145,7 +210,6 @@ fn wrenches_and_payloads_through_the_server_match_pinocchio() {
     panda
         .inverse_dynamics(&qs[0], &vs[0], &accs[0], &mut out)
         .unwrap();
-    let engine = torqued_dynamics::model::source::load_model(urdf, Default::default()).unwrap();
     let mut expected = [0.0; 7];
     torqued_dynamics::rnea(
         &engine,

@@ -4,9 +4,10 @@
 use std::mem::MaybeUninit;
 use std::time::Duration;
 
-use torqued_shared::protocol::Operation;
+use torqued_shared::protocol::{Operation, WRENCH_VALUES};
 
 use crate::error::{transport, ClientError};
+use crate::loads::Loads;
 use crate::model::ModelHandle;
 use crate::ports::{Pending, RequestUninit, Response};
 use crate::wait::{wait_for, BATCH_SPIN_BEFORE_YIELD, SPIN_BEFORE_YIELD};
@@ -19,6 +20,30 @@ impl ModelHandle {
         operation: Operation,
         count: usize,
     ) -> Result<BatchRequest<'_>, ClientError> {
+        self.batch_loaded(operation, count, None)
+    }
+
+    /// [`ModelHandle::batch`] with external wrenches and the friction switch, applied to every
+    /// configuration (inverse dynamics, nonlinear effects, forward dynamics).
+    pub fn batch_with(
+        &self,
+        operation: Operation,
+        count: usize,
+        loads: &Loads,
+    ) -> Result<BatchRequest<'_>, ClientError> {
+        self.batch_loaded(operation, count, Some(loads))
+    }
+
+    fn batch_loaded(
+        &self,
+        operation: Operation,
+        count: usize,
+        loads: Option<&Loads>,
+    ) -> Result<BatchRequest<'_>, ClientError> {
+        let wrenches = match loads {
+            Some(loads) => self.wrench_values(loads)?,
+            None => Vec::new(),
+        };
         let out_stride = operation.output_stride(self.dof());
         let max = operation.max_count(self.dof(), self.connection.catalog.max_batch);
         if count == 0 || count > max {
@@ -26,13 +51,26 @@ impl ModelHandle {
         }
         // An echo carries an inverse-dynamics-sized payload: the same bytes, no computation.
         let stride = operation.input_stride(self.dof()).unwrap_or(3 * self.dof());
-        let mut request = self.loan(operation, count, count * stride)?;
-        if request.payload_mut().len() != count * stride {
+        let configs_len = count * stride;
+        let mut request = self.loan(operation, count, configs_len + wrenches.len())?;
+        if request.payload_mut().len() != configs_len + wrenches.len() {
             return Err(ClientError::Transport(format!(
                 "loaned {} values for a batch of {}",
                 request.payload_mut().len(),
-                count * stride
+                configs_len + wrenches.len()
             )));
+        }
+        if let Some(loads) = loads {
+            let header = request.user_header_mut();
+            header.friction = loads.friction_code();
+            header.wrench_count = (wrenches.len() / WRENCH_VALUES) as u32;
+        }
+        // The wrenches go after the configurations, written now.
+        for (slot, &value) in request.payload_mut()[configs_len..]
+            .iter_mut()
+            .zip(&wrenches)
+        {
+            slot.write(value);
         }
         Ok(BatchRequest {
             handle: self,
@@ -58,7 +96,8 @@ pub struct BatchRequest<'h> {
     stride: usize,
     out_stride: usize,
     count: usize,
-    /// The payload's first `written` values have been written by this request.
+    /// The payload's first `written` values have been written by this request; the wrenches
+    /// after the configurations' `count · stride` values were written when it was loaned.
     written: usize,
 }
 
@@ -73,6 +112,12 @@ impl std::fmt::Debug for BatchRequest<'_> {
 }
 
 impl<'h> BatchRequest<'h> {
+    /// The configurations' part of the loan (the wrenches follow it).
+    fn configs(&mut self) -> &mut [MaybeUninit<f64>] {
+        let len = self.count * self.stride;
+        &mut self.request.payload_mut()[..len]
+    }
+
     /// Configurations in the batch.
     pub fn count(&self) -> usize {
         self.count
@@ -97,8 +142,9 @@ impl<'h> BatchRequest<'h> {
                 got: config.len(),
             });
         }
-        let payload = self.request.payload_mut();
-        let Some(slots) = payload.get_mut(self.written..self.written + config.len()) else {
+        let written = self.written;
+        let payload = self.configs();
+        let Some(slots) = payload.get_mut(written..written + config.len()) else {
             return Err(ClientError::BatchFull { count: self.count });
         };
         for (slot, &value) in slots.iter_mut().zip(config) {
@@ -121,8 +167,9 @@ impl<'h> BatchRequest<'h> {
                 got: total,
             });
         }
-        let payload = self.request.payload_mut();
-        let Some(slots) = payload.get_mut(self.written..self.written + total) else {
+        let written = self.written;
+        let payload = self.configs();
+        let Some(slots) = payload.get_mut(written..written + total) else {
             return Err(ClientError::BatchFull { count: self.count });
         };
         for (slot, &value) in slots.iter_mut().zip(fields.iter().flat_map(|f| f.iter())) {
@@ -143,7 +190,7 @@ impl<'h> BatchRequest<'h> {
                 got: values.len(),
             });
         }
-        for (slot, &value) in self.request.payload_mut().iter_mut().zip(values) {
+        for (slot, &value) in self.configs().iter_mut().zip(values) {
             slot.write(value);
         }
         self.written = len;
@@ -154,11 +201,14 @@ impl<'h> BatchRequest<'h> {
     /// to 0.0 first (a pass over the rest of the loan), so the slice never shows memory this
     /// request did not write.
     pub fn values_mut(&mut self) -> &mut [f64] {
-        let payload = self.request.payload_mut();
-        for slot in &mut payload[self.written..] {
+        let written = self.written;
+        let payload = self.configs();
+        for slot in &mut payload[written..] {
             slot.write(0.0);
         }
-        self.written = payload.len();
+        let len = payload.len();
+        self.written = len;
+        let payload = self.configs();
         // SAFETY: every element of `payload` is initialised: the first `written` values by
         // `push`/`write_all`/an earlier call (the invariant of `written`), the rest just above.
         // `MaybeUninit<f64>` has the layout of `f64`, and the slice borrows `self` mutably, so
@@ -174,16 +224,17 @@ impl<'h> BatchRequest<'h> {
 
     /// Sends the batch; the answer is collected with [`PendingBatch::wait`]. Refused with
     /// [`ClientError::Unwritten`] unless every value was written.
-    pub fn submit(mut self) -> Result<PendingBatch<'h>, ClientError> {
-        let len = self.request.payload_mut().len();
+    pub fn submit(self) -> Result<PendingBatch<'h>, ClientError> {
+        let len = self.count * self.stride;
         if self.written != len {
             return Err(ClientError::Unwritten {
                 written: self.configs_written(),
                 count: self.count,
             });
         }
-        // SAFETY: all `len` payload values were written by this request (`written == len`,
-        // the invariant of `written`), so the payload is initialised.
+        // SAFETY: all `len` configuration values were written by this request (`written ==
+        // len`, the invariant of `written`), and the wrenches after them when it was loaned
+        // (`batch_loaded` writes every one), so the payload is initialised.
         let request = unsafe { self.request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.handle.wake_server();

@@ -85,24 +85,19 @@ fn run(
     loads: Option<&Loads>,
 ) -> Result<Vec<f64>, ClientError> {
     let dof = handle.dof();
-    if let Some(loads) = loads {
-        // One request per configuration, each with the loads.
-        let count = batch.unwrap_or(1);
-        let mut out = vec![0.0; count * dof];
-        for (k, result) in out.chunks_exact_mut(dof.max(1)).enumerate() {
-            let row = |f: &[f64]| -> Vec<f64> { f[k * dof..(k + 1) * dof].to_vec() };
-            match (op, fields) {
-                (Operation::InverseDynamics, [q, qd, qdd]) => {
-                    handle.inverse_dynamics_with(&row(q), &row(qd), &row(qdd), loads, result)?
-                }
-                (Operation::NonlinearEffects, [q, qd]) => {
-                    handle.nonlinear_effects_with(&row(q), &row(qd), loads, result)?
-                }
-                (Operation::ForwardDynamics, [q, qd, tau]) => {
-                    handle.forward_dynamics_with(&row(q), &row(qd), &row(tau), loads, result)?
-                }
-                _ => unreachable!("only rnea, nle and forward take loads"),
+    if let (Some(loads), None) = (loads, batch) {
+        let mut out = vec![0.0; dof];
+        match (op, fields) {
+            (Operation::InverseDynamics, [q, qd, qdd]) => {
+                handle.inverse_dynamics_with(q, qd, qdd, loads, &mut out)?
             }
+            (Operation::NonlinearEffects, [q, qd]) => {
+                handle.nonlinear_effects_with(q, qd, loads, &mut out)?
+            }
+            (Operation::ForwardDynamics, [q, qd, tau]) => {
+                handle.forward_dynamics_with(q, qd, tau, loads, &mut out)?
+            }
+            _ => unreachable!("only rnea, nle and forward take loads"),
         }
         return Ok(out);
     }
@@ -130,7 +125,10 @@ fn run(
     let mut slices: [&[f64]; 3] = [&[]; 3];
     for start in (0..count).step_by(per_part) {
         let end = (start + per_part).min(count);
-        let mut request = handle.batch(op, end - start)?;
+        let mut request = match loads {
+            Some(loads) => handle.batch_with(op, end - start, loads)?,
+            None => handle.batch(op, end - start)?,
+        };
         for k in start..end {
             for (slice, field) in slices.iter_mut().zip(fields) {
                 *slice = &field[k * dof..(k + 1) * dof];
@@ -235,8 +233,8 @@ impl Model {
     /// ``wrenches``: ``{link: (fx, fy, fz, mx, my, mz)}``, what the environment applies to each
     /// link, in the link's frame (N; N·m about the link origin): τ then produces q̈ while they
     /// act. ``friction``: ``True``/``False`` switches the model file's joint friction on or off
-    /// (``None``: as the server was started). With either, each configuration of an (n, dof)
-    /// input is its own request.
+    /// (``None``: as the server was started). For an (n, dof) input they apply to every
+    /// configuration.
     #[pyo3(signature = (q, qd, qdd, *, wrenches=None, friction=None))]
     fn rnea<'py>(
         &self,

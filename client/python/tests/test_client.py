@@ -206,9 +206,13 @@ def test_wrenches_friction_and_payloads_match_pinocchio(fresh_server):
         assert relative(tau, s["tau_wrench"][k]) <= TOLERANCE
         qdd = model.forward(s["q"][k], s["v"][k], s["tau"][k], wrenches=wrenches)
         assert relative(qdd, s["qdd_wrench"][k]) <= TOLERANCE
-    # Rows of an (n, dof) call each carry the loads; the Panda's file gives no friction.
+    # An (n, dof) call carries the loads for every row (the Panda's URDF gives joint
+    # friction in <dynamics>, which friction=True switches on).
     both = model.nle(s["q"][:2], s["v"][:2], wrenches=wrenches, friction=True)
     assert both.shape == (2, 7)
+    one = model.nle(s["q"][1], s["v"][1], wrenches=wrenches, friction=True)
+    assert relative(both[1], one) <= 1e-12
+    assert relative(one, model.nle(s["q"][1], s["v"][1], wrenches=wrenches)) > 1e-6
     with pytest.raises(ValueError, match="no link"):
         model.rnea(s["q"][0], s["v"][0], s["a"][0], wrenches={"nowhere": [0.0] * 6})
     payload = data["payload"]
