@@ -2,9 +2,12 @@
 //!
 //! - [`model`]: robot models from URDF (Pinocchio's dof order), DH tables (roboticstoolbox
 //!   semantics) and built-ins, checked and built into the immutable [`Model`].
-//! - [`algorithm`]: Craig's Newton–Euler recursion ([`rnea()`]) and gravity ([`gravity()`]) on one
+//! - [`algorithm`]: Craig's Newton–Euler recursion ([`rnea()`]), gravity ([`gravity()`]), the
+//!   mass matrix ([`mass_matrix()`]), nonlinear effects and forward dynamics on one
 //!   configuration, each writing into a per-worker [`Data`] workspace; batches in the wire
 //!   layout ([`algorithm::batch`]).
+//! - [`loads`]: what a request adds — external wrenches on links, the friction switch;
+//!   payloads at run time are [`Model::with_payload`].
 //! - [`simd`]: the same recursions on lanes of 8 configurations (AVX-512, AVX2+FMA, portable).
 //! - [`pool`]: the persistent worker pool that shares large batches between cores, and
 //!   [`BatchEngine`], its in-process façade.
