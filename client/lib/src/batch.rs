@@ -40,10 +40,7 @@ impl ModelHandle {
         count: usize,
         loads: Option<&Loads>,
     ) -> Result<BatchRequest<'_>, ClientError> {
-        let wrenches = match loads {
-            Some(loads) => self.wrench_values(loads)?,
-            None => Vec::new(),
-        };
+        let wrench_len = self.wrench_len(loads)?;
         let out_stride = operation.output_stride(self.dof());
         let max = operation.max_count(self.dof(), self.connection.catalog.max_batch);
         if count == 0 || count > max {
@@ -52,26 +49,21 @@ impl ModelHandle {
         // An echo carries an inverse-dynamics-sized payload: the same bytes, no computation.
         let stride = operation.input_stride(self.dof()).unwrap_or(3 * self.dof());
         let configs_len = count * stride;
-        let mut request = self.loan(operation, count, configs_len + wrenches.len())?;
-        if request.payload_mut().len() != configs_len + wrenches.len() {
+        let mut request = self.loan(operation, count, configs_len + wrench_len)?;
+        if request.payload_mut().len() != configs_len + wrench_len {
             return Err(ClientError::Transport(format!(
                 "loaned {} values for a batch of {}",
                 request.payload_mut().len(),
-                configs_len + wrenches.len()
+                configs_len + wrench_len
             )));
         }
         if let Some(loads) = loads {
             let header = request.user_header_mut();
             header.friction = loads.friction_code();
-            header.wrench_count = (wrenches.len() / WRENCH_VALUES) as u32;
+            header.wrench_count = (wrench_len / WRENCH_VALUES) as u32;
         }
         // The wrenches go after the configurations, written now.
-        for (slot, &value) in request.payload_mut()[configs_len..]
-            .iter_mut()
-            .zip(&wrenches)
-        {
-            slot.write(value);
-        }
+        self.write_wrenches(loads, &mut request.payload_mut()[configs_len..])?;
         Ok(BatchRequest {
             handle: self,
             request,

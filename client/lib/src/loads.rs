@@ -79,15 +79,33 @@ impl ModelHandle {
             })
     }
 
-    /// The wire form of `loads`' wrenches ([`WRENCH_VALUES`] values each).
-    pub(crate) fn wrench_values(&self, loads: &Loads) -> Result<Vec<f64>, ClientError> {
-        let mut values = Vec::with_capacity(loads.wrenches.len() * WRENCH_VALUES);
+    /// Values the wire form of `loads`' wrenches takes ([`WRENCH_VALUES`] each), once every
+    /// link they name is known to the model.
+    pub(crate) fn wrench_len(&self, loads: Option<&Loads>) -> Result<usize, ClientError> {
+        let Some(loads) = loads else { return Ok(0) };
         for wrench in &loads.wrenches {
-            values.push(self.link_index(&wrench.link)? as f64);
-            values.extend_from_slice(&wrench.force);
-            values.extend_from_slice(&wrench.moment);
+            self.link_index(&wrench.link)?;
         }
-        Ok(values)
+        Ok(loads.wrenches.len() * WRENCH_VALUES)
+    }
+
+    /// Writes the wire form of `loads`' wrenches into `tail` (exactly
+    /// [`ModelHandle::wrench_len`] values, every one written; links checked there).
+    pub(crate) fn write_wrenches(
+        &self,
+        loads: Option<&Loads>,
+        tail: &mut [std::mem::MaybeUninit<f64>],
+    ) -> Result<(), ClientError> {
+        let wrenches = loads.map_or(&[][..], |l| &l.wrenches[..]);
+        assert_eq!(tail.len(), wrenches.len() * WRENCH_VALUES, "wrench values");
+        for (slots, wrench) in tail.chunks_exact_mut(WRENCH_VALUES).zip(wrenches) {
+            let link = self.link_index(&wrench.link)? as f64;
+            let values = [link].into_iter().chain(wrench.force).chain(wrench.moment);
+            for (slot, value) in slots.iter_mut().zip(values) {
+                slot.write(value);
+            }
+        }
+        Ok(())
     }
 
     /// [`ModelHandle::inverse_dynamics`] with external wrenches and the friction switch.

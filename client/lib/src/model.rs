@@ -174,10 +174,7 @@ impl ModelHandle {
         (out_field, out): (&'static str, &mut [f64]),
     ) -> Result<(), ClientError> {
         let n = self.dof();
-        let wrenches = match loads {
-            Some(loads) => self.wrench_values(loads)?,
-            None => Vec::new(),
-        };
+        let wrench_len = self.wrench_len(loads)?;
         for &(field, values) in fields {
             self.check_len(field, values.len())?;
         }
@@ -191,18 +188,18 @@ impl ModelHandle {
             });
         }
         let configs_len = fields.len() * n;
-        let mut request = self.loan(operation, 1, configs_len + wrenches.len())?;
+        let mut request = self.loan(operation, 1, configs_len + wrench_len)?;
         if let Some(loads) = loads {
             let header = request.user_header_mut();
             header.friction = loads.friction_code();
-            header.wrench_count = (wrenches.len() / WRENCH_VALUES) as u32;
+            header.wrench_count = (wrench_len / WRENCH_VALUES) as u32;
         }
         let payload = request.payload_mut();
-        if payload.len() != configs_len + wrenches.len() {
+        if payload.len() != configs_len + wrench_len {
             return Err(ClientError::Transport(format!(
                 "loaned {} values for a request of {}",
                 payload.len(),
-                configs_len + wrenches.len()
+                configs_len + wrench_len
             )));
         }
         let (configs, tail) = payload.split_at_mut(configs_len);
@@ -211,13 +208,11 @@ impl ModelHandle {
                 dst.write(src);
             }
         }
-        for (dst, &src) in tail.iter_mut().zip(&wrenches) {
-            dst.write(src);
-        }
-        // SAFETY: the payload holds exactly fields.len() · n + wrenches.len() values (checked
-        // above), and the loops wrote each of them: `fields` has fields.len() slices of n
-        // values each (every length checked against dof at the top), one per chunk of n of
-        // the first part, and the rest is `tail`, as long as `wrenches`.
+        self.write_wrenches(loads, tail)?;
+        // SAFETY: the payload holds exactly fields.len() · n + wrench_len values (checked
+        // above), and every one was written: `fields` has fields.len() slices of n values each
+        // (every length checked against dof at the top), one per chunk of n of the first part,
+        // and `write_wrenches` wrote all of `tail` (or returned an error, before this).
         let request = unsafe { request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.wake_server();
