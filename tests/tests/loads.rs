@@ -296,3 +296,74 @@ fn torquectl_sends_wrenches_and_changes_payloads() {
     assert!(!output.status.success());
     assert!(String::from_utf8_lossy(&output.stderr).contains("no link 'nowhere'"));
 }
+
+/// A payload change while a large batch is in progress: the batch's answer says which version
+/// it was computed with, and its values are that version's (never a mix); later answers carry
+/// the new version.
+#[test]
+fn a_batch_in_progress_during_a_payload_change_is_one_version() {
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../server/dynamics/models/panda_arm.urdf"
+    );
+    let spec = format!("panda={urdf}");
+    let server = ServerProcess::start("loads_race", &["--model", &spec]);
+    let data = reference("panda_loads.json");
+    let (qs, vs, accs) = (rows(&data, "q"), rows(&data, "v"), rows(&data, "a"));
+    let (link, payload) = payload_of(&data);
+    let rigid = torqued_dynamics::model::source::load_model(urdf, Default::default()).unwrap();
+    let engine_payload = torqued_dynamics::model::Inertial {
+        mass: payload.mass,
+        com: glam::DVec3::from_array(payload.com),
+        inertia_about_com: {
+            let i = payload.inertia;
+            glam::DMat3::from_cols_array(&[i[0], i[1], i[2], i[1], i[3], i[4], i[2], i[4], i[5]])
+        },
+    };
+    let loaded = rigid.with_payload(&link, Some(engine_payload)).unwrap();
+    let batcher = server.client();
+    let batch_handle = batcher.model("panda").unwrap();
+    let changer = server.client();
+    let change_handle = changer.model("panda").unwrap();
+    const COUNT: usize = 200_000;
+    let mut batch = batch_handle
+        .batch(torqued_client::Operation::InverseDynamics, COUNT)
+        .unwrap();
+    for k in 0..COUNT {
+        let s = k % qs.len();
+        batch.push_fields(&[&qs[s], &vs[s], &accs[s]]).unwrap();
+    }
+    let pending = batch.submit().unwrap();
+    assert_eq!(change_handle.set_payload(&link, payload).unwrap(), 1);
+    let answer = pending.wait().unwrap();
+    let version = answer.model_version();
+    let model = match version {
+        0 => &rigid,
+        1 => &loaded,
+        other => panic!("version {other}"),
+    };
+    let mut engine_data = torqued_dynamics::Data::new(model);
+    let mut expected = [0.0; 7];
+    for k in [0, 1, 99_999, COUNT - 1] {
+        let s = k % qs.len();
+        torqued_dynamics::rnea(
+            model,
+            &mut engine_data,
+            &qs[s],
+            &vs[s],
+            &accs[s],
+            &mut expected,
+        )
+        .unwrap();
+        let e = relative_error(answer.result(k), &expected);
+        assert!(
+            e <= 1e-12,
+            "version {version}, configuration {k}: rel {e:e}"
+        );
+    }
+    let mut out = [0.0; 7];
+    batch_handle
+        .inverse_dynamics(&qs[0], &vs[0], &accs[0], &mut out)
+        .unwrap();
+    assert_eq!(batch_handle.model_version(), 1);
+}
