@@ -277,6 +277,13 @@ fn torquectl_sends_wrenches_and_changes_payloads() {
     );
     assert!(output.status.success());
     assert!(String::from_utf8_lossy(&output.stdout).contains("model version 1"));
+    let listed = run_torquectl(&server.instance, &["models"], None);
+    assert!(
+        String::from_utf8_lossy(&listed.stdout)
+            .contains("payload on panda_hand: 2.0000 kg (model version 1)"),
+        "{}",
+        String::from_utf8_lossy(&listed.stdout)
+    );
     let heavier = json(&["rnea", "--model", "panda", "--q", q, "--json"]);
     assert_eq!(heavier["model_version"], 1);
     assert_ne!(heavier["tau"], rigid["tau"]);

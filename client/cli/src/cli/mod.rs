@@ -410,6 +410,16 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                         m.total_mass,
                         joints.join(" ")
                     );
+                    // Tool changes since the server started.
+                    for p in &m.payloads {
+                        crate::out!(
+                            "{:<16} payload on {}: {:.4} kg (model version {})",
+                            "",
+                            p.link,
+                            p.mass,
+                            m.version
+                        );
+                    }
                 }
             }
         }
