@@ -159,9 +159,9 @@ pub enum Status {
     /// semi-definite or breaks the triangle inequality); the model is unchanged.
     InvalidPayload = 12,
     /// The request's loads do not fit it: wrenches or a friction switch on an operation that
-    /// takes none (gravity, mass matrix, echo, set-payload), an unknown friction code, or a
-    /// payload that is not `count · stride + wrench_count · WRENCH_VALUES` values.
-    /// `detail_expected`: the payload length due, where that is what is wrong.
+    /// takes none (gravity, mass matrix, echo, set-payload), or an unknown friction code. (A
+    /// payload that is not `count · stride + wrench_count · WRENCH_VALUES` values is a
+    /// `PayloadSizeMismatch`.)
     InvalidLoads = 13,
 }
 

@@ -4,7 +4,7 @@
 use std::mem::MaybeUninit;
 use std::time::Duration;
 
-use torqued_shared::protocol::{Operation, WRENCH_VALUES};
+use torqued_shared::protocol::Operation;
 
 use crate::error::{transport, ClientError};
 use crate::loads::Loads;
@@ -40,7 +40,6 @@ impl ModelHandle {
         count: usize,
         loads: Option<&Loads>,
     ) -> Result<BatchRequest<'_>, ClientError> {
-        let wrench_len = self.wrench_len(loads)?;
         let out_stride = operation.output_stride(self.dof());
         let max = operation.max_count(self.dof(), self.connection.catalog.max_batch);
         if count == 0 || count > max {
@@ -48,22 +47,8 @@ impl ModelHandle {
         }
         // An echo carries an inverse-dynamics-sized payload: the same bytes, no computation.
         let stride = operation.input_stride(self.dof()).unwrap_or(3 * self.dof());
-        let configs_len = count * stride;
-        let mut request = self.loan(operation, count, configs_len + wrench_len)?;
-        if request.payload_mut().len() != configs_len + wrench_len {
-            return Err(ClientError::Transport(format!(
-                "loaned {} values for a batch of {}",
-                request.payload_mut().len(),
-                configs_len + wrench_len
-            )));
-        }
-        if let Some(loads) = loads {
-            let header = request.user_header_mut();
-            header.friction = loads.friction_code();
-            header.wrench_count = (wrench_len / WRENCH_VALUES) as u32;
-        }
-        // The wrenches go after the configurations, written now.
-        self.write_wrenches(loads, &mut request.payload_mut()[configs_len..])?;
+        // The wrenches after the configurations are written with the loan.
+        let request = self.loan_with_loads(operation, count, count * stride, loads)?;
         Ok(BatchRequest {
             handle: self,
             request,
@@ -226,7 +211,7 @@ impl<'h> BatchRequest<'h> {
         }
         // SAFETY: all `len` configuration values were written by this request (`written ==
         // len`, the invariant of `written`), and the wrenches after them when it was loaned
-        // (`batch_loaded` writes every one), so the payload is initialised.
+        // (`loan_with_loads` writes every one), so the payload is initialised.
         let request = unsafe { self.request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.handle.wake_server();

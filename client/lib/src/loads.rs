@@ -7,6 +7,7 @@ use torqued_shared::protocol::{
 
 use crate::error::ClientError;
 use crate::model::ModelHandle;
+use crate::ports::RequestUninit;
 
 /// Whether τ includes the model file's joint friction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -40,7 +41,7 @@ pub struct Wrench {
 pub struct Loads {
     /// Joint friction.
     pub friction: Friction,
-    /// Wrenches, at most one list entry per link is not required: they add up.
+    /// Wrenches; several on one link add up.
     pub wrenches: Vec<Wrench>,
 }
 
@@ -79,33 +80,47 @@ impl ModelHandle {
             })
     }
 
-    /// Values the wire form of `loads`' wrenches takes ([`WRENCH_VALUES`] each), once every
-    /// link they name is known to the model.
-    pub(crate) fn wrench_len(&self, loads: Option<&Loads>) -> Result<usize, ClientError> {
-        let Some(loads) = loads else { return Ok(0) };
-        for wrench in &loads.wrenches {
+    /// Loans a request for `count` configurations of `configs_len` values in all, followed by
+    /// the wire form of `loads`' wrenches ([`WRENCH_VALUES`] each), which are written here, as
+    /// are the header's friction switch and wrench count. Every value from `configs_len` on is
+    /// initialised when this returns; the configurations are the caller's to write. Links are
+    /// checked before anything is loaned.
+    pub(crate) fn loan_with_loads(
+        &self,
+        operation: Operation,
+        count: usize,
+        configs_len: usize,
+        loads: Option<&Loads>,
+    ) -> Result<RequestUninit, ClientError> {
+        let wrenches = loads.map_or(&[][..], |l| &l.wrenches[..]);
+        for wrench in wrenches {
             self.link_index(&wrench.link)?;
         }
-        Ok(loads.wrenches.len() * WRENCH_VALUES)
-    }
-
-    /// Writes the wire form of `loads`' wrenches into `tail` (exactly
-    /// [`ModelHandle::wrench_len`] values, every one written; links checked there).
-    pub(crate) fn write_wrenches(
-        &self,
-        loads: Option<&Loads>,
-        tail: &mut [std::mem::MaybeUninit<f64>],
-    ) -> Result<(), ClientError> {
-        let wrenches = loads.map_or(&[][..], |l| &l.wrenches[..]);
-        assert_eq!(tail.len(), wrenches.len() * WRENCH_VALUES, "wrench values");
+        let len = configs_len + wrenches.len() * WRENCH_VALUES;
+        let mut request = self.loan(operation, count, len)?;
+        if request.payload_mut().len() != len {
+            return Err(ClientError::Transport(format!(
+                "loaned {} values for a request of {len}",
+                request.payload_mut().len()
+            )));
+        }
+        if let Some(loads) = loads {
+            let header = request.user_header_mut();
+            header.friction = loads.friction_code();
+            header.wrench_count = wrenches.len() as u32;
+        }
+        let tail = &mut request.payload_mut()[configs_len..];
         for (slots, wrench) in tail.chunks_exact_mut(WRENCH_VALUES).zip(wrenches) {
-            let link = self.link_index(&wrench.link)? as f64;
-            let values = [link].into_iter().chain(wrench.force).chain(wrench.moment);
+            let link = self.link_index(&wrench.link)?;
+            let values = [link as f64]
+                .into_iter()
+                .chain(wrench.force)
+                .chain(wrench.moment);
             for (slot, value) in slots.iter_mut().zip(values) {
                 slot.write(value);
             }
         }
-        Ok(())
+        Ok(request)
     }
 
     /// [`ModelHandle::inverse_dynamics`] with external wrenches and the friction switch.

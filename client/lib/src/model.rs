@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use torqued_shared::catalog::CatalogModel;
-use torqued_shared::protocol::{Operation, RequestHeader, PAYLOAD_VALUES, WRENCH_VALUES};
+use torqued_shared::protocol::{Operation, RequestHeader, PAYLOAD_VALUES};
 use torqued_shared::services::{model_service, ModelServiceFactory};
 
 use crate::connection::Connection;
@@ -174,7 +174,6 @@ impl ModelHandle {
         (out_field, out): (&'static str, &mut [f64]),
     ) -> Result<(), ClientError> {
         let n = self.dof();
-        let wrench_len = self.wrench_len(loads)?;
         for &(field, values) in fields {
             self.check_len(field, values.len())?;
         }
@@ -188,31 +187,17 @@ impl ModelHandle {
             });
         }
         let configs_len = fields.len() * n;
-        let mut request = self.loan(operation, 1, configs_len + wrench_len)?;
-        if let Some(loads) = loads {
-            let header = request.user_header_mut();
-            header.friction = loads.friction_code();
-            header.wrench_count = (wrench_len / WRENCH_VALUES) as u32;
-        }
-        let payload = request.payload_mut();
-        if payload.len() != configs_len + wrench_len {
-            return Err(ClientError::Transport(format!(
-                "loaned {} values for a request of {}",
-                payload.len(),
-                configs_len + wrench_len
-            )));
-        }
-        let (configs, tail) = payload.split_at_mut(configs_len);
+        let mut request = self.loan_with_loads(operation, 1, configs_len, loads)?;
+        let configs = &mut request.payload_mut()[..configs_len];
         for (slot, &(_, values)) in configs.chunks_exact_mut(n.max(1)).zip(fields) {
             for (dst, &src) in slot.iter_mut().zip(values) {
                 dst.write(src);
             }
         }
-        self.write_wrenches(loads, tail)?;
-        // SAFETY: the payload holds exactly fields.len() · n + wrench_len values (checked
-        // above), and every one was written: `fields` has fields.len() slices of n values each
-        // (every length checked against dof at the top), one per chunk of n of the first part,
-        // and `write_wrenches` wrote all of `tail` (or returned an error, before this).
+        // SAFETY: the payload holds exactly configs_len values and then the wrenches, which
+        // `loan_with_loads` wrote (it checked the length); the loop wrote the first
+        // configs_len = fields.len() · n: `fields` has fields.len() slices of n values each
+        // (every length checked against dof at the top), one per chunk of n.
         let request = unsafe { request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.wake_server();
@@ -236,25 +221,19 @@ impl ModelHandle {
     pub(crate) fn answer_of(&self, pending: &Pending) -> Result<Response, ClientError> {
         let response = wait_for(&self.connection, pending, SPIN_BEFORE_YIELD);
         if let Ok(response) = &response {
-            self.model_version.set(response.user_header().model_version);
+            self.record_model_version(response.user_header().model_version);
         }
         response
     }
 
     /// Sends a set-payload request; returns the model's new version.
     pub(crate) fn send_payload(&self, values: &[f64; PAYLOAD_VALUES]) -> Result<u32, ClientError> {
-        let mut request = self.loan(Operation::SetPayload, 1, PAYLOAD_VALUES)?;
-        let payload = request.payload_mut();
-        if payload.len() != PAYLOAD_VALUES {
-            return Err(ClientError::Transport(format!(
-                "loaned {} values for a payload of {PAYLOAD_VALUES}",
-                payload.len()
-            )));
-        }
-        for (dst, &src) in payload.iter_mut().zip(values) {
+        let mut request = self.loan_with_loads(Operation::SetPayload, 1, PAYLOAD_VALUES, None)?;
+        for (dst, &src) in request.payload_mut().iter_mut().zip(values) {
             dst.write(src);
         }
-        // SAFETY: all PAYLOAD_VALUES values were just written (the lengths match, checked).
+        // SAFETY: the payload holds exactly PAYLOAD_VALUES values (`loan_with_loads` checked
+        // the length; no wrenches follow), and the loop just wrote each of them.
         let request = unsafe { request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.wake_server();

@@ -85,33 +85,22 @@ fn run(
     loads: Option<&Loads>,
 ) -> Result<Vec<f64>, ClientError> {
     let dof = handle.dof();
-    if let (Some(loads), None) = (loads, batch) {
-        let mut out = vec![0.0; dof];
+    // Without loads, the same requests as the plain calls (no friction switch, no wrench).
+    let no_loads = Loads::default();
+    let loads = loads.unwrap_or(&no_loads);
+    let Some(count) = batch else {
+        let mut out = vec![0.0; op.output_stride(dof)];
         match (op, fields) {
             (Operation::InverseDynamics, [q, qd, qdd]) => {
                 handle.inverse_dynamics_with(q, qd, qdd, loads, &mut out)?
             }
+            (Operation::Gravity, [q]) => handle.gravity(q, &mut out)?,
+            (Operation::MassMatrix, [q]) => handle.mass_matrix(q, &mut out)?,
             (Operation::NonlinearEffects, [q, qd]) => {
                 handle.nonlinear_effects_with(q, qd, loads, &mut out)?
             }
             (Operation::ForwardDynamics, [q, qd, tau]) => {
                 handle.forward_dynamics_with(q, qd, tau, loads, &mut out)?
-            }
-            _ => unreachable!("only rnea, nle and forward take loads"),
-        }
-        return Ok(out);
-    }
-    let Some(count) = batch else {
-        let mut out = vec![0.0; op.output_stride(dof)];
-        match (op, fields) {
-            (Operation::InverseDynamics, [q, qd, qdd]) => {
-                handle.inverse_dynamics(q, qd, qdd, &mut out)?
-            }
-            (Operation::Gravity, [q]) => handle.gravity(q, &mut out)?,
-            (Operation::MassMatrix, [q]) => handle.mass_matrix(q, &mut out)?,
-            (Operation::NonlinearEffects, [q, qd]) => handle.nonlinear_effects(q, qd, &mut out)?,
-            (Operation::ForwardDynamics, [q, qd, tau]) => {
-                handle.forward_dynamics(q, qd, tau, &mut out)?
             }
             _ => unreachable!("each method passes its operation's fields"),
         }
@@ -125,10 +114,7 @@ fn run(
     let mut slices: [&[f64]; 3] = [&[]; 3];
     for start in (0..count).step_by(per_part) {
         let end = (start + per_part).min(count);
-        let mut request = match loads {
-            Some(loads) => handle.batch_with(op, end - start, loads)?,
-            None => handle.batch(op, end - start)?,
-        };
+        let mut request = handle.batch_with(op, end - start, loads)?;
         for k in start..end {
             for (slice, field) in slices.iter_mut().zip(fields) {
                 *slice = &field[k * dof..(k + 1) * dof];

@@ -41,6 +41,9 @@ pub struct Loads {
     wrenches: Vec<BodyWrench>,
 }
 
+/// [`Loads::NONE`] with a `'static` address, for what must point at loads that outlive a call.
+pub static NO_LOADS: Loads = Loads::NONE;
+
 /// A link index outside the model's links.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("link {link} does not exist (the model has {links} links)")]

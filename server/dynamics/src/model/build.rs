@@ -233,6 +233,8 @@ impl Model {
             link_frames,
             total_mass: desc.links.iter().map(|l| l.inertial.mass).sum(),
             friction_by_default: options.friction,
+            armature_given: armatures.iter().any(|&a| a != 0.0),
+            friction_given: frictions.iter().any(|f| !f.is_zero()),
             source: std::sync::Arc::new((desc.clone(), options)),
             payloads: Vec::new(),
             dof_order: options.dof_order,

@@ -150,8 +150,8 @@ pub struct JointDesc {
     /// columns, 0 where the file gives none. Used only when the model is built with
     /// `BuildOptions::armature`.
     pub armature: f64,
-    /// Joint friction as the file gives it, 0 where it gives none. Used only when the model is
-    /// built with `BuildOptions::friction`.
+    /// Joint friction as the file gives it, 0 where it gives none. Applied when the model is
+    /// built with `BuildOptions::friction` or a request switches it on.
     pub friction: Friction,
 }
 

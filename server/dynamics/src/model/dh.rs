@@ -107,9 +107,9 @@ pub struct DhJoint {
     /// Position limits [lower, upper] (rad or m).
     pub limits: Option<[f64; 2]>,
     /// Motor parameters (roboticstoolbox's `Jm` rotor inertia, `G` gear ratio, `B` viscous and
-    /// `Tc` Coulomb friction, motor side). `Jm` and `G` give the joint's armature G²·Jm, used
-    /// when the model is built with `BuildOptions::armature` (`--armature`); `B` and `Tc` are
-    /// read so that a toolbox export loads, and not used (friction is not modelled).
+    /// `Tc` Coulomb friction, motor side). `Jm` and `G` give the joint's armature G²·Jm (used
+    /// when the model is built with `BuildOptions::armature`, `--armature`); `B` and `Tc`
+    /// give its friction referred to the joint, G²·B and |G|·Tc (see [`Friction`]).
     #[serde(default, rename = "Jm")]
     pub motor_inertia: Option<f64>,
     #[serde(default, rename = "G")]

@@ -23,8 +23,6 @@ pub mod validate;
 
 use glam::{DMat3, DVec3};
 
-pub use description::LinkDesc;
-
 pub use axes::JointAxes;
 pub use description::{Friction, Inertial, JointKind, Limits, RobotDescription, Transform};
 pub use error::ModelError;
@@ -63,7 +61,8 @@ pub struct BuildOptions {
     /// bodies only, as Pinocchio's models are unless given an armature.
     pub armature: bool,
     /// Add each joint's friction (URDF `<dynamics damping friction>`, a DH table's `B` and
-    /// `Tc` columns) to τ: `Friction::torque(q̇)`. Off by default.
+    /// `Tc` columns) to τ: `Friction::torque(q̇)`, unless a request switches it off. Off by
+    /// default (a request can switch it on).
     pub friction: bool,
 }
 
@@ -106,6 +105,10 @@ pub struct Model {
     total_mass: f64,
     /// Whether τ includes joint friction unless a request says otherwise.
     friction_by_default: bool,
+    /// Whether any joint carries an armature (kept: the kernels ask on every call).
+    armature_given: bool,
+    /// Whether the file gives any joint friction (kept, as above).
+    friction_given: bool,
     /// What the model was built from and how, for rebuilding it with a payload.
     source: std::sync::Arc<(RobotDescription, BuildOptions)>,
     /// Payloads attached since it was loaded (link, payload in the link frame).
@@ -183,7 +186,7 @@ impl Model {
     /// Whether any joint carries an armature (built with `BuildOptions::armature` from a
     /// table that gives one).
     pub fn has_armature(&self) -> bool {
-        self.constants.iter().any(|c| c.armature != 0.0)
+        self.armature_given
     }
 
     /// Whether τ includes joint friction unless a request says otherwise: built with
@@ -194,7 +197,7 @@ impl Model {
 
     /// Whether the file gives any joint friction (applied by default or on request).
     pub fn gives_friction(&self) -> bool {
-        self.constants.iter().any(|c| !c.friction.is_zero())
+        self.friction_given
     }
 
     /// Where each link of [`Model::link_names`] is fixed (same order).

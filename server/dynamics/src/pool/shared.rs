@@ -7,13 +7,10 @@ use std::sync::{Arc, Condvar, Mutex};
 
 use super::kernel::{Kernel, Workspace};
 use super::slot::{Claim, Slot, CLOSED, MAX_CLAIM, MIN_CLAIM};
-use crate::loads::Loads;
+use crate::loads::NO_LOADS;
 use crate::model::Model;
 use crate::operation::Operation;
 use crate::simd::W as SIMD_W;
-
-/// What a batch without loads is evaluated with.
-static NO_LOADS: Loads = Loads::NONE;
 
 pub(crate) struct Shared {
     /// The models as the pool was made (for sizing workspaces; batches carry the current ones).

@@ -147,11 +147,7 @@ fn add_to_parent(joint: &JointConstants, data: &mut SimdData, i: usize) {
             y: p.y * mass,
             z: p.z * mass,
         };
-        let mp_h = V3 {
-            x: mp.x + first_moment.x,
-            y: mp.y + first_moment.y,
-            z: mp.z + first_moment.z,
-        };
+        let mp_h = mp + first_moment;
         for a in 0..3 {
             for b in a..3 {
                 let mut shift = p.component(a).neg_mul_add(
@@ -164,22 +160,14 @@ fn add_to_parent(joint: &JointConstants, data: &mut SimdData, i: usize) {
                 *inertia.get_mut(a, b) = inertia.get(a, b) + shift;
             }
         }
-        first_moment = V3 {
-            x: first_moment.x + mp.x,
-            y: first_moment.y + mp.y,
-            z: first_moment.z + mp.z,
-        };
+        first_moment = first_moment + mp;
     }
     // Into the parent's axes, added to the parent's composite.
     let parent = joint.parent_slot - 1;
     let first_moment = in_parent_axes(joint, first_moment);
     let target = &mut data.composites[parent];
     target.mass = target.mass + mass;
-    target.first_moment = V3 {
-        x: target.first_moment.x + first_moment.x,
-        y: target.first_moment.y + first_moment.y,
-        z: target.first_moment.z + first_moment.z,
-    };
+    target.first_moment = target.first_moment + first_moment;
     match joint.axes {
         JointAxes::SignedPermutation { source, sign } => {
             // Axis k of the joint is the parent's axis source[k] times sign[k].

@@ -1,5 +1,6 @@
 //! The joint-side terms added to the rigid-body τ of a block: the rotors' reflected inertia
-//! (armature · q̈) and joint friction, each only where the model was built with it.
+//! (armature · q̈) where the model was built with it, and joint friction where the request's
+//! loads apply it.
 
 use super::data::SimdData;
 use super::lanes::{Lanes, W};

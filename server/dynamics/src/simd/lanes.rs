@@ -122,16 +122,6 @@ impl V3 {
     }
 
     #[inline(always)]
-    #[allow(clippy::should_implement_trait)]
-    pub fn add(self, b: V3) -> V3 {
-        V3 {
-            x: self.x + b.x,
-            y: self.y + b.y,
-            z: self.z + b.z,
-        }
-    }
-
-    #[inline(always)]
     pub fn cross(self, b: V3) -> V3 {
         V3 {
             x: self.y.mul_sub(b.z, self.z * b.y),
@@ -167,6 +157,18 @@ impl V3 {
             0 => &mut self.x,
             1 => &mut self.y,
             _ => &mut self.z,
+        }
+    }
+}
+
+impl Add for V3 {
+    type Output = V3;
+    #[inline(always)]
+    fn add(self, b: V3) -> V3 {
+        V3 {
+            x: self.x + b.x,
+            y: self.y + b.y,
+            z: self.z + b.z,
         }
     }
 }

@@ -98,8 +98,8 @@ pub(crate) fn rnea_block(model: &Model, loads: &Loads, data: &mut SimdData) {
     // What the environment applies to a body, it need not get from its joint.
     for wrench in loads.wrenches() {
         let body = &mut data.bodies[wrench.body + 1];
-        body.force = V3::splat(-wrench.force).add(body.force);
-        body.moment = V3::splat(-wrench.moment).add(body.moment);
+        body.force = V3::splat(-wrench.force) + body.force;
+        body.moment = V3::splat(-wrench.moment) + body.moment;
     }
     for (i, joint) in joints.iter().enumerate().rev() {
         let body = &data.bodies[i + 1];

@@ -61,7 +61,7 @@ impl Server {
     fn answer(&mut self, index: usize, active: ActiveRequest) {
         let header = *active.user_header();
         let dof = self.pool.models()[index].dof();
-        let model_version = self.model_versions[index];
+        let model_version = self.catalog.models[index].version;
         // Every answer says which version of the model it comes from.
         let stamp = |header: ResponseHeader| ResponseHeader {
             model_version,
@@ -152,11 +152,7 @@ impl Server {
                 write_values(out, &payload[..out.len()]);
             }
             Some(op) => {
-                // A batch in progress keeps its own copy of the loads (the workers read it).
-                let loads = (!self.loads.is_none()).then(|| Box::new(self.loads.clone()));
-                if let Some(progress) =
-                    self.start_batch(index, op, count, loads.as_deref(), payload, out)
-                {
+                if let Some((progress, loads)) = self.start_batch(index, op, count, payload, out) {
                     self.in_flight.push(InFlight {
                         progress,
                         header: response_header,

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use torqued_dynamics::loads::Loads;
+use torqued_dynamics::loads::{Loads, NO_LOADS};
 use torqued_dynamics::operation::Operation;
 use torqued_dynamics::pool::{Pool, Ticket, MAX_RUNNING};
 use torqued_dynamics::routing::{service_bite, service_shares_from, SERVICE_BITE};
@@ -12,9 +12,6 @@ use torqued_shared::protocol::ResponseHeader;
 use super::answer::{reject_non_finite, send_written};
 use super::ports::{ActiveRequest, LoanedResponse};
 use super::Server;
-
-/// What a batch without loads is evaluated with.
-static NO_LOADS: Loads = Loads::NONE;
 
 /// How a large batch is being evaluated.
 pub(crate) enum Progress {
@@ -76,21 +73,24 @@ impl InFlight {
 impl Server {
     /// Starts a batch that is not to be evaluated at once: from `service_shares_from(op)`
     /// configurations on on the pool (where it has workers), from `service_bite(op)` on by the
-    /// service thread alone, bite by bite. `None`: evaluate it now (small, or `MAX_RUNNING` batches in progress).
-    /// The caller keeps the request and the response, which own `input` and `output`, in
-    /// `in_flight` until the batch is done.
+    /// service thread alone, bite by bite. `None`: evaluate it now (small, or `MAX_RUNNING`
+    /// batches in progress). With the progress comes the batch's own copy of the request's
+    /// loads (`self.loads`), if it has any: the workers read it while the batch runs. The
+    /// caller keeps the request and the response, which own `input` and `output`, and the
+    /// loads in `in_flight` until the batch is done.
     pub(crate) fn start_batch(
         &mut self,
         model: usize,
         op: Operation,
         count: usize,
-        loads: Option<&Loads>,
         input: &[f64],
         output: &mut [std::mem::MaybeUninit<f64>],
-    ) -> Option<Progress> {
+    ) -> Option<(Progress, Option<Box<Loads>>)> {
         if count < service_bite(op) || self.in_flight.len() >= MAX_RUNNING {
             return None;
         }
+        // Boxed, so that they stay where they are while the batch's record moves.
+        let loads = (!self.loads.is_none()).then(|| Box::new(self.loads.clone()));
         if count >= service_shares_from(op) && self.pool.shares(count) {
             // SAFETY: both buffers and the loads stay alive and untouched until the pool reports
             // the batch done (see above; the loads are boxed in the batch's `InFlight`).
@@ -98,22 +98,23 @@ impl Server {
                 self.pool.submit(
                     model,
                     op,
-                    loads.unwrap_or(&NO_LOADS),
+                    loads.as_deref().unwrap_or(&NO_LOADS),
                     input.as_ptr(),
                     count,
                     output.as_mut_ptr().cast(),
                 )
             };
             if let Some(ticket) = ticket {
-                return Some(Progress::Shared(ticket));
+                return Some((Progress::Shared(ticket), loads));
             }
         }
-        Some(Progress::Here {
+        let progress = Progress::Here {
             model,
             count,
             next: 0,
             finite: true,
-        })
+        };
+        Some((progress, loads))
     }
 
     /// One bite of work on the large batches: of a batch the service thread runs alone if

@@ -135,12 +135,11 @@ pub struct Server {
     node: Node<ipc::Service>,
     model_servers: Vec<ModelServer>,
     catalog_server: CatalogServer,
+    /// What the catalog says (each model's version included: every answer carries it).
     catalog: Catalog,
     catalog_json: Vec<u8>,
     /// The catalog port's slot size: the JSON at start-up plus room for payloads.
     catalog_capacity: usize,
-    /// Each model's version: payload changes so far.
-    model_versions: Vec<u32>,
     /// The current request's loads (reused: no allocation per request).
     loads: torqued_dynamics::loads::Loads,
     wake_listener: Option<iceoryx2::port::listener::Listener<ipc::Service>>,
@@ -286,7 +285,6 @@ impl Server {
             catalog: catalog_document,
             catalog_json,
             catalog_capacity,
-            model_versions: vec![0; models.len()],
             loads: torqued_dynamics::loads::Loads::default(),
             wake_listener,
             pool,

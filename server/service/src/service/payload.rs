@@ -27,7 +27,7 @@ impl Server {
             dof: current.dof() as u32,
             ..header
         };
-        let version = self.model_versions[index];
+        let version = self.catalog.models[index].version;
         let (link, payload) = match read_payload(header, values, &current) {
             Ok(read) => read,
             Err(rejected) => return stamp(rejected, version),
@@ -39,9 +39,8 @@ impl Server {
                 return stamp(request::rejection(header, Status::InvalidPayload), version);
             }
         };
-        let mut entry = catalog_entry(&changed, version + 1);
         let mut catalog = self.catalog.clone();
-        catalog.models[index] = entry.clone();
+        catalog.models[index] = catalog_entry(&changed, version + 1);
         let json = match serde_json::to_vec(&catalog) {
             Ok(json) if json.len() <= self.catalog_capacity => json,
             _ => {
@@ -58,8 +57,7 @@ impl Server {
             warn!(model = %current.name(), "payload not applied: {reason}");
             return stamp(request::rejection(header, Status::Internal), version);
         }
-        self.model_versions[index] = version + 1;
-        entry.version = version + 1;
+        // The catalog holds every model's version, which answers carry.
         self.catalog = catalog;
         self.catalog_json = json;
         info!(
