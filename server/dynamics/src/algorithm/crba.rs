@@ -41,6 +41,34 @@ pub fn mass_matrix(
 /// symmetric, so column-major is the same). `q` must have `model.dof()` finite entries and
 /// `data` must fit the model.
 pub fn mass_matrix_unchecked(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(chain) = model.chain_constants() {
+        if crate::simd::Isa::Avx512.supported() {
+            // SAFETY: the processor has AVX-512 F; q has the chain's dof values (a caller's
+            // contract, as below) and out n · n.
+            return unsafe {
+                crate::simd::crba_chain::mass_matrix_chain(chain, &q[..model.dof()], out)
+            };
+        }
+    }
+    mass_matrix_in_body_frames(model, data, q, out);
+}
+
+/// Whether [`mass_matrix_unchecked`] takes the AVX-512 kernel for chains here: the model is a
+/// chain of at most eight joints and the processor has AVX-512.
+pub fn uses_chain_kernel(model: &Model) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return model.chain_constants().is_some() && crate::simd::Isa::Avx512.supported();
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = model;
+        false
+    }
+}
+
+/// [`mass_matrix_unchecked`] by the body-frame recursion of the module's description, one
+/// body at a time (any tree, any instruction set).
+pub fn mass_matrix_in_body_frames(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
     let n = model.dof();
     let (q, out) = (&q[..n], &mut out[..n * n]);
     let joints = model.constants();

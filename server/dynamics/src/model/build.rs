@@ -198,7 +198,7 @@ impl Model {
                     .to_string(),
             );
         }
-        let constants = (0..dof)
+        let constants: Vec<JointConstants> = (0..dof)
             .map(|i| {
                 let (parent_slot, motion, placement) = placements[i];
                 let rotation = placement.matrix3;
@@ -223,6 +223,8 @@ impl Model {
                 }
             })
             .collect();
+        #[cfg(target_arch = "x86_64")]
+        let chain_constants = crate::simd::crba_chain::ChainConstants::of(&constants);
         Ok(Model {
             name: desc.name.clone(),
             gravity: desc.gravity,
@@ -235,6 +237,8 @@ impl Model {
             friction_by_default: options.friction,
             armature_given: armatures.iter().any(|&a| a != 0.0),
             friction_given: frictions.iter().any(|f| !f.is_zero()),
+            #[cfg(target_arch = "x86_64")]
+            chain_constants,
             source: std::sync::Arc::new((desc.clone(), options)),
             payloads: Vec::new(),
             dof_order: options.dof_order,

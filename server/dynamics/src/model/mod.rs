@@ -109,6 +109,9 @@ pub struct Model {
     armature_given: bool,
     /// Whether the file gives any joint friction (kept, as above).
     friction_given: bool,
+    /// A chain of at most eight joints: the constants of its mass-matrix kernel.
+    #[cfg(target_arch = "x86_64")]
+    chain_constants: Option<crate::simd::crba_chain::ChainConstants>,
     /// What the model was built from and how, for rebuilding it with a payload.
     source: std::sync::Arc<(RobotDescription, BuildOptions)>,
     /// Payloads attached since it was loaded (link, payload in the link frame).
@@ -187,6 +190,12 @@ impl Model {
     /// table that gives one).
     pub fn has_armature(&self) -> bool {
         self.armature_given
+    }
+
+    /// A chain of at most eight joints: the constants of its mass-matrix kernel.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn chain_constants(&self) -> Option<&crate::simd::crba_chain::ChainConstants> {
+        self.chain_constants.as_ref()
     }
 
     /// Whether τ includes joint friction unless a request says otherwise: built with

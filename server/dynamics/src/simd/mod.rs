@@ -4,6 +4,7 @@
 //! built on one x86-64 machine runs correctly on another.
 
 mod crba;
+pub(crate) mod crba_chain;
 pub mod data;
 mod forward;
 mod gravity;

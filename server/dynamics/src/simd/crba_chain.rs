@@ -1,0 +1,341 @@
+//! M(q) of one configuration of a chain of at most eight joints with AVX-512, the lanes across
+//! the joints instead of across configurations (lane i: joint i and its body).
+//!
+//! The composite rigid body algorithm in the root frame: every joint's transform at q at
+//! once, the poses root_from_joint_i = J_0 ∘ … ∘ J_i as a prefix scan over the lanes (three
+//! rounds, each composing every lane with the one 1, 2 and 4 lanes before it), each body's
+//! spatial inertia about the root origin in root axes, the composites as sums from each body
+//! to the tip (three shifted additions), then each joint's unit motion S_i and the wrench
+//! F_i = Ic_i S_i, and M[j][i] = S_j · F_i for j ≤ i. The body-frame recursion's chain of
+//! transforms per pair of joints becomes a few dozen independent vector operations.
+//!
+//! Written with the intrinsics: the portable lane type's element loops are not turned back into
+//! vector code reliably in a kernel this size (most of it came out scalar).
+
+#![cfg(target_arch = "x86_64")]
+
+use std::arch::x86_64::*;
+
+use super::lanes::{lanes_sin_cos, Lanes, W};
+use crate::model::{JointConstants, Motion};
+
+const _: () = assert!(W == 8, "one AVX-512 register holds the chain");
+
+/// Index of symmetric entry (a, b) among xx, yy, zz, xy, xz, yz.
+const SYM: [[usize; 3]; 3] = [[0, 3, 4], [3, 1, 5], [4, 5, 2]];
+
+/// What the kernel reads of a chain model, joint i in lane i; lanes past the last joint hold
+/// an identity joint with no body. Built once with the model.
+#[derive(Debug, Clone)]
+pub struct ChainConstants {
+    /// `parent_from_joint` at q = 0: rotation entry (a, b) at 3a + b, and its origin.
+    rotation: [Lanes; 9],
+    translation: [Lanes; 3],
+    /// Mass, centre of mass (body axes), inertia about it (xx, yy, zz, xy, xz, yz).
+    body: [Lanes; 10],
+    /// 1 for a revolute joint, 0 for a prismatic one (or none).
+    revolute: Lanes,
+    armature: Lanes,
+}
+
+impl ChainConstants {
+    /// The constants of a chain (every joint's parent is the one before) of at most `W`
+    /// joints; `None` for other models.
+    pub(crate) fn of(joints: &[JointConstants]) -> Option<ChainConstants> {
+        let chain = joints.iter().enumerate().all(|(i, j)| j.parent_slot == i);
+        if !chain || joints.len() > W {
+            return None;
+        }
+        let mut c = ChainConstants {
+            rotation: [Lanes::ZERO; 9],
+            translation: [Lanes::ZERO; 3],
+            body: [Lanes::ZERO; 10],
+            revolute: Lanes::ZERO,
+            armature: Lanes::ZERO,
+        };
+        for a in 0..3 {
+            c.rotation[4 * a] = Lanes::splat(1.0);
+        }
+        for (l, joint) in joints.iter().enumerate() {
+            for a in 0..3 {
+                for b in 0..3 {
+                    c.rotation[3 * a + b].0[l] = joint.parent_from_joint_rotation.col(b)[a];
+                }
+                c.translation[a].0[l] = joint.parent_from_joint_translation[a];
+                c.body[1 + a].0[l] = joint.com[a];
+                for b in a..3 {
+                    c.body[4 + SYM[a][b]].0[l] = joint.inertia_about_com.col(b)[a];
+                }
+            }
+            c.body[0].0[l] = joint.mass;
+            c.revolute.0[l] = if joint.motion == Motion::Revolute {
+                1.0
+            } else {
+                0.0
+            };
+            c.armature.0[l] = joint.armature;
+        }
+        Some(c)
+    }
+}
+
+type V = __m512d;
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn load(l: &Lanes) -> V {
+    // SAFETY: `Lanes` is 64 bytes, 64-byte aligned.
+    unsafe { _mm512_load_pd(l.0.as_ptr()) }
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn fma(a: V, b: V, c: V) -> V {
+    _mm512_fmadd_pd(a, b, c)
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn mul(a: V, b: V) -> V {
+    _mm512_mul_pd(a, b)
+}
+
+/// Lane l gets lane l − S of x; the first S lanes get `fill`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn shifted_up<const S: usize>(x: V, fill: V) -> V {
+    let (x, fill) = (_mm512_castpd_si512(x), _mm512_castpd_si512(fill));
+    _mm512_castsi512_pd(match S {
+        1 => _mm512_alignr_epi64::<7>(x, fill),
+        2 => _mm512_alignr_epi64::<6>(x, fill),
+        _ => _mm512_alignr_epi64::<4>(x, fill),
+    })
+}
+
+/// Lane l gets the sum of lanes l.. of x.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn sums_to_tip(x: V) -> V {
+    let zero = _mm512_setzero_si512();
+    let cast = _mm512_castpd_si512;
+    let x = _mm512_add_pd(
+        x,
+        _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(zero, cast(x))),
+    );
+    let x = _mm512_add_pd(
+        x,
+        _mm512_castsi512_pd(_mm512_alignr_epi64::<2>(zero, cast(x))),
+    );
+    _mm512_add_pd(
+        x,
+        _mm512_castsi512_pd(_mm512_alignr_epi64::<4>(zero, cast(x))),
+    )
+}
+
+/// Lane `l` of x in every lane.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn lane(x: V, l: usize) -> V {
+    _mm512_permutexvar_pd(_mm512_set1_epi64(l as i64), x)
+}
+
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn cross(a: &[V; 3], b: &[V; 3]) -> [V; 3] {
+    [
+        _mm512_fmsub_pd(a[1], b[2], mul(a[2], b[1])),
+        _mm512_fmsub_pd(a[2], b[0], mul(a[0], b[2])),
+        _mm512_fmsub_pd(a[0], b[1], mul(a[1], b[0])),
+    ]
+}
+
+/// Poses per lane: rotation entry (a, b) at 3a + b, and the origin.
+#[derive(Clone, Copy)]
+struct Poses {
+    rotation: [V; 9],
+    origin: [V; 3],
+}
+
+/// `a ∘ b` lane by lane: b's pose seen from a's parent frame.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn then(a: &Poses, b: &Poses) -> Poses {
+    let (ra, rb) = (&a.rotation, &b.rotation);
+    let mut rotation = ra.to_owned();
+    let mut origin = a.origin;
+    for i in 0..3 {
+        for j in 0..3 {
+            rotation[3 * i + j] = fma(
+                ra[3 * i + 2],
+                rb[6 + j],
+                fma(ra[3 * i + 1], rb[3 + j], mul(ra[3 * i], rb[j])),
+            );
+        }
+        origin[i] = fma(
+            ra[3 * i + 2],
+            b.origin[2],
+            fma(
+                ra[3 * i + 1],
+                b.origin[1],
+                fma(ra[3 * i], b.origin[0], a.origin[i]),
+            ),
+        );
+    }
+    Poses { rotation, origin }
+}
+
+/// Every lane composed with the one S lanes before it (the first S lanes: with the identity).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn scan_round<const S: usize>(poses: &Poses) -> Poses {
+    let (one, zero) = (_mm512_set1_pd(1.0), _mm512_setzero_pd());
+    let mut before = *poses;
+    for (k, entry) in before.rotation.iter_mut().enumerate() {
+        *entry = shifted_up::<S>(*entry, if k % 4 == 0 { one } else { zero });
+    }
+    for entry in &mut before.origin {
+        *entry = shifted_up::<S>(*entry, zero);
+    }
+    then(&before, poses)
+}
+
+/// M(q) row-major into `out` (n · n values, n = `q.len()` ≤ 8, the chain's length).
+///
+/// # Safety
+/// The processor must have AVX-512 F (checked by the caller).
+#[target_feature(enable = "avx512f,avx512dq,fma")]
+pub(crate) unsafe fn mass_matrix_chain(k: &ChainConstants, q: &[f64], out: &mut [f64]) {
+    let n = q.len();
+    assert!(n <= W && out.len() >= n * n);
+    let mask = ((1u32 << n) - 1) as __mmask8;
+    // SAFETY: the mask reads only q's n values.
+    let angle = unsafe { _mm512_maskz_loadu_pd(mask, q.as_ptr()) };
+    let mut angles = Lanes::ZERO;
+    // SAFETY: `Lanes` is 64 bytes, 64-byte aligned.
+    unsafe { _mm512_store_pd(angles.0.as_mut_ptr(), angle) };
+    let (sin, cos) = lanes_sin_cos(angles);
+    let (sin, cos) = (load(&sin), load(&cos));
+    let one = _mm512_set1_pd(1.0);
+    let revolute = load(&k.revolute);
+    // A prismatic joint (or a lane past the last) does not turn: cos 1, sin 0; it slides q.
+    let cos = fma(_mm512_sub_pd(cos, one), revolute, one);
+    let sin = mul(sin, revolute);
+    let slide = _mm512_fnmadd_pd(angle, revolute, angle);
+    // parent_from_joint = r0 Rz(q), its origin moved by the slide along r0's z.
+    let mut r0 = [one; 9];
+    for (value, lanes) in r0.iter_mut().zip(&k.rotation) {
+        *value = load(lanes);
+    }
+    let mut rotation = r0;
+    let mut origin = [_mm512_setzero_pd(); 3];
+    for a in 0..3 {
+        rotation[3 * a] = fma(r0[3 * a], cos, mul(r0[3 * a + 1], sin));
+        rotation[3 * a + 1] = _mm512_fmsub_pd(r0[3 * a + 1], cos, mul(r0[3 * a], sin));
+        origin[a] = fma(r0[3 * a + 2], slide, load(&k.translation[a]));
+    }
+    let mut poses = Poses { rotation, origin };
+    poses = scan_round::<1>(&poses);
+    poses = scan_round::<2>(&poses);
+    poses = scan_round::<4>(&poses);
+    let (r, p) = (&poses.rotation, &poses.origin);
+
+    // Each body's spatial inertia about the root origin, in root axes.
+    let mut body = [one; 10];
+    for (value, lanes) in body.iter_mut().zip(&k.body) {
+        *value = load(lanes);
+    }
+    let mass = body[0];
+    let mut com = [mass; 3];
+    let mut h = [mass; 3];
+    for a in 0..3 {
+        com[a] = fma(
+            r[3 * a + 2],
+            body[3],
+            fma(r[3 * a + 1], body[2], fma(r[3 * a], body[1], p[a])),
+        );
+        h[a] = mul(mass, com[a]);
+    }
+    // (R I)[a][b], then (R I Rᵀ)[a][b] = Σ_c (R I)[a][c] R[b][c].
+    let mut ri = [[mass; 3]; 3];
+    for a in 0..3 {
+        for b in 0..3 {
+            ri[a][b] = fma(
+                r[3 * a + 2],
+                body[4 + SYM[2][b]],
+                fma(
+                    r[3 * a + 1],
+                    body[4 + SYM[1][b]],
+                    mul(r[3 * a], body[4 + SYM[0][b]]),
+                ),
+            );
+        }
+    }
+    let h_dot_c = fma(h[2], com[2], fma(h[1], com[1], mul(h[0], com[0])));
+    // About the origin: + m(|c|² E − c cᵀ) = (h·c) E − h cᵀ; then summed to the tip.
+    let mut inertia = [mass; 6];
+    for a in 0..3 {
+        for b in a..3 {
+            let rotated = fma(
+                ri[a][2],
+                r[3 * b + 2],
+                fma(ri[a][1], r[3 * b + 1], mul(ri[a][0], r[3 * b])),
+            );
+            let mut value = _mm512_fnmadd_pd(h[a], com[b], rotated);
+            if a == b {
+                value = _mm512_add_pd(value, h_dot_c);
+            }
+            inertia[SYM[a][b]] = sums_to_tip(value);
+        }
+    }
+    let mass = sums_to_tip(mass);
+    for value in &mut h {
+        *value = sums_to_tip(*value);
+    }
+
+    // Unit motion: revolute ω = z, v = p × z; prismatic ω = 0, v = z.
+    let axis = [r[2], r[5], r[8]];
+    let p_cross_z = cross(p, &axis);
+    let mut omega = axis;
+    let mut v = axis;
+    for a in 0..3 {
+        omega[a] = mul(axis[a], revolute);
+        v[a] = fma(_mm512_sub_pd(p_cross_z[a], axis[a]), revolute, axis[a]);
+    }
+    // The wrench for it: force m v + ω × h, moment about the origin h × v + I ω.
+    let omega_cross_h = cross(&omega, &h);
+    let h_cross_v = cross(&h, &v);
+    let mut force = v;
+    let mut moment = v;
+    for a in 0..3 {
+        force[a] = fma(mass, v[a], omega_cross_h[a]);
+        moment[a] = fma(
+            inertia[SYM[a][2]],
+            omega[2],
+            fma(
+                inertia[SYM[a][1]],
+                omega[1],
+                fma(inertia[SYM[a][0]], omega[0], h_cross_v[a]),
+            ),
+        );
+    }
+
+    // Row j of M: S_j · F_i for i ≥ j (j is i's ancestor), F_j · S_i for i < j.
+    let motion = [omega[0], omega[1], omega[2], v[0], v[1], v[2]];
+    let wrench = [
+        moment[0], moment[1], moment[2], force[0], force[1], force[2],
+    ];
+    let armature = load(&k.armature);
+    for j in 0..n {
+        let mut s_dot_f = _mm512_setzero_pd();
+        let mut f_dot_s = _mm512_setzero_pd();
+        for x in 0..6 {
+            s_dot_f = fma(lane(motion[x], j), wrench[x], s_dot_f);
+            f_dot_s = fma(lane(wrench[x], j), motion[x], f_dot_s);
+        }
+        let from_j = (0xffu32 << j) as __mmask8;
+        let row = _mm512_mask_blend_pd(from_j, f_dot_s, s_dot_f);
+        let row = _mm512_mask_add_pd(row, (1u32 << j) as __mmask8, row, armature);
+        // SAFETY: the mask writes the n values of row j, inside `out` (n · n values).
+        unsafe { _mm512_mask_storeu_pd(out.as_mut_ptr().add(j * n), mask, row) };
+    }
+}

@@ -1,0 +1,115 @@
+//! The AVX-512 kernel for chains of up to eight joints (lanes across the joints) gives the
+//! body-frame recursion's M to 1e-12 relative: revolute and prismatic joints, skewed joint
+//! axes, armature, angles far outside ±π; and it is the kernel taken here for such chains.
+
+mod common;
+
+use torqued_dynamics::algorithm::crba::{mass_matrix_in_body_frames, uses_chain_kernel};
+use torqued_dynamics::model::source::{load_model, LoadOptions};
+use torqued_dynamics::model::urdf::{parse_urdf, UrdfOptions};
+use torqued_dynamics::simd::{detected_isa, Isa};
+use torqued_dynamics::{mass_matrix, Data, Model};
+
+/// A chain of eight joints: prismatic and revolute, skewed axes and frames, a fixed joint.
+fn skewed_chain() -> Model {
+    let mut urdf = String::from(r#"<robot name="skewed"><link name="l0"/>"#);
+    for i in 1..=9 {
+        let kind = match i {
+            3 | 6 => "prismatic",
+            5 => "fixed",
+            _ => "revolute",
+        };
+        let f = i as f64;
+        urdf += &format!(
+            r#"<link name="l{i}"><inertial><origin xyz="{:.3} {:.3} {:.3}" rpy="{:.2} 0.1 -0.2"/>
+            <mass value="{:.2}"/><inertia ixx="0.02" ixy="0.001" ixz="-0.002" iyy="0.03"
+            iyz="0.0005" izz="0.015"/></inertial></link>
+            <joint name="j{i}" type="{kind}"><parent link="l{}"/><child link="l{i}"/>
+            <origin xyz="{:.3} {:.3} 0.1" rpy="{:.2} {:.2} {:.2}"/><axis xyz="{:.2} {:.2} 0.8"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#,
+            0.01 * f,
+            -0.02 * f,
+            0.05,
+            0.3 * f,
+            0.5 + 0.1 * f,
+            i - 1,
+            0.05 * f,
+            -0.03,
+            0.2 * f,
+            -0.1 * f,
+            0.7,
+            0.3 - 0.1 * f,
+            0.2,
+        );
+    }
+    urdf += "</robot>";
+    let description = parse_urdf(&urdf, UrdfOptions::default()).unwrap();
+    let model = Model::build(&description).unwrap();
+    assert_eq!(model.dof(), 8);
+    model
+}
+
+fn models() -> Vec<Model> {
+    let mut models: Vec<Model> = ["panda", "ur5", "puma560", "double_pendulum"]
+        .iter()
+        .map(|name| load_model(name, LoadOptions::default()).unwrap())
+        .collect();
+    let mut with_rotors = common::nonphysical_allowed();
+    with_rotors.build.armature = true;
+    let puma = common::load_file("dh_puma560_mdh.json", with_rotors);
+    assert!(puma.has_armature());
+    models.push(puma);
+    models.push(common::load_file(
+        "dh_stanford_std.json",
+        common::nonphysical_allowed(),
+    ));
+    models.push(skewed_chain());
+    models
+}
+
+#[test]
+fn chain_kernel_matches_the_body_frame_recursion() {
+    for model in models() {
+        let n = model.dof();
+        let mut data = Data::new(&model);
+        let mut fast = nalgebra::DMatrix::zeros(n, n);
+        let mut reference = vec![0.0; n * n];
+        for k in 0..200 {
+            // Angles up to ±60 rad (and slides up to ±0.6 m on prismatic joints' scale).
+            let scale = if k % 10 == 0 { 60.0 } else { 3.0 };
+            let q: Vec<f64> = (0..n)
+                .map(|i| {
+                    scale * ((k * 13 + i * 7) as f64 * 0.61).sin()
+                        / if k % 2 == 0 { 1.0 } else { 5.0 }
+                })
+                .collect();
+            mass_matrix(&model, &mut data, &q, &mut fast).unwrap();
+            mass_matrix_in_body_frames(&model, &mut data, &q, &mut reference);
+            let norm = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (i, (a, b)) in fast.as_slice().iter().zip(&reference).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-12 * norm,
+                    "{}: M[{}][{}] = {a} against {b} at q = {q:?}",
+                    model.name(),
+                    i / n,
+                    i % n
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn chain_kernel_is_taken_for_short_chains_with_avx512() {
+    let avx512 = detected_isa() == Isa::Avx512;
+    for model in models() {
+        assert_eq!(uses_chain_kernel(&model), avx512, "{}", model.name());
+    }
+    for tree in ["solo12", "chain17"] {
+        let model = load_model(tree, LoadOptions::default()).unwrap();
+        assert!(!uses_chain_kernel(&model), "{tree}");
+    }
+    if !avx512 {
+        eprintln!("no AVX-512 here: the chain kernel was not run (the body-frame recursion was)");
+    }
+}
