@@ -39,13 +39,16 @@ pub fn mass_matrix(
 
 /// The kernel behind [`mass_matrix`]: writes M(q) row-major into `out` (n · n values; M is
 /// symmetric, so column-major is the same). `q` must have `model.dof()` finite entries and
-/// `data` must fit the model.
+/// `data` must fit the model. A chain of at most eight joints on a processor with AVX-512 runs
+/// the kernel with one joint per lane (`simd::crba_chain`), anything else
+/// [`mass_matrix_in_body_frames`].
 pub fn mass_matrix_unchecked(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if let Some(chain) = model.chain_constants() {
         if crate::simd::Isa::Avx512.supported() {
-            // SAFETY: the processor has AVX-512 F; q has the chain's dof values (a caller's
-            // contract, as below) and out n · n.
+            // SAFETY: the processor has every feature the kernel is compiled for (Isa::Avx512
+            // is F, VL, DQ and FMA). Its masked load and stores stay inside q and out: it
+            // asserts n ≤ 8 and out.len() ≥ n · n, and q is cut to n values here.
             return unsafe {
                 crate::simd::crba_chain::mass_matrix_chain(chain, &q[..model.dof()], out)
             };
