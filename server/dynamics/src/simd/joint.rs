@@ -19,15 +19,75 @@ pub(crate) fn update_turns(model: &Model, data: &mut SimdData) {
     }
 }
 
+/// Runs `$f::<A, B, C>($args)` with the permutation `$source` as constants, or `$general`
+/// for anything else: one predictable branch per call instead of run-time component indices,
+/// which go through memory (a store and a dependent load per component).
+macro_rules! by_permutation {
+    ($source:expr, $f:ident($($args:expr),*), $general:expr) => {
+        match $source {
+            [0, 1, 2] => $f::<0, 1, 2>($($args),*),
+            [0, 2, 1] => $f::<0, 2, 1>($($args),*),
+            [1, 0, 2] => $f::<1, 0, 2>($($args),*),
+            [1, 2, 0] => $f::<1, 2, 0>($($args),*),
+            [2, 0, 1] => $f::<2, 0, 1>($($args),*),
+            [2, 1, 0] => $f::<2, 1, 0>($($args),*),
+            _ => $general,
+        }
+    };
+}
+
+/// Joint component k = sign[k] · parent component (A, B, C)[k].
+#[inline(always)]
+fn gather<const A: usize, const B: usize, const C: usize>(v: &V3, sign: &[f64; 3]) -> V3 {
+    V3 {
+        x: v.component(A).scale(sign[0]),
+        y: v.component(B).scale(sign[1]),
+        z: v.component(C).scale(sign[2]),
+    }
+}
+
+/// acc + the joint-axes vector v in parent axes: parent component (A, B, C)[k] gets
+/// sign[k] · v_k.
+#[inline(always)]
+fn scatter_add<const A: usize, const B: usize, const C: usize>(
+    v: &V3,
+    sign: &[f64; 3],
+    acc: &V3,
+) -> V3 {
+    let mut out = [acc.x, acc.y, acc.z];
+    out[A] = v.x.mul_add(Lanes::splat(sign[0]), out[A]);
+    out[B] = v.y.mul_add(Lanes::splat(sign[1]), out[B]);
+    out[C] = v.z.mul_add(Lanes::splat(sign[2]), out[C]);
+    V3 {
+        x: out[0],
+        y: out[1],
+        z: out[2],
+    }
+}
+
+/// The joint-axes vector v in parent axes.
+#[inline(always)]
+fn scatter<const A: usize, const B: usize, const C: usize>(v: &V3, sign: &[f64; 3]) -> V3 {
+    let mut out = [Lanes::ZERO; 3];
+    out[A] = v.x.scale(sign[0]);
+    out[B] = v.y.scale(sign[1]);
+    out[C] = v.z.scale(sign[2]);
+    V3 {
+        x: out[0],
+        y: out[1],
+        z: out[2],
+    }
+}
+
 /// A parent-frame vector in the joint's axes at q = 0: rᵀ v.
 #[inline(always)]
 pub(crate) fn to_joint_axes(joint: &JointConstants, v: &V3) -> V3 {
     match joint.axes {
-        JointAxes::SignedPermutation { source, sign } => V3 {
-            x: v.component(source[0]).scale(sign[0]),
-            y: v.component(source[1]).scale(sign[1]),
-            z: v.component(source[2]).scale(sign[2]),
-        },
+        JointAxes::SignedPermutation { source, sign } => by_permutation!(
+            source,
+            gather(v, &sign),
+            const_tr_mul(&joint.parent_from_joint_rotation, *v)
+        ),
         JointAxes::General => const_tr_mul(&joint.parent_from_joint_rotation, *v),
     }
 }
@@ -35,16 +95,13 @@ pub(crate) fn to_joint_axes(joint: &JointConstants, v: &V3) -> V3 {
 /// parent += r v, for v in the joint's axes at q = 0.
 #[inline(always)]
 pub(crate) fn add_in_parent_axes(joint: &JointConstants, v: V3, parent: &mut V3) {
-    match joint.axes {
-        JointAxes::SignedPermutation { source, sign } => {
-            for (k, (&j, &sign)) in source.iter().zip(&sign).enumerate() {
-                let target = parent.component_mut(j);
-                *target = v.component(k).mul_add(Lanes::splat(sign), *target);
-            }
-        }
-        JointAxes::General => {
-            *parent = const_mat_mul_add(&joint.parent_from_joint_rotation, v, *parent)
-        }
+    *parent = match joint.axes {
+        JointAxes::SignedPermutation { source, sign } => by_permutation!(
+            source,
+            scatter_add(&v, &sign, parent),
+            const_mat_mul_add(&joint.parent_from_joint_rotation, v, *parent)
+        ),
+        JointAxes::General => const_mat_mul_add(&joint.parent_from_joint_rotation, v, *parent),
     }
 }
 
@@ -52,13 +109,11 @@ pub(crate) fn add_in_parent_axes(joint: &JointConstants, v: V3, parent: &mut V3)
 #[inline(always)]
 pub(crate) fn in_parent_axes(joint: &JointConstants, v: V3) -> V3 {
     match joint.axes {
-        JointAxes::SignedPermutation { source, sign } => {
-            let mut parent = V3::ZERO;
-            for (k, (&j, &sign)) in source.iter().zip(&sign).enumerate() {
-                *parent.component_mut(j) = v.component(k).scale(sign);
-            }
-            parent
-        }
+        JointAxes::SignedPermutation { source, sign } => by_permutation!(
+            source,
+            scatter(&v, &sign),
+            const_mat_mul(&joint.parent_from_joint_rotation, v)
+        ),
         JointAxes::General => const_mat_mul(&joint.parent_from_joint_rotation, v),
     }
 }

@@ -150,15 +150,6 @@ impl V3 {
             _ => &self.z,
         }
     }
-
-    #[inline(always)]
-    pub fn component_mut(&mut self, k: usize) -> &mut Lanes {
-        match k {
-            0 => &mut self.x,
-            1 => &mut self.y,
-            _ => &mut self.z,
-        }
-    }
 }
 
 impl Add for V3 {
