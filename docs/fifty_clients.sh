@@ -2,8 +2,10 @@
 # 50 clients connecting at once, running briefly and leaving, while a 1 kHz control loop runs.
 # Needs the test binaries (cargo build --release) and a server on INSTANCE serving panda and ur5.
 # usage: docs/fifty_clients.sh INSTANCE   (run from the repository root)
+# CONTROL_PREFIX runs the control loop under another command, e.g. CONTROL_PREFIX="chrt -f 60"
+# for SCHED_FIFO (with a server started with --realtime-priority).
 I=$1
-./target/release/load_client --instance $I --model panda --period-us 1000 --duration-ms 4000 > /tmp/ctl50.json &
+${CONTROL_PREFIX:-} ./target/release/load_client --instance $I --model panda --period-us 1000 --duration-ms 4000 > /tmp/ctl50.json &
 ctl=$!
 sleep 0.5
 for k in $(seq 1 50); do

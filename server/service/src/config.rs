@@ -89,6 +89,8 @@ pub struct ConfigFile {
     pub group: Option<String>,
     /// Shared memory (MiB) the instance may hold before large responses are refused.
     pub max_shared_memory_mib: Option<u64>,
+    /// SCHED_FIFO priority (1–99) of the service thread.
+    pub realtime_priority: Option<u8>,
 }
 
 impl ConfigFile {
@@ -130,6 +132,8 @@ pub struct Overrides {
     pub group: Option<String>,
     /// `--max-shared-memory-mib`.
     pub max_shared_memory_mib: Option<u64>,
+    /// `--realtime-priority`.
+    pub realtime_priority: Option<u8>,
 }
 
 /// Resolved settings of `torqued serve`.
@@ -154,6 +158,8 @@ pub struct Settings {
     /// Shared memory (bytes, resident in /dev/shm, every file of the instance together) above
     /// which a large response is answered `OutOfMemory` instead of written.
     pub max_shared_memory: u64,
+    /// SCHED_FIFO priority of the service thread (ordinary scheduling without).
+    pub realtime_priority: Option<u8>,
 }
 
 impl Settings {
@@ -236,6 +242,7 @@ impl Settings {
                 .map(|g| crate::root_dir::group_id(&g))
                 .transpose()?,
             max_shared_memory: max_shared_memory_mib << 20,
+            realtime_priority: choices.realtime_priority.or(file.realtime_priority),
         })
     }
 }

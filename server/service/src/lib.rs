@@ -4,6 +4,7 @@
 //! - [`config`]: settings from the command line, a TOML file and defaults (plain data).
 //! - [`service`]: the service — ports, the loop, answering requests, large batches.
 //! - [`leftovers`]: removing what an unused instance left (clean exit, `torqued cleanup`).
+//! - [`realtime`]: SCHED_FIFO for the service thread (`--realtime-priority`).
 //! - [`logging`]: the server's log; [`root_dir`]: the instance's private root directory;
 //!   [`shm_files`]: its files in /dev/shm, none foreign, none writable by others.
 
@@ -12,6 +13,7 @@
 pub mod config;
 pub mod leftovers;
 pub mod logging;
+pub mod realtime;
 pub mod root_dir;
 pub mod service;
 pub mod shm_files;

@@ -107,6 +107,13 @@ pub struct ServeArgs {
     /// later or with a smaller batch) instead of being written.
     #[arg(long, value_name = "MIB")]
     pub max_shared_memory_mib: Option<u64>,
+    /// Run the service thread (not the workers) under SCHED_FIFO at this priority (1–99), so
+    /// that ordinary processes never keep it from a core: for control loops that run under
+    /// SCHED_FIFO themselves. Needs root, CAP_SYS_NICE or `ulimit -r`; best with
+    /// `--mode wait` (a spinning real-time thread holds its core, leaving it only the kernel's
+    /// 5% real-time throttling margin for anything else).
+    #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub realtime_priority: Option<u8>,
     #[command(flatten)]
     pub load: ModelLoadArgs,
 }
@@ -263,6 +270,7 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         friction: args.load.friction,
         group: args.group.clone(),
         max_shared_memory_mib: args.max_shared_memory_mib,
+        realtime_priority: args.realtime_priority,
     })?;
     torqued_server::service::run(instance, &settings)
 }

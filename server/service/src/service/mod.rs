@@ -262,6 +262,18 @@ impl Server {
         if settings.pin_cores && !torqued_dynamics::pool::pin_current_thread(0) {
             warn!("could not pin the service thread to core 0");
         }
+        // After the workers are started: threads inherit their creator's policy.
+        if let Some(priority) = settings.realtime_priority {
+            crate::realtime::make_current_thread_realtime(priority)?;
+            if settings.mode == Mode::Spin {
+                warn!(
+                    priority,
+                    "a spinning SCHED_FIFO service thread holds its core: other processes get \
+                     it only in the kernel's real-time throttling margin"
+                );
+            }
+            info!(priority, "service thread under SCHED_FIFO");
+        }
 
         info!(
             instance,
