@@ -18,18 +18,17 @@ fn may_use_fifo() -> bool {
     .unwrap()
 }
 
-/// (policy, real-time priority) of every thread of `pid`, from /proc (fields 41 and 40).
+/// (thread id, policy, real-time priority) of every thread of `pid`, from /proc (fields 41
+/// and 40 of each thread's stat).
 fn thread_policies(pid: u32) -> Vec<(u32, u32, u32)> {
     let mut threads = Vec::new();
     for entry in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
-        let tid: u32 = entry
-            .unwrap()
-            .file_name()
-            .to_str()
-            .unwrap()
-            .parse()
-            .unwrap();
-        let stat = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/stat")).unwrap();
+        let Ok(entry) = entry else { continue };
+        let tid: u32 = entry.file_name().to_str().unwrap().parse().unwrap();
+        // A thread may end between the listing and the read.
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/stat")) else {
+            continue;
+        };
         let fields: Vec<&str> = stat[stat.rfind(')').unwrap() + 2..].split(' ').collect();
         // Fields from the third on: rt_priority is field 40, policy field 41.
         threads.push((
