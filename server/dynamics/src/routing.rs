@@ -33,7 +33,8 @@ pub const SERVICE_SHARES_FROM: usize = 2048;
 
 /// How many times a configuration of `op` costs more than one of inverse dynamics on the lane
 /// kernels, rounded up (Panda, one core, `torqued bench --op … --batch 4096 --threads 1`: RNEA
-/// 39 ns, mass matrix 78 ns, forward dynamics 120 ns per configuration): the service thread's
+/// 37 ns, mass matrix 70 ns, forward dynamics 108 ns per configuration; forward dynamics kept
+/// at 4, measured at 120 ns before the lane permutations got faster): the service thread's
 /// bites and sharing threshold shrink by it, so that a control loop's request waits no longer
 /// behind a large batch of them.
 pub fn cost_scale(op: Operation) -> usize {
