@@ -7,15 +7,12 @@ use std::time::Duration;
 
 use torqued_tests::{binary, unique_instance, wait_bounded, ServerProcess};
 
-/// Whether this process may put a thread under SCHED_FIFO (tried on a scratch thread).
+/// Whether this process may put a thread under SCHED_FIFO (tried, with the server's own
+/// call, on a scratch thread).
 fn may_use_fifo() -> bool {
-    std::thread::spawn(|| {
-        let param = libc::sched_param { sched_priority: 10 };
-        // SAFETY: the calling (scratch) thread is alive for the call; param outlives it.
-        unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) == 0 }
-    })
-    .join()
-    .unwrap()
+    std::thread::spawn(|| torqued_server::realtime::make_current_thread_realtime(10).is_ok())
+        .join()
+        .unwrap()
 }
 
 /// (thread id, policy, real-time priority) of every thread of `pid`, from /proc (fields 41

@@ -44,24 +44,31 @@ pub fn mass_matrix(
 /// [`mass_matrix_in_body_frames`].
 pub fn mass_matrix_unchecked(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
-    if let Some(chain) = model.chain_constants() {
-        if crate::simd::Isa::Avx512.supported() {
-            // SAFETY: the processor has every feature the kernel is compiled for (Isa::Avx512
-            // is F, VL, DQ and FMA). Its masked load and stores stay inside q and out: it
-            // asserts n ≤ 8 and out.len() ≥ n · n, and q is cut to n values here.
-            return unsafe {
-                crate::simd::crba_chain::mass_matrix_chain(chain, &q[..model.dof()], out)
-            };
-        }
+    if let Some(chain) = chain_kernel(model) {
+        // SAFETY: `chain_kernel` found AVX-512 F, VL, DQ and FMA here, every feature the
+        // kernel is compiled for. Its masked load and stores stay inside q and out: it
+        // asserts n ≤ 8 and out.len() ≥ n · n, and q is cut to n values here.
+        return unsafe {
+            crate::simd::crba_chain::mass_matrix_chain(chain, &q[..model.dof()], out)
+        };
     }
     mass_matrix_in_body_frames(model, data, q, out);
+}
+
+/// The chain kernel's constants where [`mass_matrix_unchecked`] runs it: a chain of at most
+/// eight joints on a processor with AVX-512.
+#[cfg(target_arch = "x86_64")]
+fn chain_kernel(model: &Model) -> Option<&crate::simd::crba_chain::ChainConstants> {
+    model
+        .chain_constants()
+        .filter(|_| crate::simd::Isa::Avx512.supported())
 }
 
 /// Whether [`mass_matrix_unchecked`] takes the AVX-512 kernel for chains here: the model is a
 /// chain of at most eight joints and the processor has AVX-512.
 pub fn uses_chain_kernel(model: &Model) -> bool {
     #[cfg(target_arch = "x86_64")]
-    return model.chain_constants().is_some() && crate::simd::Isa::Avx512.supported();
+    return chain_kernel(model).is_some();
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = model;

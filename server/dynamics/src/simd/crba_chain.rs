@@ -16,13 +16,11 @@
 
 use std::arch::x86_64::*;
 
+use super::data::SYM3_INDEX as SYM;
 use super::lanes::{lanes_sin_cos, Lanes, W};
 use crate::model::{JointConstants, Motion};
 
 const _: () = assert!(W == 8, "one AVX-512 register holds the chain");
-
-/// Index of symmetric entry (a, b) among xx, yy, zz, xy, xz, yz.
-const SYM: [[usize; 3]; 3] = [[0, 3, 4], [3, 1, 5], [4, 5, 2]];
 
 /// What the kernel reads of a chain model, joint i in lane i; lanes past the last joint hold
 /// an identity joint with no body. Built once with the model.
@@ -104,6 +102,7 @@ fn mul(a: V, b: V) -> V {
 #[inline]
 #[target_feature(enable = "avx512f")]
 fn shifted_up<const S: usize>(x: V, fill: V) -> V {
+    const { assert!(S == 1 || S == 2 || S == 4, "the scan shifts by 1, 2 and 4") };
     let (x, fill) = (_mm512_castpd_si512(x), _mm512_castpd_si512(fill));
     _mm512_castsi512_pd(match S {
         1 => _mm512_alignr_epi64::<7>(x, fill),
@@ -202,7 +201,7 @@ fn scan_round<const S: usize>(poses: &Poses) -> Poses {
 /// M(q) row-major into `out` (n · n values, n = `q.len()` ≤ 8, the chain's length).
 ///
 /// # Safety
-/// The processor must have AVX-512 F (checked by the caller).
+/// The processor must have AVX-512 F and DQ and FMA (`Isa::Avx512`, checked by the caller).
 #[target_feature(enable = "avx512f,avx512dq,fma")]
 pub(crate) unsafe fn mass_matrix_chain(k: &ChainConstants, q: &[f64], out: &mut [f64]) {
     let n = q.len();

@@ -25,7 +25,7 @@ pub(crate) struct Turn {
 pub(crate) struct Sym3(pub(crate) [Lanes; 6]);
 
 /// Where entry (a, b) of a [`Sym3`] is kept.
-const SYM3_INDEX: [[usize; 3]; 3] = [[0, 3, 4], [3, 1, 5], [4, 5, 2]];
+pub(crate) const SYM3_INDEX: [[usize; 3]; 3] = [[0, 3, 4], [3, 1, 5], [4, 5, 2]];
 
 impl Sym3 {
     /// The same constant (symmetric) matrix in every lane.

@@ -65,20 +65,6 @@ fn scatter_add<const A: usize, const B: usize, const C: usize>(
     }
 }
 
-/// The joint-axes vector v in parent axes.
-#[inline(always)]
-fn scatter<const A: usize, const B: usize, const C: usize>(v: &V3, sign: &[f64; 3]) -> V3 {
-    let mut out = [Lanes::ZERO; 3];
-    out[A] = v.x.scale(sign[0]);
-    out[B] = v.y.scale(sign[1]);
-    out[C] = v.z.scale(sign[2]);
-    V3 {
-        x: out[0],
-        y: out[1],
-        z: out[2],
-    }
-}
-
 /// A parent-frame vector in the joint's axes at q = 0: rᵀ v.
 #[inline(always)]
 pub(crate) fn to_joint_axes(joint: &JointConstants, v: &V3) -> V3 {
@@ -111,7 +97,7 @@ pub(crate) fn in_parent_axes(joint: &JointConstants, v: V3) -> V3 {
     match joint.axes {
         JointAxes::SignedPermutation { source, sign } => by_permutation!(
             source,
-            scatter(&v, &sign),
+            scatter_add(&v, &sign, &V3::ZERO),
             const_mat_mul(&joint.parent_from_joint_rotation, v)
         ),
         JointAxes::General => const_mat_mul(&joint.parent_from_joint_rotation, v),
