@@ -3,13 +3,15 @@
 # Needs the test binaries (cargo build --release) and a server on INSTANCE serving panda and ur5.
 # usage: docs/fifty_clients.sh INSTANCE   (run from the repository root)
 # CONTROL_PREFIX runs the control loop under another command, e.g. CONTROL_PREFIX="chrt -f 60"
-# for SCHED_FIFO (with a server started with --realtime-priority).
+# for SCHED_FIFO (with a server started with --realtime-priority). BIN: where load_client is
+# (default ./target/release).
 I=$1
-${CONTROL_PREFIX:-} ./target/release/load_client --instance $I --model panda --period-us 1000 --duration-ms 4000 > /tmp/ctl50.json &
+BIN=${BIN:-./target/release}
+${CONTROL_PREFIX:-} $BIN/load_client --instance $I --model panda --period-us 1000 --duration-ms 4000 > /tmp/ctl50.json &
 ctl=$!
 sleep 0.5
 for k in $(seq 1 50); do
-  ./target/release/load_client --instance $I --model ur5 --period-us 2000 --batch 500 --batch-every 4 --duration-ms 300 > /tmp/c50_$k.json &
+  $BIN/load_client --instance $I --model ur5 --period-us 2000 --batch 500 --batch-every 4 --duration-ms 300 > /tmp/c50_$k.json &
 done
 wait
 cat /tmp/ctl50.json

@@ -21,7 +21,8 @@ pub struct CatalogJoint {
 pub struct CatalogModel {
     /// The name requests use.
     pub name: String,
-    /// The iceoryx2 service that answers this model's requests.
+    /// The iceoryx2 service a client asks to be served this model over a service of its own
+    /// (see [`crate::attach`]).
     pub service: String,
     /// Degrees of freedom: the length of every q, q̇, q̈ and τ vector.
     pub dof: usize,

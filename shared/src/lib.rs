@@ -1,7 +1,8 @@
 //! The torqued wire protocol: what the server and its clients must agree on.
 //!
 //! # Transport
-//! iceoryx2 request-response, one service per served model, `[f64]` payloads both ways with a
+//! iceoryx2 request-response, one service per client handle (created by the client and
+//! attached by the server on request: [`attach`]), `[f64]` payloads both ways with a
 //! [`RequestHeader`] / [`ResponseHeader`] user header. A catalog service answers an empty
 //! request with a JSON [`Catalog`] of the served models.
 //!
@@ -16,6 +17,7 @@
 
 #![warn(missing_docs)]
 
+pub mod attach;
 pub mod catalog;
 pub mod protocol;
 pub mod services;
@@ -23,6 +25,7 @@ pub mod services;
 pub use catalog::{Catalog, CatalogJoint, CatalogModel};
 pub use protocol::{Operation, RequestHeader, ResponseHeader, Status, PROTOCOL_VERSION};
 pub use services::{
-    catalog_service, iceoryx_config, model_service, model_service_name, validate_instance,
-    wake_event_service, CATALOG_SERVICE_NAME, DEFAULT_INSTANCE, INSTANCE_ENV, WAKE_EVENT_NAME,
+    attach_service, catalog_service, client_model_service_name, iceoryx_config, model_service,
+    validate_instance, wake_event_service, ATTACH_SERVICE_NAME, CATALOG_SERVICE_NAME,
+    DEFAULT_INSTANCE, INSTANCE_ENV, WAKE_EVENT_NAME,
 };

@@ -2,8 +2,9 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Bumped whenever a header or payload layout changes.
-pub const PROTOCOL_VERSION: u32 = 3;
+/// Bumped whenever a header, a payload layout or the services change (4: a service per
+/// client handle, attached on request).
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// What a request asks for.
 #[repr(u32)]

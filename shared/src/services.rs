@@ -16,18 +16,29 @@ pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
 pub const CATALOG_SERVICE_NAME: &str = "torqued/catalog";
 /// Event a client notifies after sending a request to a server in wait mode.
 pub const WAKE_EVENT_NAME: &str = "torqued/wake";
+/// The service over which clients ask the server to serve their own services
+/// ([`crate::attach`]).
+pub const ATTACH_SERVICE_NAME: &str = "torqued/attach";
+/// Every client's own service starts with this.
+pub const CLIENT_SERVICE_PREFIX: &str = "torqued/client/";
 
-/// Clients, nodes and in-flight requests a service is set up for.
+/// Clients (model handles) a server serves at once, and clients of its catalog and attach
+/// services.
 pub const MAX_CLIENTS: usize = 64;
 /// Nodes (processes) an instance is set up for.
 pub const MAX_NODES: usize = 128;
 /// Requests one client may have in flight.
 pub const MAX_ACTIVE_REQUESTS_PER_CLIENT: usize = 16;
 
-/// `torqued/model/<name>`.
-pub fn model_service_name(model: &str) -> String {
-    format!("torqued/model/{model}")
+/// The service of one client handle: `torqued/client/<client>/<handle>`, where `client` is
+/// unique to the client's process and `handle` counts its handles.
+pub fn client_model_service_name(client: &str, handle: u64) -> String {
+    format!("{CLIENT_SERVICE_PREFIX}{client}/{handle}")
 }
+
+/// Nodes one client's service is set up for: the client, the server, and a new server that
+/// takes over before a dead one's port is cleaned up.
+const CLIENT_SERVICE_NODES: usize = 4;
 
 /// Instance names become file-name prefixes: letters, digits, `-` and `_`, 1 to 48 characters.
 pub fn validate_instance(instance: &str) -> Result<(), String> {
@@ -93,30 +104,29 @@ pub fn iceoryx_config(instance: &str) -> Result<Config, String> {
 /// A model's request-response service.
 pub type ModelServiceFactory<S> =
     request_response::PortFactory<S, [f64], RequestHeader, [f64], ResponseHeader>;
+/// A request-response service of bytes both ways (the catalog, attach).
+pub type ByteServiceFactory<S> = request_response::PortFactory<S, [u8], (), [u8], ()>;
 /// The catalog's request-response service.
-pub type CatalogServiceFactory<S> = request_response::PortFactory<S, [u8], (), [u8], ()>;
+pub type CatalogServiceFactory<S> = ByteServiceFactory<S>;
 
-/// Opens a model's service with the protocol's QoS: `serve` (the server) creates it, or takes
-/// over the one that clients of an earlier server still hold open (a restart); otherwise (a
-/// client) it must exist.
+/// Opens one client's model service (`name`, see [`client_model_service_name`]) with the
+/// protocol's QoS: the client creates it (`create`) or, after a restart of the server, finds
+/// the one it holds; the server opens it, and fails if it does not exist or has other QoS.
+/// One client and one server.
 pub fn model_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
-    model: &str,
-    serve: bool,
+    name: &str,
+    create: bool,
 ) -> Result<ModelServiceFactory<S>, String> {
-    let name = model_service_name(model);
-    let service_name: ServiceName = name
-        .as_str()
-        .try_into()
-        .map_err(|e| format!("{name}: {e:?}"))?;
+    let service_name: ServiceName = name.try_into().map_err(|e| format!("{name}: {e:?}"))?;
     let builder = node
         .service_builder(&service_name)
         .request_response::<[f64], [f64]>()
         .request_user_header::<RequestHeader>()
         .response_user_header::<ResponseHeader>()
-        .max_clients(MAX_CLIENTS)
+        .max_clients(1)
         .max_servers(1)
-        .max_nodes(MAX_NODES)
+        .max_nodes(CLIENT_SERVICE_NODES)
         .max_active_requests_per_client(MAX_ACTIVE_REQUESTS_PER_CLIENT)
         .max_loaned_requests(MAX_ACTIVE_REQUESTS_PER_CLIENT)
         // One response per request, read once: iceoryx2 sizes the server's data segment and
@@ -124,7 +134,7 @@ pub fn model_service<S: iceoryx2::service::Service>(
         .max_response_buffer_size(1)
         .max_borrowed_responses_per_pending_response(1)
         .enable_fire_and_forget_requests(false);
-    if serve {
+    if create {
         builder
             .open_or_create()
             .map_err(|e| format!("{name}: {e:?}"))
@@ -133,14 +143,33 @@ pub fn model_service<S: iceoryx2::service::Service>(
     }
 }
 
+/// The attach service's request-response service.
+pub type AttachServiceFactory<S> = ByteServiceFactory<S>;
+
+/// Opens the attach service (`serve`: creating it if it does not exist).
+pub fn attach_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    serve: bool,
+) -> Result<AttachServiceFactory<S>, String> {
+    byte_service(node, ATTACH_SERVICE_NAME, serve)
+}
+
 /// Opens the catalog service (`serve`: creating it if it does not exist).
 pub fn catalog_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
     serve: bool,
 ) -> Result<CatalogServiceFactory<S>, String> {
-    let service_name: ServiceName = CATALOG_SERVICE_NAME
-        .try_into()
-        .map_err(|e| format!("{CATALOG_SERVICE_NAME}: {e:?}"))?;
+    byte_service(node, CATALOG_SERVICE_NAME, serve)
+}
+
+/// A request-response service of bytes both ways, with two requests per client in flight and
+/// one answer each (the catalog's and the attach service's QoS).
+fn byte_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    name: &str,
+    serve: bool,
+) -> Result<ByteServiceFactory<S>, String> {
+    let service_name: ServiceName = name.try_into().map_err(|e| format!("{name}: {e:?}"))?;
     let builder = node
         .service_builder(&service_name)
         .request_response::<[u8], [u8]>()
@@ -155,11 +184,9 @@ pub fn catalog_service<S: iceoryx2::service::Service>(
     if serve {
         builder
             .open_or_create()
-            .map_err(|e| format!("{CATALOG_SERVICE_NAME}: {e:?}"))
+            .map_err(|e| format!("{name}: {e:?}"))
     } else {
-        builder
-            .open()
-            .map_err(|e| format!("{CATALOG_SERVICE_NAME}: {e:?}"))
+        builder.open().map_err(|e| format!("{name}: {e:?}"))
     }
 }
 
@@ -174,7 +201,9 @@ pub fn wake_event_service<S: iceoryx2::service::Service>(
     let builder = node
         .service_builder(&service_name)
         .event()
-        .max_notifiers(MAX_CLIENTS)
+        // Every client handle's, and the server's own (it wakes its service thread when it
+        // hands it a new client's port).
+        .max_notifiers(MAX_CLIENTS + 1)
         .max_listeners(2)
         .max_nodes(MAX_NODES);
     if serve {

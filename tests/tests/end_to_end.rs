@@ -6,8 +6,11 @@ use std::time::{Duration, Instant};
 use iceoryx2::prelude::*;
 use serde_json::{json, Value};
 use torqued_client::{ClientError, Operation, Status};
+use torqued_shared::attach::{AttachAnswer, AttachRequest};
 use torqued_shared::protocol::{RequestHeader, ResponseHeader, PROTOCOL_VERSION};
-use torqued_shared::services::{iceoryx_config, model_service};
+use torqued_shared::services::{
+    attach_service, client_model_service_name, iceoryx_config, model_service,
+};
 use torqued_tests::{
     assert_rows_match, reference, relative_error, run_torquectl, test_data_path, wait_bounded,
     ServerProcess,
@@ -112,21 +115,59 @@ struct RawClient {
     _service: torqued_shared::services::ModelServiceFactory<ipc::Service>,
 }
 
+/// Asks the server to attach `service` as `model` (`dof` degrees of freedom); its answer.
+fn attach(node: &Node<ipc::Service>, model: &str, dof: usize, service: &str) -> AttachAnswer {
+    let attach = attach_service(node, false).unwrap();
+    let port = attach
+        .client_builder()
+        .initial_max_slice_len(1024)
+        .allocation_strategy(AllocationStrategy::Static)
+        .create()
+        .unwrap();
+    let request = serde_json::to_vec(&AttachRequest {
+        model: model.to_string(),
+        dof,
+        service: service.to_string(),
+    })
+    .unwrap();
+    let pending = port
+        .loan_slice_uninit(request.len())
+        .unwrap()
+        .write_from_slice(&request)
+        .send()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        if let Some(answer) = pending.receive().unwrap() {
+            return serde_json::from_slice(answer.payload()).unwrap();
+        }
+        assert!(Instant::now() < deadline, "no attach answer");
+        std::thread::sleep(Duration::from_micros(50));
+    }
+}
+
+fn raw_node(instance: &str) -> Node<ipc::Service> {
+    NodeBuilder::new()
+        .config(&iceoryx_config(instance).unwrap())
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap()
+}
+
 impl RawClient {
+    /// Its own service and port, attached as `model` (7 dof: Panda).
     fn open(instance: &str, model: &str) -> RawClient {
-        let config = iceoryx_config(instance).unwrap();
-        let node = NodeBuilder::new()
-            .config(&config)
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .unwrap();
-        let service = model_service(&node, model, false).unwrap();
+        let node = raw_node(instance);
+        let name = client_model_service_name(&format!("raw-{}", std::process::id()), 0);
+        let service = model_service(&node, &name, true).unwrap();
         let port = service
             .client_builder()
             .initial_max_slice_len(64)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .unwrap();
+        let answer = attach(&node, model, 7, &name);
+        assert!(answer.attached, "{answer:?}");
         RawClient {
             node,
             port,
@@ -231,6 +272,82 @@ fn bad_requests_get_their_status_and_the_server_keeps_serving() {
     ));
     panda.gravity(&[0.0; 7], &mut out).unwrap();
     drop(raw.node);
+}
+
+/// Attach requests the server must refuse, each with its reason, while it keeps serving; and
+/// lines of handles that were dropped are given back (more handles opened one after another
+/// than the server serves at once).
+#[test]
+fn bad_attach_requests_are_refused_and_departed_handles_free_their_lines() {
+    let server = ServerProcess::start("attach", &["--model", "panda"]);
+    let node = raw_node(&server.instance);
+    let name = client_model_service_name(&format!("attach-{}", std::process::id()), 0);
+    let service = model_service(&node, &name, true).unwrap();
+    // No client port on the service yet.
+    let answer = attach(&node, "panda", 7, &name);
+    assert!(!answer.attached);
+    assert!(answer.reason.contains("no client port"), "{answer:?}");
+    let _port = service
+        .client_builder()
+        .initial_max_slice_len(64)
+        .create()
+        .unwrap();
+    for (model, dof, service, reason) in [
+        ("atlas", 7, name.as_str(), "no model named 'atlas'"),
+        ("panda", 6, name.as_str(), "has 7 degrees of freedom here"),
+        ("panda", 7, "torqued/catalog", "is not a client's"),
+        (
+            "panda",
+            7,
+            "torqued/client/none/0",
+            "cannot open the client's service",
+        ),
+    ] {
+        let answer = attach(&node, model, dof, service);
+        assert!(!answer.attached, "{model} {dof} {service}: {answer:?}");
+        assert!(answer.reason.contains(reason), "{answer:?}");
+    }
+    // Not JSON at all.
+    let port = attach_service(&node, false)
+        .unwrap()
+        .client_builder()
+        .initial_max_slice_len(16)
+        .create()
+        .unwrap();
+    let pending = port
+        .loan_slice_uninit(5)
+        .unwrap()
+        .write_from_slice(b"hello")
+        .send()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let answer: AttachAnswer = loop {
+        if let Some(answer) = pending.receive().unwrap() {
+            break serde_json::from_slice(answer.payload()).unwrap();
+        }
+        assert!(Instant::now() < deadline, "no answer");
+        std::thread::sleep(Duration::from_micros(50));
+    };
+    assert!(
+        answer.reason.contains("not an attach request"),
+        "{answer:?}"
+    );
+    // The right request is served.
+    assert!(attach(&node, "panda", 7, &name).attached);
+
+    // 64 handles at most at once: 80 opened and dropped one after another all work.
+    let client = server.client();
+    let mut tau = [0.0; 7];
+    for k in 0..80 {
+        let panda = client
+            .model("panda")
+            .unwrap_or_else(|e| panic!("handle {k}: {e}"));
+        panda.gravity(&[0.2; 7], &mut tau).unwrap();
+        drop(panda);
+        // Its line goes once the server has seen the handle's port leave.
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(tau.iter().any(|t| t.abs() > 1.0), "{tau:?}");
 }
 
 #[test]
@@ -431,7 +548,7 @@ fn sigterm_stops_the_server_cleanly_and_removes_its_services() {
         names
     };
     assert!(
-        services(&config).iter().any(|n| n == "torqued/model/panda"),
+        services(&config).iter().any(|n| n == "torqued/attach"),
         "the running server's services are listed: {:?}",
         services(&config)
     );

@@ -153,8 +153,8 @@ fn a_second_server_on_a_live_instance_is_refused_truthfully() {
 
 /// Clients that keep many large batches unread push the instance past the shared-memory limit:
 /// further large responses are refused with the out-of-memory status (nothing is written, the
-/// server lives), small requests are still answered, and once the hoarders are gone large
-/// batches are answered again.
+/// server lives), small requests are still answered, once the hoarders are gone large
+/// batches are answered again, and when every client has left the memory is back.
 #[test]
 fn a_flood_past_the_shared_memory_limit_is_refused_not_fatal() {
     let _serial = serial();
@@ -226,12 +226,28 @@ fn a_flood_past_the_shared_memory_limit_is_refused_not_fatal() {
         }
         std::thread::sleep(Duration::from_millis(200));
     };
-    println!(
-        "after the flood: {after}; server RSS {rss_before:?} → {rss_flood:?} → {:?} KiB",
-        server.rss_kib()
-    );
     assert!(after["errors"].as_object().unwrap().is_empty(), "{after}");
     assert!(number(&after, "ok") >= 1.0, "{after}");
+    // Every client has left: the response slots the burst touched went with their handles'
+    // ports, and the server's memory comes back (to within a quarter of the burst's growth).
+    let (before, flood) = (rss_before.unwrap(), rss_flood.unwrap());
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let rss_end = loop {
+        let rss = server.rss_kib().unwrap();
+        if rss <= before + (flood - before) / 4 || Instant::now() > deadline {
+            break rss;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    println!("after the flood: {after}; server RSS {before} → {flood} → {rss_end} KiB");
+    assert!(
+        flood > before + 100 * 1024,
+        "the burst did not grow the server: {flood} KiB"
+    );
+    assert!(
+        rss_end <= before + (flood - before) / 4,
+        "the burst's memory stayed: RSS {before} → {flood} → {rss_end} KiB"
+    );
 }
 
 /// A 1 kHz control loop measures its round trips, first alone, then while 20 other client

@@ -1,6 +1,6 @@
-//! `--realtime-priority`: the service thread, and only it, runs under SCHED_FIFO at the given
-//! priority and answers; out-of-range priorities are refused; where this process may not use
-//! SCHED_FIFO, the server refuses to start and says why.
+//! `--realtime-priority P`: the service thread runs under SCHED_FIFO at P and answers, the
+//! attacher thread at P − 1, the workers stay ordinary; out-of-range priorities are refused;
+//! where this process may not use SCHED_FIFO, the server refuses to start and says why.
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -15,9 +15,9 @@ fn may_use_fifo() -> bool {
         .unwrap()
 }
 
-/// (thread id, policy, real-time priority) of every thread of `pid`, from /proc (fields 41
-/// and 40 of each thread's stat).
-fn thread_policies(pid: u32) -> Vec<(u32, u32, u32)> {
+/// (thread id, policy, real-time priority, name) of every thread of `pid`, from /proc (fields
+/// 41 and 40 of each thread's stat, and its comm).
+fn thread_policies(pid: u32) -> Vec<(u32, u32, u32, String)> {
     let mut threads = Vec::new();
     for entry in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
         let Ok(entry) = entry else { continue };
@@ -28,10 +28,12 @@ fn thread_policies(pid: u32) -> Vec<(u32, u32, u32)> {
         };
         let fields: Vec<&str> = stat[stat.rfind(')').unwrap() + 2..].split(' ').collect();
         // Fields from the third on: rt_priority is field 40, policy field 41.
+        let name = stat[stat.find('(').unwrap() + 1..stat.rfind(')').unwrap()].to_string();
         threads.push((
             tid,
             fields[38].parse().unwrap(),
             fields[37].parse().unwrap(),
+            name,
         ));
     }
     threads
@@ -71,7 +73,7 @@ fn out_of_range_priorities_are_refused() {
 }
 
 #[test]
-fn the_service_thread_alone_runs_under_fifo_or_the_server_says_why_not() {
+fn the_service_and_attacher_threads_run_under_fifo_or_the_server_says_why_not() {
     let args = [
         "--model",
         "panda",
@@ -97,10 +99,17 @@ fn the_service_thread_alone_runs_under_fifo_or_the_server_says_why_not() {
         .iter()
         .filter(|t| t.1 == libc::SCHED_FIFO as u32)
         .collect();
-    // The service thread is the main thread (its id is the process id); workers stay ordinary.
-    assert_eq!(fifo.len(), 1, "{threads:?}");
-    assert_eq!(fifo[0].0, server.pid(), "{threads:?}");
-    assert_eq!(fifo[0].2, 10, "{threads:?}");
+    // The service thread is the main thread (its id is the process id), the attacher one
+    // below it; workers stay ordinary.
+    assert_eq!(fifo.len(), 2, "{threads:?}");
+    let service = fifo
+        .iter()
+        .find(|t| t.0 == server.pid())
+        .expect("service thread");
+    assert_eq!(service.2, 10, "{threads:?}");
+    let attacher = fifo.iter().find(|t| t.0 != server.pid()).unwrap();
+    assert!(attacher.3.starts_with("torqued-attach"), "{threads:?}");
+    assert_eq!(attacher.2, 9, "{threads:?}");
     assert!(
         threads.iter().any(|t| t.1 == libc::SCHED_OTHER as u32),
         "{threads:?}"

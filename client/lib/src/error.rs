@@ -80,6 +80,15 @@ pub enum ClientError {
         /// This client's version.
         client: u32,
     },
+    /// The server refused to serve a handle's own service (the reason says why: a model it no
+    /// longer serves, another dof after a restart, too many handles).
+    #[error("the server did not attach the handle on model '{model}': {reason}")]
+    AttachRefused {
+        /// The model.
+        model: String,
+        /// The server's reason.
+        reason: String,
+    },
     /// iceoryx2 failed (the operation and its error).
     #[error("transport: {0}")]
     Transport(String),

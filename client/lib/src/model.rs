@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::prelude::*;
 use torqued_shared::catalog::CatalogModel;
 use torqued_shared::protocol::{Operation, RequestHeader, PAYLOAD_VALUES};
-use torqued_shared::services::{model_service, ModelServiceFactory};
+use torqued_shared::services::{client_model_service_name, model_service, ModelServiceFactory};
 
 use crate::connection::Connection;
 use crate::error::{transport, ClientError};
@@ -23,7 +23,9 @@ pub struct ModelHandle {
     next_id: Cell<u64>,
     /// The model version of the last answer.
     model_version: Cell<u32>,
+    /// The handle's own service (one client: this handle; one server).
     service: ModelServiceFactory<ipc::Service>,
+    service_name: String,
 }
 
 impl std::fmt::Debug for ModelHandle {
@@ -36,16 +38,15 @@ impl std::fmt::Debug for ModelHandle {
 }
 
 impl ModelHandle {
+    /// Creates the handle's own service and client port, then asks the server to attach it.
     pub(crate) fn open(
         connection: Rc<Connection>,
         info: CatalogModel,
     ) -> Result<Self, ClientError> {
-        let service = model_service(&connection.node, &info.name, false).map_err(|e| {
-            ClientError::ServerUnavailable {
-                instance: connection.instance.clone(),
-                reason: e,
-            }
-        })?;
+        let service_name =
+            client_model_service_name(&connection.client_id, connection.next_handle());
+        let service = model_service(&connection.node, &service_name, true)
+            .map_err(|e| transport("the handle's service", e))?;
         let port = service
             .client_builder()
             .initial_max_slice_len(3 * info.dof.max(1) * 1024)
@@ -60,7 +61,20 @@ impl ModelHandle {
             next_id: Cell::new(1),
             model_version: Cell::new(version),
             service,
+            service_name,
         };
+        let deadline = Instant::now() + handle.connection.options.timeout;
+        if !handle.connection.attach(
+            &handle.info.name,
+            handle.dof(),
+            &handle.service_name,
+            deadline,
+        )? {
+            return Err(ClientError::ServerNotAnswering {
+                instance: handle.connection.instance.clone(),
+                timeout_ms: handle.connection.options.timeout.as_millis(),
+            });
+        }
         let q = vec![0.0; handle.dof()];
         let mut tau = vec![0.0; handle.dof()];
         for _ in 0..handle.connection.options.warmup_round_trips {
@@ -277,9 +291,10 @@ impl ModelHandle {
         Ok(request)
     }
 
-    /// Returns at once while the model's service has a server; otherwise (the server stopped
-    /// or died) waits up to `reattach_timeout` for a new one to take the service over, cleaning
-    /// up after dead processes on the way so that a killed server is not counted.
+    /// Returns at once while the handle's service has a server; otherwise (the server stopped
+    /// or died) asks the instance's attach service again, until a new server attaches it or
+    /// `reattach_timeout` has passed, cleaning up after dead processes on the way so that a
+    /// killed server is not counted.
     fn await_server(&self) -> Result<(), ClientError> {
         if self.service.dynamic_config().number_of_servers() > 0 {
             return Ok(());
@@ -288,6 +303,15 @@ impl ModelHandle {
         loop {
             self.connection.node.try_cleanup_dead_nodes();
             if self.service.dynamic_config().number_of_servers() > 0 {
+                return Ok(());
+            }
+            let attached = self.connection.attach(
+                &self.info.name,
+                self.dof(),
+                &self.service_name,
+                deadline,
+            )?;
+            if attached && self.service.dynamic_config().number_of_servers() > 0 {
                 return Ok(());
             }
             if Instant::now() >= deadline {

@@ -23,11 +23,11 @@ pub struct ClientOptions {
     /// Round trips made when a model handle is opened, so that the first real request does
     /// not pay for setting up the connection.
     pub warmup_round_trips: usize,
-    /// How long a call made while the instance has no server (it stopped, or was killed and
-    /// is being restarted) waits for a new one before it fails with
-    /// [`ClientError::ServerGone`](crate::ClientError::ServerGone). A server started again on
-    /// the same instance takes the services over, and existing handles reach it with no
-    /// reconnecting; the call during which a server dies still fails.
+    /// How long a call made while the handle's service has no server (it stopped, or was
+    /// killed and is being restarted) keeps asking the instance's attach service for a new one
+    /// before it fails with [`ClientError::ServerGone`](crate::ClientError::ServerGone). A
+    /// server started again on the same instance attaches the existing handles when they ask,
+    /// with no reconnecting; the call during which a server dies still fails.
     pub reattach_timeout: Duration,
 }
 

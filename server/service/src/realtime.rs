@@ -1,6 +1,9 @@
-//! Real-time scheduling of the service thread (`--realtime-priority`): a control loop that
+//! Real-time scheduling of the service thread (`--realtime-priority P`): a control loop that
 //! runs under SCHED_FIFO needs the thread that answers it not to wait behind ordinary
-//! processes for a core.
+//! processes for a core. The attacher thread runs at P − 1 (ordinary for P = 1): below the
+//! service thread, so that it never takes a core from it, but above ordinary processes, so that
+//! none of them can preempt it in the middle of a memory-map change, on which a page fault of
+//! the service thread would then wait (the process's memory-map lock).
 
 use anyhow::bail;
 
@@ -10,6 +13,17 @@ pub const MAX_PRIORITY: u8 = 99;
 /// Puts the calling thread (only it: threads it starts later inherit the policy, so the
 /// server calls this after starting its workers) under SCHED_FIFO at `priority` (1–99).
 pub fn make_current_thread_realtime(priority: u8) -> anyhow::Result<()> {
+    make_thread_realtime("the service thread", priority)
+}
+
+/// The attacher's priority under a service thread at `priority`: one below, none for 1.
+pub fn attacher_priority(priority: u8) -> Option<u8> {
+    (priority > 1).then(|| priority - 1)
+}
+
+/// Puts the calling thread, described as `thread` in a refusal, under SCHED_FIFO at
+/// `priority` (1–99).
+pub fn make_thread_realtime(thread: &str, priority: u8) -> anyhow::Result<()> {
     if !(1..=MAX_PRIORITY).contains(&priority) {
         bail!("--realtime-priority {priority}: SCHED_FIFO priorities are 1 to {MAX_PRIORITY}");
     }
@@ -22,7 +36,7 @@ pub fn make_current_thread_realtime(priority: u8) -> anyhow::Result<()> {
     if rc != 0 {
         let error = std::io::Error::from_raw_os_error(rc);
         bail!(
-            "cannot run the service thread under SCHED_FIFO at priority {priority}: {error} \
+            "cannot run {thread} under SCHED_FIFO at priority {priority}: {error} \
              (it needs root, CAP_SYS_NICE, or a real-time priority limit `ulimit -r` of at \
              least {priority})"
         );

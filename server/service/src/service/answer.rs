@@ -16,49 +16,40 @@ use super::Server;
 use torqued_dynamics::operation::Operation;
 
 impl Server {
-    /// Answers every request waiting on any port; returns how many there were.
+    /// Answers every request waiting on any client's port; returns how many there were. Takes
+    /// the lines the attacher made first, and lets the lines whose client is gone go after.
     pub(crate) fn serve_pending(&mut self) -> usize {
+        self.take_arriving_lines();
         let mut served = 0;
-        for index in 0..self.model_servers.len() {
+        let mut departed = false;
+        for k in 0..self.lines.len() {
+            // A port whose client left is not asked again: iceoryx2 would tear the connection
+            // down here, on the service thread.
+            if !self.lines[k].has_client() {
+                departed = true;
+                continue;
+            }
             loop {
-                let active = match self.model_servers[index].receive() {
+                let active = match self.lines[k].port.receive() {
                     Ok(Some(active)) => active,
                     Ok(None) => break,
                     Err(e) => {
-                        warn!(model = %self.pool.models()[index].name(), "receive failed: {e:?}");
+                        warn!(line = self.lines[k].id, "receive failed: {e:?}");
                         break;
                     }
                 };
                 served += 1;
-                self.answer(index, active);
+                let (model, line) = (self.lines[k].model, self.lines[k].id);
+                self.answer(model, line, active);
             }
         }
-        loop {
-            match self.catalog_server.receive() {
-                Ok(Some(active)) => {
-                    served += 1;
-                    let json = &self.catalog_json;
-                    match active.loan_slice_uninit(json.len()) {
-                        Ok(response) => {
-                            let response = response.write_from_slice(json);
-                            if let Err(e) = response.send() {
-                                debug!("catalog response not sent: {e:?}");
-                            }
-                        }
-                        Err(e) => warn!("catalog response not loaned: {e:?}"),
-                    }
-                }
-                Ok(None) => break,
-                Err(e) => {
-                    warn!("catalog receive failed: {e:?}");
-                    break;
-                }
-            }
+        if departed {
+            self.let_departed_lines_go();
         }
         served
     }
 
-    fn answer(&mut self, index: usize, active: ActiveRequest) {
+    fn answer(&mut self, index: usize, line: u64, active: ActiveRequest) {
         let header = *active.user_header();
         let dof = self.pool.models()[index].dof();
         let model_version = self.catalog.models[index].version;
@@ -154,6 +145,7 @@ impl Server {
             Some(op) => {
                 if let Some((progress, loads)) = self.start_batch(index, op, count, payload, out) {
                     self.in_flight.push(InFlight {
+                        line,
                         progress,
                         header: response_header,
                         response,

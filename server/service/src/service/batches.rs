@@ -28,6 +28,8 @@ pub(crate) enum Progress {
 
 /// A large batch in progress while the service thread keeps answering.
 pub(crate) struct InFlight {
+    /// The client line it came on (which stays until the batch is answered).
+    pub(crate) line: u64,
     pub(crate) progress: Progress,
     pub(crate) header: ResponseHeader,
     pub(crate) response: LoanedResponse,

@@ -2,13 +2,13 @@
 
 use torqued_dynamics::model::Model;
 use torqued_shared::catalog::{CatalogJoint, CatalogModel, CatalogPayload};
-use torqued_shared::services::model_service_name;
+use torqued_shared::services::ATTACH_SERVICE_NAME;
 
 /// The catalog entry of `model` at version `version`.
 pub(crate) fn catalog_entry(model: &Model, version: u32) -> CatalogModel {
     CatalogModel {
         name: model.name().to_string(),
-        service: model_service_name(model.name()),
+        service: ATTACH_SERVICE_NAME.to_string(),
         dof: model.dof(),
         gravity: model.gravity().to_array(),
         total_mass: model.total_mass(),

@@ -1,14 +1,19 @@
-//! The iceoryx2 service: one request-response service per model plus a catalog, served from
-//! one thread that owns every port; batches are evaluated on the worker pool, reading the
-//! request's shared memory and writing the loaned response's shared memory in place.
+//! The iceoryx2 service: every client handle has a request-response service of its own, which
+//! the attacher thread attaches on request and hands to the service thread; the service thread
+//! answers every request; batches are evaluated on the worker pool, reading the request's
+//! shared memory and writing the loaned response's shared memory in place.
 //!
 //! - `ports`: the port and sample types; `serve_loop`: the loop; `answer`: one request;
+//! - `attacher`: clients coming and going (catalog, attach requests, dead-process clean-up);
+//! - `lines`: the client ports as the service thread holds them;
 //! - `batches`: large batches in progress; [`request`]: checks; `catalog`: the catalog;
 //! - `memory`: the shared-memory limit checked before a large response is written.
 
 mod answer;
+mod attacher;
 mod batches;
 mod catalog;
+mod lines;
 mod memory;
 mod payload;
 mod ports;
@@ -16,32 +21,30 @@ pub mod request;
 mod serve_loop;
 
 use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-use std::time::Duration;
+use std::sync::{mpsc, Arc, Mutex};
+use std::thread::JoinHandle;
 
 use anyhow::{anyhow, Context};
 use iceoryx2::prelude::*;
 use torqued_dynamics::model::source::load_model;
 use torqued_dynamics::model::Model;
 use torqued_dynamics::pool::{KernelChoice, Pool, MAX_RUNNING};
+use torqued_shared::attach::MAX_ATTACH_ANSWER;
 use torqued_shared::catalog::Catalog;
 use torqued_shared::services::{
-    catalog_service, iceoryx_config, model_service, model_service_name, wake_event_service,
+    attach_service, catalog_service, iceoryx_config, wake_event_service, ATTACH_SERVICE_NAME,
 };
-use tracing::{debug, info, warn};
+use tracing::{info, warn};
 
 use crate::config::{Mode, Settings};
+use attacher::{Attacher, ServedModel};
 use batches::InFlight;
 use catalog::catalog_entry;
-use ports::{CatalogServer, ModelServer};
+use lines::{ClientLine, LineChannels};
+use ports::{ByteServer, Ipc};
 
-/// Responses a model's server port has room for: one per request every client may have in
-/// flight.
-const RESPONSES_IN_FLIGHT: usize = torqued_shared::services::MAX_CLIENTS
-    * torqued_shared::services::MAX_ACTIVE_REQUESTS_PER_CLIENT;
-
-/// Catalog requests one client may have in flight (the catalog service's QoS).
-const CATALOG_REQUESTS_PER_CLIENT: usize = 2;
+/// Requests one client may have in flight on the catalog and attach services (their QoS).
+const BYTE_REQUESTS_PER_CLIENT: usize = 2;
 /// Room in the catalog's slots beyond its JSON at start-up, for the payloads attached later
 /// (each adds its link, mass and inertia: a few hundred bytes).
 const CATALOG_HEADROOM: usize = 16 * 1024;
@@ -130,43 +133,45 @@ pub fn run(instance: &str, settings: &Settings) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A running server: its node, ports and worker pool.
+/// A running server: the service thread's state (client lines, worker pool, batches in
+/// progress) and the attacher thread.
 pub struct Server {
-    node: Node<ipc::Service>,
-    model_servers: Vec<ModelServer>,
-    catalog_server: CatalogServer,
+    /// One per attached client handle.
+    lines: Vec<ClientLine>,
+    line_channels: LineChannels,
     /// What the catalog says (each model's version included: every answer carries it).
     catalog: Catalog,
-    catalog_json: Vec<u8>,
+    /// The catalog's JSON, which the attacher answers with.
+    catalog_json: Arc<Mutex<Vec<u8>>>,
     /// The catalog port's slot size: the JSON at start-up plus room for payloads.
     catalog_capacity: usize,
     /// The current request's loads (reused: no allocation per request).
     loads: torqued_dynamics::loads::Loads,
-    wake_listener: Option<iceoryx2::port::listener::Listener<ipc::Service>>,
+    wake_listener: Option<iceoryx2::port::listener::Listener<Ipc>>,
     pool: Pool,
     memory: memory::MemoryGuard,
     in_flight: Vec<InFlight>,
     mode: Mode,
     max_batch: usize,
-    housekeeping_period: Duration,
-    // Keep the service factories alive as long as the ports.
-    _services: Vec<torqued_shared::services::ModelServiceFactory<ipc::Service>>,
-    _catalog: torqued_shared::services::CatalogServiceFactory<ipc::Service>,
-    _wake: Option<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>>,
+    attacher: Option<JoinHandle<()>>,
+    stop_attacher: Arc<AtomicBool>,
+    _wake: Option<iceoryx2::service::port_factory::event::PortFactory<Ipc>>,
 }
 
 impl std::fmt::Debug for Server {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Server")
-            .field("models", &self.model_servers.len())
+            .field("models", &self.pool.models().len())
+            .field("lines", &self.lines.len())
             .field("mode", &self.mode)
             .finish()
     }
 }
 
 impl Server {
-    /// Sets the instance up (its private root directory, iceoryx2 node, one service per model,
-    /// the catalog and, in wait mode, the wake-up event) and starts the worker pool.
+    /// Sets the instance up (its private root directory, iceoryx2 node, the catalog and attach
+    /// services and, in wait mode, the wake-up event), starts the worker pool and the attacher
+    /// thread.
     pub fn new(
         instance: &str,
         models: Vec<Arc<Model>>,
@@ -180,43 +185,12 @@ impl Server {
         let node = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
+            .create::<Ipc>()
             .map_err(|e| anyhow!("cannot create the iceoryx2 node: {e:?}"))?;
         // Leftovers of a server or clients that crashed on this instance: a killed server's
         // ports are removed from the services, so that this server can take them over.
         node.try_cleanup_dead_nodes();
 
-        let mut services = Vec::new();
-        let mut model_servers = Vec::new();
-        for model in &models {
-            // Created, or taken over from an earlier server if its clients still hold it.
-            let service = model_service(&node, model.name(), true)
-                .map_err(|e| anyhow!("cannot open the service of model '{}': {e}", model.name()))?;
-            let server = service
-                .server_builder()
-                // One fixed-size segment, room for the largest batch in every slot: a
-                // growable one is up to 255 segments, and iceoryx2 walks every slot of every
-                // segment when a client connects or leaves, on this thread (12–15 ms per client
-                // measured on the growable catalog port). The file is sparse: only written pages are
-                // memory.
-                .initial_max_slice_len(
-                    torqued_shared::protocol::response_slot_len(settings.max_batch, model.dof())
-                        .max(1),
-                )
-                .allocation_strategy(AllocationStrategy::Static)
-                // One response per request (the default, 2, sizes the segment for two).
-                .max_loaned_responses_per_request(1)
-                // Room for every request every client may have in flight, not for iceoryx2's
-                // worst case (which also counts requests clients gave up on, six times more):
-                // the segment and every client's connection are sized by this. A response that
-                // finds no room is answered OutOfMemory.
-                .override_response_preallocation(|_| RESPONSES_IN_FLIGHT)
-                .create()
-                .map_err(|e| server_port_error(instance, model.name(), e))?;
-            debug!(model = %model.name(), "server port ready");
-            services.push(service);
-            model_servers.push(server);
-        }
         let catalog_document = Catalog {
             protocol_version: torqued_shared::PROTOCOL_VERSION,
             mode: settings.mode.name().to_string(),
@@ -228,18 +202,14 @@ impl Server {
         let catalog_capacity = catalog_json.len() + CATALOG_HEADROOM;
         let catalog = catalog_service(&node, true)
             .map_err(|e| anyhow!("cannot open the catalog service: {e}"))?;
-        let catalog_server = catalog
-            .server_builder()
-            // Every answer is the same JSON: one fixed-size segment (a growable one is 255
-            // segments, and iceoryx2 walks every slot of every segment when a client leaves).
-            .initial_max_slice_len(catalog_capacity)
-            .allocation_strategy(AllocationStrategy::Static)
-            .max_loaned_responses_per_request(1)
-            .override_response_preallocation(|_| {
-                torqued_shared::services::MAX_CLIENTS * CATALOG_REQUESTS_PER_CLIENT
-            })
-            .create()
+        // Every answer is the same JSON: one fixed-size segment (a growable one is 255
+        // segments, and iceoryx2 walks every slot of every segment when a client leaves).
+        let catalog_server = byte_server(&catalog, catalog_capacity)
             .map_err(|e| server_port_error(instance, "catalog", e))?;
+        let attach = attach_service(&node, true)
+            .map_err(|e| anyhow!("cannot open the attach service: {e}"))?;
+        let attach_server = byte_server(&attach, MAX_ATTACH_ANSWER)
+            .map_err(|e| server_port_error(instance, ATTACH_SERVICE_NAME, e))?;
         let (wake, wake_listener) = match settings.mode {
             Mode::Spin => (None, None),
             Mode::Wait => {
@@ -251,8 +221,46 @@ impl Server {
                 (Some(wake), Some(listener))
             }
         };
+        let wake_notifier = match &wake {
+            Some(wake) => Some(
+                wake.notifier_builder()
+                    .create()
+                    .map_err(|e| anyhow!("cannot create the wake notifier: {e:?}"))?,
+            ),
+            None => None,
+        };
         // iceoryx2 makes its global management segment writable by every user.
         crate::shm_files::make_private(instance, settings.group)?;
+        let catalog_json = Arc::new(Mutex::new(catalog_json));
+        let (arriving_tx, arriving) = mpsc::channel();
+        let (leaving, leaving_rx) = mpsc::channel();
+        let stop_attacher = Arc::new(AtomicBool::new(false));
+        // Started before the service thread is pinned or made real-time (threads inherit both):
+        // the attacher's work (setting connections up and down) must never take a core the
+        // service thread is waiting for.
+        let attacher = Attacher {
+            node,
+            attach_server,
+            catalog_server,
+            catalog_json: catalog_json.clone(),
+            models: models
+                .iter()
+                .map(|m| ServedModel {
+                    name: m.name().to_string(),
+                    dof: m.dof(),
+                })
+                .collect(),
+            max_batch: settings.max_batch,
+            arriving: arriving_tx,
+            leaving: leaving_rx,
+            wake: wake_notifier,
+            housekeeping_period: settings.housekeeping_period,
+            realtime_priority: settings.realtime_priority,
+            _attach: attach,
+            _catalog: catalog,
+        }
+        .start(stop_attacher.clone())
+        .context("cannot start the attacher thread")?;
         let pool = Pool::with_pinning(
             models.clone(),
             settings.workers,
@@ -264,7 +272,11 @@ impl Server {
         }
         // After the workers are started: threads inherit their creator's policy.
         if let Some(priority) = settings.realtime_priority {
-            crate::realtime::make_current_thread_realtime(priority)?;
+            if let Err(refused) = crate::realtime::make_current_thread_realtime(priority) {
+                stop_attacher.store(true, std::sync::atomic::Ordering::Relaxed);
+                let _ = attacher.join();
+                return Err(refused);
+            }
             if settings.mode == Mode::Spin {
                 warn!(
                     priority,
@@ -283,17 +295,11 @@ impl Server {
             "torqued serving"
         );
         for model in &models {
-            info!(
-                model = %model.name(),
-                dof = model.dof(),
-                service = %model_service_name(model.name()),
-                "model"
-            );
+            info!(model = %model.name(), dof = model.dof(), "model");
         }
         Ok(Server {
-            node,
-            model_servers,
-            catalog_server,
+            lines: Vec::with_capacity(torqued_shared::services::MAX_CLIENTS),
+            line_channels: LineChannels { arriving, leaving },
             catalog: catalog_document,
             catalog_json,
             catalog_capacity,
@@ -304,10 +310,26 @@ impl Server {
             in_flight: Vec::with_capacity(MAX_RUNNING),
             mode: settings.mode,
             max_batch: settings.max_batch,
-            housekeeping_period: settings.housekeeping_period,
-            _services: services,
-            _catalog: catalog,
+            attacher: Some(attacher),
+            stop_attacher,
             _wake: wake,
         })
     }
+}
+
+/// A server port on a bytes-both-ways service (catalog, attach) whose answers are at most
+/// `capacity` bytes: one fixed-size segment.
+fn byte_server(
+    service: &torqued_shared::services::CatalogServiceFactory<Ipc>,
+    capacity: usize,
+) -> Result<ByteServer, iceoryx2::service::port_factory::server::ServerCreateError> {
+    service
+        .server_builder()
+        .initial_max_slice_len(capacity)
+        .allocation_strategy(AllocationStrategy::Static)
+        .max_loaned_responses_per_request(1)
+        .override_response_preallocation(|_| {
+            torqued_shared::services::MAX_CLIENTS * BYTE_REQUESTS_PER_CLIENT
+        })
+        .create()
 }

@@ -59,7 +59,10 @@ impl Server {
         }
         // The catalog holds every model's version, which answers carry.
         self.catalog = catalog;
-        self.catalog_json = json;
+        *self
+            .catalog_json
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner()) = json;
         info!(
             model = %current.name(),
             %link,

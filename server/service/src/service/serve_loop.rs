@@ -1,5 +1,5 @@
-//! The service loop: poll every port, advance the large batches a bite at a time, clean up
-//! after dead clients when idle, and in wait mode sleep on the wake-up event.
+//! The service loop: poll every client's port, advance the large batches a bite at a time, and
+//! in wait mode sleep on the wake-up event.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -7,7 +7,6 @@ use std::time::{Duration, Instant};
 use tracing::info;
 
 use super::Server;
-use crate::config::Mode;
 
 /// Longest sleep in wait mode between checks of the shutdown flag.
 const WAIT_PERIOD: Duration = Duration::from_millis(100);
@@ -18,8 +17,6 @@ const WAIT_MODE_POLL: Duration = Duration::from_micros(300);
 impl Server {
     /// Serves until `shutdown` is set, then answers what was received and returns.
     pub fn serve(mut self, shutdown: &AtomicBool) -> anyhow::Result<()> {
-        let mut last_housekeeping = Instant::now();
-        let mut idle_spins = 0u32;
         // When the loop last found nothing to do after having had work; read only when idle, so
         // that the busy paths read no clock for it.
         let mut idle_since: Option<Instant> = None;
@@ -38,16 +35,8 @@ impl Server {
                 continue;
             }
             if served > 0 {
-                idle_spins = 0;
                 idle_since = None;
                 continue;
-            }
-            idle_spins = idle_spins.wrapping_add(1);
-            if (idle_spins.is_multiple_of(4096) || self.mode == Mode::Wait)
-                && last_housekeeping.elapsed() >= self.housekeeping_period
-            {
-                self.node.try_cleanup_dead_nodes();
-                last_housekeeping = Instant::now();
             }
             match &self.wake_listener {
                 // Just busy: keep polling a while, yielding the core, so that a client streaming
@@ -69,6 +58,12 @@ impl Server {
         while !self.in_flight.is_empty() {
             self.advance_batches();
             self.finish_batches();
+        }
+        self.stop_attacher.store(true, Ordering::Relaxed);
+        if let Some(attacher) = self.attacher.take() {
+            if attacher.join().is_err() {
+                tracing::warn!("the attacher thread panicked");
+            }
         }
         info!("torqued stopped");
         Ok(())

@@ -1,0 +1,253 @@
+//! The attacher thread: everything about clients coming and going, off the service thread.
+//!
+//! It owns the instance's node and the catalog's and the attach service's server ports (every
+//! new client connects to those), cleans up after dead processes, and for each attach request
+//! opens the client's own service and creates the server's port on it — iceoryx2 connects a
+//! new server port to the clients already there, so the connection is made here — then hands
+//! the port to the service thread ([`super::lines`]). Lines the service thread gives back
+//! (their client gone) are dropped here, which is where iceoryx2 tears their connections down.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use torqued_shared::attach::{AttachAnswer, AttachRequest, MAX_ATTACH_REQUEST};
+use torqued_shared::services::{
+    model_service, AttachServiceFactory, CatalogServiceFactory, CLIENT_SERVICE_PREFIX,
+    MAX_ACTIVE_REQUESTS_PER_CLIENT, MAX_CLIENTS,
+};
+use tracing::{debug, info, warn};
+
+use super::lines::ClientLine;
+use super::ports::{ByteServer, Ipc};
+
+/// How long the attacher sleeps when it found nothing to do: what a new client waits at most
+/// for its catalog or its attachment beyond the work itself.
+const IDLE_SLEEP: Duration = Duration::from_micros(500);
+
+/// What the attacher knows of a served model.
+#[derive(Debug, Clone)]
+pub(crate) struct ServedModel {
+    pub(crate) name: String,
+    pub(crate) dof: usize,
+}
+
+/// Everything the attacher thread owns.
+pub(crate) struct Attacher {
+    pub(crate) node: Node<Ipc>,
+    pub(crate) attach_server: ByteServer,
+    pub(crate) catalog_server: ByteServer,
+    /// The catalog's JSON, replaced by the service thread when a payload changes.
+    pub(crate) catalog_json: Arc<Mutex<Vec<u8>>>,
+    pub(crate) models: Vec<ServedModel>,
+    /// The largest batch: it sizes every response slot.
+    pub(crate) max_batch: usize,
+    pub(crate) arriving: Sender<ClientLine>,
+    pub(crate) leaving: Receiver<ClientLine>,
+    /// Wakes the service thread (wait mode) when a line was handed over.
+    pub(crate) wake: Option<iceoryx2::port::notifier::Notifier<Ipc>>,
+    pub(crate) housekeeping_period: Duration,
+    /// The service thread's SCHED_FIFO priority, if any ([`crate::realtime`]).
+    pub(crate) realtime_priority: Option<u8>,
+    // Kept alive as long as the ports.
+    pub(crate) _attach: AttachServiceFactory<Ipc>,
+    pub(crate) _catalog: CatalogServiceFactory<Ipc>,
+}
+
+impl Attacher {
+    /// Runs the attacher on its own thread until `stop` is set.
+    pub(crate) fn start(self, stop: Arc<AtomicBool>) -> std::io::Result<JoinHandle<()>> {
+        std::thread::Builder::new()
+            .name("torqued-attacher".into())
+            .spawn(move || self.run(&stop))
+    }
+
+    fn run(mut self, stop: &AtomicBool) {
+        if let Some(priority) = self
+            .realtime_priority
+            .and_then(crate::realtime::attacher_priority)
+        {
+            match crate::realtime::make_thread_realtime("the attacher thread", priority) {
+                Ok(()) => debug!(priority, "attacher under SCHED_FIFO"),
+                Err(e) => warn!("{e:#}"),
+            }
+        }
+        let mut lines_alive = 0usize;
+        let mut next_line_id = 0u64;
+        let mut last_housekeeping = Instant::now();
+        while !stop.load(Ordering::Relaxed) {
+            let mut busy = false;
+            while let Ok(line) = self.leaving.try_recv() {
+                debug!(line = line.id, "dropping a client line");
+                drop(line);
+                lines_alive -= 1;
+                busy = true;
+            }
+            busy |= self.serve_catalog();
+            while let Some(active) = self.receive_attach() {
+                busy = true;
+                let answer = match self.attach(active.payload(), lines_alive, next_line_id) {
+                    Ok(()) => {
+                        lines_alive += 1;
+                        next_line_id += 1;
+                        AttachAnswer {
+                            attached: true,
+                            reason: String::new(),
+                        }
+                    }
+                    Err(reason) => {
+                        info!("attach refused: {reason}");
+                        AttachAnswer {
+                            attached: false,
+                            reason,
+                        }
+                    }
+                };
+                answer_bytes(&active, &serde_json::to_vec(&answer).unwrap_or_default());
+            }
+            if last_housekeeping.elapsed() >= self.housekeeping_period {
+                // Ports of processes that died: removed from every service, so that their
+                // lines are seen to have no client and go.
+                self.node.try_cleanup_dead_nodes();
+                last_housekeeping = Instant::now();
+            }
+            if !busy {
+                std::thread::sleep(IDLE_SLEEP);
+            }
+        }
+        debug!("attacher stopped");
+    }
+
+    fn receive_attach(&self) -> Option<ByteActive> {
+        match self.attach_server.receive() {
+            Ok(active) => active,
+            Err(e) => {
+                warn!("attach receive failed: {e:?}");
+                None
+            }
+        }
+    }
+
+    /// Answers every catalog request; whether there was one.
+    fn serve_catalog(&self) -> bool {
+        let mut any = false;
+        loop {
+            match self.catalog_server.receive() {
+                Ok(Some(active)) => {
+                    any = true;
+                    let json = self
+                        .catalog_json
+                        .lock()
+                        .unwrap_or_else(|poisoned| poisoned.into_inner());
+                    answer_bytes(&active, &json);
+                }
+                Ok(None) => return any,
+                Err(e) => {
+                    warn!("catalog receive failed: {e:?}");
+                    return any;
+                }
+            }
+        }
+    }
+
+    /// Checks an attach request, creates the server's port on the client's service and hands
+    /// it to the service thread.
+    fn attach(&mut self, request: &[u8], lines_alive: usize, id: u64) -> Result<(), String> {
+        if request.len() > MAX_ATTACH_REQUEST {
+            return Err(format!(
+                "an attach request of {} bytes (at most {MAX_ATTACH_REQUEST})",
+                request.len()
+            ));
+        }
+        let request: AttachRequest =
+            serde_json::from_slice(request).map_err(|e| format!("not an attach request: {e}"))?;
+        let Some(model) = self.models.iter().position(|m| m.name == request.model) else {
+            let served: Vec<&str> = self.models.iter().map(|m| m.name.as_str()).collect();
+            return Err(format!(
+                "no model named '{}' is served here (served: {})",
+                request.model,
+                served.join(", ")
+            ));
+        };
+        let dof = self.models[model].dof;
+        if request.dof != dof {
+            return Err(format!(
+                "model '{}' has {dof} degrees of freedom here, the client expected {}: open \
+                 a new handle (the server was restarted with another model under this name)",
+                request.model, request.dof
+            ));
+        }
+        if !request.service.starts_with(CLIENT_SERVICE_PREFIX) {
+            return Err(format!(
+                "service '{}' is not a client's (they start with '{CLIENT_SERVICE_PREFIX}')",
+                request.service
+            ));
+        }
+        let service = model_service(&self.node, &request.service, false)
+            .map_err(|e| format!("cannot open the client's service: {e}"))?;
+        if service.dynamic_config().number_of_clients() == 0 {
+            return Err(format!(
+                "service '{}' has no client port (create it before attaching)",
+                request.service
+            ));
+        }
+        if service.dynamic_config().number_of_servers() > 0 {
+            // Asked twice (the first answer was late): it is served.
+            return Ok(());
+        }
+        if lines_alive >= MAX_CLIENTS {
+            return Err(format!(
+                "the server serves {MAX_CLIENTS} client handles already: close some"
+            ));
+        }
+        let port = service
+            .server_builder()
+            // One fixed-size segment, room for the largest batch in every slot: a growable one
+            // is up to 255 segments, and iceoryx2 walks every slot of every segment when a
+            // connection changes. The file is sparse: only written pages are memory, and they
+            // go with the line.
+            .initial_max_slice_len(
+                torqued_shared::protocol::response_slot_len(self.max_batch, dof).max(1),
+            )
+            .allocation_strategy(AllocationStrategy::Static)
+            // One response per request (the default, 2, sizes the segment for two).
+            .max_loaned_responses_per_request(1)
+            // Room for every request the one client may have in flight, not for iceoryx2's
+            // worst case (which also counts requests the client gave up on). A response that
+            // finds no room is answered OutOfMemory.
+            .override_response_preallocation(|_| MAX_ACTIVE_REQUESTS_PER_CLIENT)
+            .create()
+            .map_err(|e| format!("cannot create the server port: {e:?}"))?;
+        let line = ClientLine {
+            id,
+            model,
+            port,
+            service,
+        };
+        self.arriving
+            .send(line)
+            .map_err(|_| "the server is stopping".to_string())?;
+        if let Some(wake) = &self.wake {
+            let _ = wake.notify();
+        }
+        debug!(line = id, model = %request.model, service = %request.service, "attached");
+        Ok(())
+    }
+}
+
+type ByteActive = iceoryx2::active_request::ActiveRequest<Ipc, [u8], (), [u8], ()>;
+
+fn answer_bytes(active: &ByteActive, bytes: &[u8]) {
+    match active.loan_slice_uninit(bytes.len()) {
+        Ok(response) => {
+            let response = response.write_from_slice(bytes);
+            if let Err(e) = response.send() {
+                debug!("answer not sent: {e:?}");
+            }
+        }
+        Err(e) => warn!("answer not loaned: {e:?}"),
+    }
+}

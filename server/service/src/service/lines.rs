@@ -1,0 +1,67 @@
+//! Client lines: the server port of one client handle's own service, as the service thread
+//! holds it. New ones arrive from the attacher thread, which made their connections; one whose
+//! client is gone (its port left the service: a clean exit, or a dead process cleaned up) goes
+//! back to the attacher, which drops it there, so that neither costs the service thread more
+//! than a channel operation.
+
+use std::sync::mpsc::{Receiver, Sender};
+
+use iceoryx2::service::port_factory::PortFactory;
+
+use tracing::debug;
+
+use super::ports::{Ipc, ModelServer};
+use super::Server;
+use torqued_shared::services::ModelServiceFactory;
+
+/// One client handle's service and the server's port on it.
+pub(crate) struct ClientLine {
+    /// Unique among this server's lines.
+    pub(crate) id: u64,
+    /// Index of the model it asks for.
+    pub(crate) model: usize,
+    pub(crate) port: ModelServer,
+    pub(crate) service: ModelServiceFactory<Ipc>,
+}
+
+impl ClientLine {
+    /// Whether the client's port is still on the service (one atomic load in shared memory).
+    pub(crate) fn has_client(&self) -> bool {
+        self.service.dynamic_config().number_of_clients() > 0
+    }
+}
+
+/// The service thread's ends of the two channels to the attacher.
+pub(crate) struct LineChannels {
+    pub(crate) arriving: Receiver<ClientLine>,
+    pub(crate) leaving: Sender<ClientLine>,
+}
+
+impl Server {
+    /// Takes the lines the attacher has made since the last call.
+    pub(crate) fn take_arriving_lines(&mut self) {
+        while let Ok(line) = self.line_channels.arriving.try_recv() {
+            debug!(line = line.id, model = line.model, "client line arrived");
+            self.lines.push(line);
+        }
+    }
+
+    /// Hands every line whose client is gone back to the attacher, unless a batch of it is in
+    /// progress (its request and response hold the port's memory: the line waits for it).
+    pub(crate) fn let_departed_lines_go(&mut self) {
+        let mut k = 0;
+        while k < self.lines.len() {
+            let line = &self.lines[k];
+            if line.has_client() || self.in_flight.iter().any(|flight| flight.line == line.id) {
+                k += 1;
+                continue;
+            }
+            let line = self.lines.swap_remove(k);
+            debug!(line = line.id, "client line left");
+            if let Err(returned) = self.line_channels.leaving.send(line) {
+                // The attacher has stopped (shutting down): drop it here.
+                drop(returned.0);
+            }
+        }
+    }
+}
