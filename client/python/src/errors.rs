@@ -26,6 +26,7 @@ pub(crate) fn to_py(py: Python<'_>, error: ClientError) -> PyErr {
             raise(py, "ServerUnavailable", message)
         }
         ClientError::ServerGone { .. } => raise(py, "ServerGone", message),
+        ClientError::AttachRefused { .. } => raise(py, "AttachRefused", message),
         ClientError::Timeout { .. } | ClientError::ServerNotAnswering { .. } => {
             raise(py, "Timeout", message)
         }

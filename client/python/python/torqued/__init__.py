@@ -16,6 +16,7 @@ vectors are in the model's dof order (``Model.joint_names``). Errors raise subcl
 
 from ._torqued import PROTOCOL_VERSION, Batch, BatchResult, Client, Model
 from .errors import (
+    AttachRefused,
     BatchTooLarge,
     Error,
     ModelNotFound,
@@ -37,6 +38,7 @@ __all__ = [
     "Error",
     "ServerUnavailable",
     "ServerGone",
+    "AttachRefused",
     "Timeout",
     "ModelNotFound",
     "Rejected",

@@ -18,6 +18,11 @@ class ServerGone(Error):
     """The server died while a call was waiting, or none came back within the reattach wait."""
 
 
+class AttachRefused(Error):
+    """The server would not serve a model handle (a model it no longer serves, another number
+    of degrees of freedom after a restart, or too many handles at once); the message says why."""
+
+
 class Timeout(Error, TimeoutError):
     """No answer within the client's timeout (the server is stopped or overloaded)."""
 
