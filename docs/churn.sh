@@ -2,13 +2,14 @@
 # Clients coming and going on a running instance, for watching the server (perf, a control
 # loop) while they do: every third one SIGKILLed with a 50 000-configuration batch in flight.
 # Needs the test binaries (cargo build --release). Run from the repository root.
-# usage: churn.sh INSTANCE N
+# usage: churn.sh INSTANCE N   (BIN: where the binaries are, default ./target/release)
 I=$1; N=${2:-20}
+BIN=${BIN:-./target/release}
 for k in $(seq 1 $N); do
   if [ $((k % 3)) -eq 2 ]; then
-    (./target/release/crash_client $I ur5 50000 1 >/dev/null & p=$!; sleep 0.05; kill -9 $p) 
+    ($BIN/crash_client $I ur5 50000 1 >/dev/null & p=$!; sleep 0.05; kill -9 $p) 
   else
-    ./target/release/load_client --instance $I --model ur5 --period-us 2000 --batch 2000 --batch-every 4 --duration-ms 150 >/dev/null &
+    $BIN/load_client --instance $I --model ur5 --period-us 2000 --batch 2000 --batch-every 4 --duration-ms 150 >/dev/null &
   fi
   sleep 0.1
 done

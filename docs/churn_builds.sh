@@ -1,0 +1,24 @@
+#!/bin/bash
+# A 1 kHz Panda control loop (3000 calls) while docs/churn.sh brings 20 ur5 clients in and out
+# (every third SIGKILLed mid-batch), against several builds in alternating rounds; spin-mode
+# server, ordinary scheduling (the scenario of tests/tests/faults.rs). One JSON line per run.
+#   MODE=spin|wait ROUNDS="1 2 3" docs/churn_builds.sh NAME=BINDIR ...   (from the repository root)
+# BINDIR holds `torqued`, `load_client` and `crash_client` of one build.
+MODE=${MODE:-spin}
+ROUNDS=${ROUNDS:-1 2 3}
+for round in $ROUNDS; do
+  for build in "$@"; do
+    name=${build%%=*}; dir=${build#*=}
+    I=churn_${name}_${MODE}_$round
+    RUST_LOG=warn "$dir/torqued" --instance $I serve --mode $MODE --model panda --model ur5 >/dev/null 2>&1 &
+    srv=$!
+    sleep 1.5
+    "$dir/load_client" --instance $I --model panda --period-us 1000 --duration-ms 3000 > /tmp/churn_ctl.json &
+    ctl=$!
+    sleep 0.3
+    BIN="$dir" docs/churn.sh $I 20
+    wait $ctl
+    echo "{\"build\": \"$name\", \"mode\": \"$MODE\", \"round\": $round, \"control\": $(cat /tmp/churn_ctl.json)}"
+    kill $srv; wait $srv 2>/dev/null
+  done
+done
