@@ -16,9 +16,12 @@ for round in $ROUNDS; do
     "$dir/load_client" --instance $I --model panda --period-us 1000 --duration-ms 3000 > /tmp/churn_ctl.json &
     ctl=$!
     sleep 0.3
-    BIN="$dir" docs/churn.sh $I 20
+    out=$(mktemp -d)
+    BIN="$dir" OUT="$out" docs/churn.sh $I 20
     wait $ctl
-    echo "{\"build\": \"$name\", \"mode\": \"$MODE\", \"round\": $round, \"control\": $(cat /tmp/churn_ctl.json)}"
+    others=$(cat "$out"/*.json | python3 -c "import json,sys; rs=[json.loads(l) for l in sys.stdin if l.strip()]; print(json.dumps({'clients': len(rs), 'calls': sum(r['calls'] for r in rs), 'configs': sum(r['configs'] for r in rs), 'errors': sum(sum(r['errors'].values()) for r in rs), 'mismatches': sum(r['mismatches'] for r in rs)}))")
+    rm -r "$out"
+    echo "{\"build\": \"$name\", \"mode\": \"$MODE\", \"round\": $round, \"control\": $(cat /tmp/churn_ctl.json), \"others\": $others}"
     kill $srv; wait $srv 2>/dev/null
   done
 done

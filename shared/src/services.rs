@@ -19,6 +19,9 @@ pub const WAKE_EVENT_NAME: &str = "torqued/wake";
 /// The service over which clients ask the server to serve their own services
 /// ([`crate::attach`]).
 pub const ATTACH_SERVICE_NAME: &str = "torqued/attach";
+/// Event a client notifies after sending a request to the catalog or attach service: the
+/// attacher thread sleeps on it.
+pub const ATTACHER_WAKE_EVENT_NAME: &str = "torqued/attacher-wake";
 /// Every client's own service starts with this.
 pub const CLIENT_SERVICE_PREFIX: &str = "torqued/client/";
 
@@ -195,24 +198,36 @@ pub fn wake_event_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
     serve: bool,
 ) -> Result<event::PortFactory<S>, String> {
-    let service_name: ServiceName = WAKE_EVENT_NAME
-        .try_into()
-        .map_err(|e| format!("{WAKE_EVENT_NAME}: {e:?}"))?;
+    event_service(node, WAKE_EVENT_NAME, serve)
+}
+
+/// Opens the attacher's wake event of an instance (`serve`: creating it if it does not exist).
+pub fn attacher_wake_event_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    serve: bool,
+) -> Result<event::PortFactory<S>, String> {
+    event_service(node, ATTACHER_WAKE_EVENT_NAME, serve)
+}
+
+fn event_service<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    name: &str,
+    serve: bool,
+) -> Result<event::PortFactory<S>, String> {
+    let service_name: ServiceName = name.try_into().map_err(|e| format!("{name}: {e:?}"))?;
     let builder = node
         .service_builder(&service_name)
         .event()
-        // Every client handle's, and the server's own (it wakes its service thread when it
-        // hands it a new client's port).
+        // Every client handle's (or connection's), and the server's own (it wakes its threads
+        // when it hands a client's port from one to the other).
         .max_notifiers(MAX_CLIENTS + 1)
         .max_listeners(2)
         .max_nodes(MAX_NODES);
     if serve {
         builder
             .open_or_create()
-            .map_err(|e| format!("{WAKE_EVENT_NAME}: {e:?}"))
+            .map_err(|e| format!("{name}: {e:?}"))
     } else {
-        builder
-            .open()
-            .map_err(|e| format!("{WAKE_EVENT_NAME}: {e:?}"))
+        builder.open().map_err(|e| format!("{name}: {e:?}"))
     }
 }

@@ -9,7 +9,8 @@ use torqued_client::{ClientError, Operation, Status};
 use torqued_shared::attach::{AttachAnswer, AttachRequest};
 use torqued_shared::protocol::{RequestHeader, ResponseHeader, PROTOCOL_VERSION};
 use torqued_shared::services::{
-    attach_service, client_model_service_name, iceoryx_config, model_service,
+    attach_service, attacher_wake_event_service, client_model_service_name, iceoryx_config,
+    model_service,
 };
 use torqued_tests::{
     assert_rows_match, reference, relative_error, run_torquectl, test_data_path, wait_bounded,
@@ -136,6 +137,7 @@ fn attach(node: &Node<ipc::Service>, model: &str, dof: usize, service: &str) -> 
         .write_from_slice(&request)
         .send()
         .unwrap();
+    wake_attacher(node);
     let deadline = Instant::now() + Duration::from_secs(10);
     loop {
         if let Some(answer) = pending.receive().unwrap() {
@@ -144,6 +146,18 @@ fn attach(node: &Node<ipc::Service>, model: &str, dof: usize, service: &str) -> 
         assert!(Instant::now() < deadline, "no attach answer");
         std::thread::sleep(Duration::from_micros(50));
     }
+}
+
+/// What clients do after a catalog or attach request (the attacher would otherwise see it
+/// only at its next housekeeping).
+fn wake_attacher(node: &Node<ipc::Service>) {
+    attacher_wake_event_service(node, false)
+        .unwrap()
+        .notifier_builder()
+        .create()
+        .unwrap()
+        .notify()
+        .unwrap();
 }
 
 fn raw_node(instance: &str) -> Node<ipc::Service> {
@@ -320,6 +334,7 @@ fn bad_attach_requests_are_refused_and_departed_handles_free_their_lines() {
         .write_from_slice(b"hello")
         .send()
         .unwrap();
+    wake_attacher(&node);
     let deadline = Instant::now() + Duration::from_secs(10);
     let answer: AttachAnswer = loop {
         if let Some(answer) = pending.receive().unwrap() {

@@ -8,8 +8,8 @@ use iceoryx2::prelude::*;
 use torqued_shared::attach::{AttachAnswer, AttachRequest, MAX_ATTACH_REQUEST};
 use torqued_shared::catalog::Catalog;
 use torqued_shared::services::{
-    attach_service, catalog_service, iceoryx_config, root_dir, wake_event_service,
-    AttachServiceFactory,
+    attach_service, attacher_wake_event_service, catalog_service, iceoryx_config, root_dir,
+    wake_event_service, AttachServiceFactory,
 };
 use torqued_shared::PROTOCOL_VERSION;
 
@@ -18,6 +18,8 @@ use crate::options::ClientOptions;
 
 /// A client port of a bytes-both-ways service (the catalog, attach).
 type BytePort = iceoryx2::port::client::Client<ipc::Service, [u8], (), [u8], ()>;
+type Notifier = iceoryx2::port::notifier::Notifier<ipc::Service>;
+type EventService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
 
 /// What every handle of one client shares.
 pub(crate) struct Connection {
@@ -25,13 +27,16 @@ pub(crate) struct Connection {
     pub(crate) node: Node<ipc::Service>,
     pub(crate) catalog: Catalog,
     pub(crate) options: ClientOptions,
-    pub(crate) wake: Option<iceoryx2::port::notifier::Notifier<ipc::Service>>,
+    pub(crate) wake: Option<Notifier>,
+    /// Wakes the server's attacher thread after a catalog or attach request.
+    attacher_wake: Notifier,
     /// Unique to this connection among all on the machine: it names the handles' services.
     pub(crate) client_id: String,
     next_handle: Cell<u64>,
     attach_port: BytePort,
     _attach_service: AttachServiceFactory<ipc::Service>,
-    _wake_service: Option<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>>,
+    _attacher_wake_service: EventService,
+    _wake_service: Option<EventService>,
 }
 
 /// Why a round trip on a bytes service brought no answer.
@@ -64,7 +69,13 @@ impl Connection {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| transport("node", e))?;
-        let catalog = fetch_catalog(instance, &node, options.timeout)?;
+        let attacher_wake_service = attacher_wake_event_service(&node, false)
+            .map_err(|_| unavailable("its attacher's wake event does not exist".into()))?;
+        let attacher_wake = attacher_wake_service
+            .notifier_builder()
+            .create()
+            .map_err(|e| transport("attacher notifier", e))?;
+        let catalog = fetch_catalog(instance, &node, &attacher_wake, options.timeout)?;
         if catalog.protocol_version != PROTOCOL_VERSION {
             return Err(ClientError::ProtocolMismatch {
                 server: catalog.protocol_version,
@@ -94,10 +105,12 @@ impl Connection {
             catalog,
             options,
             wake,
+            attacher_wake,
             client_id: format!("{}-{}", std::process::id(), started.as_nanos()),
             next_handle: Cell::new(0),
             attach_port,
             _attach_service: attach_service,
+            _attacher_wake_service: attacher_wake_service,
             _wake_service: wake_service,
         })
     }
@@ -125,7 +138,13 @@ impl Connection {
             service: service.to_string(),
         };
         let bytes = serde_json::to_vec(&request).map_err(|e| transport("attach request", e))?;
-        let answer = match round_trip(&self.node, &self.attach_port, &bytes, deadline) {
+        let answer = match round_trip(
+            &self.node,
+            &self.attach_port,
+            &self.attacher_wake,
+            &bytes,
+            deadline,
+        ) {
             Ok(answer) => answer,
             Err(NoAnswer::NoServer | NoAnswer::Late) => return Ok(false),
             Err(NoAnswer::Failed(e)) => return Err(e),
@@ -159,6 +178,7 @@ fn byte_port(
 fn fetch_catalog(
     instance: &str,
     node: &Node<ipc::Service>,
+    attacher_wake: &Notifier,
     timeout: Duration,
 ) -> Result<Catalog, ClientError> {
     let service = catalog_service(node, false).map_err(|_| ClientError::ServerUnavailable {
@@ -166,7 +186,7 @@ fn fetch_catalog(
         reason: "its catalog service does not exist".into(),
     })?;
     let port = byte_port(&service, 1)?;
-    match round_trip(node, &port, &[0], Instant::now() + timeout) {
+    match round_trip(node, &port, attacher_wake, &[0], Instant::now() + timeout) {
         Ok(json) => serde_json::from_slice(&json).map_err(|e| transport("catalog JSON", e)),
         Err(NoAnswer::Late) => Err(ClientError::ServerNotAnswering {
             instance: instance.to_string(),
@@ -180,10 +200,11 @@ fn fetch_catalog(
     }
 }
 
-/// Sends `request` on `port` and waits for its answer until `deadline`.
+/// Sends `request` on `port`, wakes the attacher, and waits for the answer until `deadline`.
 fn round_trip(
     node: &Node<ipc::Service>,
     port: &BytePort,
+    attacher_wake: &Notifier,
     request: &[u8],
     deadline: Instant,
 ) -> Result<Vec<u8>, NoAnswer> {
@@ -195,6 +216,7 @@ fn round_trip(
         .write_from_slice(request)
         .send()
         .map_err(|e| failed("send request", &e))?;
+    let _ = attacher_wake.notify();
     loop {
         match pending.receive() {
             Ok(Some(response)) => return Ok(response.payload().to_vec()),

@@ -24,10 +24,6 @@ use tracing::{debug, info, warn};
 use super::lines::ClientLine;
 use super::ports::{ByteServer, Ipc};
 
-/// How long the attacher sleeps when it found nothing to do: what a new client waits at most
-/// for its catalog or its attachment beyond the work itself.
-const IDLE_SLEEP: Duration = Duration::from_micros(500);
-
 /// What the attacher knows of a served model.
 #[derive(Debug, Clone)]
 pub(crate) struct ServedModel {
@@ -49,12 +45,18 @@ pub(crate) struct Attacher {
     pub(crate) leaving: Receiver<ClientLine>,
     /// Wakes the service thread (wait mode) when a line was handed over.
     pub(crate) wake: Option<iceoryx2::port::notifier::Notifier<Ipc>>,
+    /// What the attacher sleeps on: clients notify it after a catalog or attach request, the
+    /// service thread when it gives a line back or stops. (Polling instead, even every 500 µs,
+    /// put the attacher's wake-ups in the way of spinning threads: a single request's p99
+    /// through a spin-mode server went from 5 to 15–26 µs.)
+    pub(crate) listener: iceoryx2::port::listener::Listener<Ipc>,
     pub(crate) housekeeping_period: Duration,
     /// The service thread's SCHED_FIFO priority, if any ([`crate::realtime`]).
     pub(crate) realtime_priority: Option<u8>,
     // Kept alive as long as the ports.
     pub(crate) _attach: AttachServiceFactory<Ipc>,
     pub(crate) _catalog: CatalogServiceFactory<Ipc>,
+    pub(crate) _attacher_wake: iceoryx2::service::port_factory::event::PortFactory<Ipc>,
 }
 
 impl Attacher {
@@ -79,6 +81,9 @@ impl Attacher {
         let mut next_line_id = 0u64;
         let mut last_housekeeping = Instant::now();
         while !stop.load(Ordering::Relaxed) {
+            // Drain the wake-ups first, then work: a request sent after the drain comes with a
+            // notification that ends the next wait.
+            let _ = self.listener.try_wait(|_| {});
             let mut busy = false;
             while let Ok(line) = self.leaving.try_recv() {
                 debug!(line = line.id, "dropping a client line");
@@ -108,14 +113,16 @@ impl Attacher {
                 };
                 answer_bytes(&active, &serde_json::to_vec(&answer).unwrap_or_default());
             }
-            if last_housekeeping.elapsed() >= self.housekeeping_period {
+            let since_housekeeping = last_housekeeping.elapsed();
+            if since_housekeeping >= self.housekeeping_period {
                 // Ports of processes that died: removed from every service, so that their
                 // lines are seen to have no client and go.
                 self.node.try_cleanup_dead_nodes();
                 last_housekeeping = Instant::now();
-            }
-            if !busy {
-                std::thread::sleep(IDLE_SLEEP);
+            } else if !busy {
+                let _ = self
+                    .listener
+                    .timed_wait(|_| {}, self.housekeeping_period - since_housekeeping);
             }
         }
         debug!("attacher stopped");

@@ -31,10 +31,11 @@ impl ClientLine {
     }
 }
 
-/// The service thread's ends of the two channels to the attacher.
+/// The service thread's ends of the two channels to the attacher, and its wake-up.
 pub(crate) struct LineChannels {
     pub(crate) arriving: Receiver<ClientLine>,
     pub(crate) leaving: Sender<ClientLine>,
+    pub(crate) wake_attacher: iceoryx2::port::notifier::Notifier<Ipc>,
 }
 
 impl Server {
@@ -50,6 +51,7 @@ impl Server {
     /// progress (its request and response hold the port's memory: the line waits for it).
     pub(crate) fn let_departed_lines_go(&mut self) {
         let mut k = 0;
+        let mut gone = false;
         while k < self.lines.len() {
             let line = &self.lines[k];
             if line.has_client() || self.in_flight.iter().any(|flight| flight.line == line.id) {
@@ -57,11 +59,15 @@ impl Server {
                 continue;
             }
             let line = self.lines.swap_remove(k);
+            gone = true;
             debug!(line = line.id, "client line left");
             if let Err(returned) = self.line_channels.leaving.send(line) {
                 // The attacher has stopped (shutting down): drop it here.
                 drop(returned.0);
             }
+        }
+        if gone {
+            let _ = self.line_channels.wake_attacher.notify();
         }
     }
 }

@@ -32,7 +32,8 @@ use torqued_dynamics::pool::{KernelChoice, Pool, MAX_RUNNING};
 use torqued_shared::attach::MAX_ATTACH_ANSWER;
 use torqued_shared::catalog::Catalog;
 use torqued_shared::services::{
-    attach_service, catalog_service, iceoryx_config, wake_event_service, ATTACH_SERVICE_NAME,
+    attach_service, attacher_wake_event_service, catalog_service, iceoryx_config,
+    wake_event_service, ATTACH_SERVICE_NAME,
 };
 use tracing::{info, warn};
 
@@ -229,6 +230,15 @@ impl Server {
             ),
             None => None,
         };
+        let attacher_wake = attacher_wake_event_service(&node, true).map_err(|e| anyhow!(e))?;
+        let attacher_listener = attacher_wake
+            .listener_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot create the attacher's listener: {e:?}"))?;
+        let attacher_notifier = attacher_wake
+            .notifier_builder()
+            .create()
+            .map_err(|e| anyhow!("cannot create the attacher's notifier: {e:?}"))?;
         // iceoryx2 makes its global management segment writable by every user.
         crate::shm_files::make_private(instance, settings.group)?;
         let catalog_json = Arc::new(Mutex::new(catalog_json));
@@ -254,10 +264,12 @@ impl Server {
             arriving: arriving_tx,
             leaving: leaving_rx,
             wake: wake_notifier,
+            listener: attacher_listener,
             housekeeping_period: settings.housekeeping_period,
             realtime_priority: settings.realtime_priority,
             _attach: attach,
             _catalog: catalog,
+            _attacher_wake: attacher_wake,
         }
         .start(stop_attacher.clone())
         .context("cannot start the attacher thread")?;
@@ -274,6 +286,7 @@ impl Server {
         if let Some(priority) = settings.realtime_priority {
             if let Err(refused) = crate::realtime::make_current_thread_realtime(priority) {
                 stop_attacher.store(true, std::sync::atomic::Ordering::Relaxed);
+                let _ = attacher_notifier.notify();
                 let _ = attacher.join();
                 return Err(refused);
             }
@@ -299,7 +312,11 @@ impl Server {
         }
         Ok(Server {
             lines: Vec::with_capacity(torqued_shared::services::MAX_CLIENTS),
-            line_channels: LineChannels { arriving, leaving },
+            line_channels: LineChannels {
+                arriving,
+                leaving,
+                wake_attacher: attacher_notifier,
+            },
             catalog: catalog_document,
             catalog_json,
             catalog_capacity,

@@ -60,6 +60,7 @@ impl Server {
             self.finish_batches();
         }
         self.stop_attacher.store(true, Ordering::Relaxed);
+        let _ = self.line_channels.wake_attacher.notify();
         if let Some(attacher) = self.attacher.take() {
             if attacher.join().is_err() {
                 tracing::warn!("the attacher thread panicked");
