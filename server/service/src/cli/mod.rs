@@ -107,9 +107,10 @@ pub struct ServeArgs {
     /// later or with a smaller batch) instead of being written.
     #[arg(long, value_name = "MIB")]
     pub max_shared_memory_mib: Option<u64>,
-    /// Run the service thread (not the workers) under SCHED_FIFO at this priority (1–99), so
-    /// that ordinary processes never keep it from a core: for control loops that run under
-    /// SCHED_FIFO themselves. Needs root, CAP_SYS_NICE or `ulimit -r`; best with
+    /// Run the service thread (not the workers) under SCHED_FIFO at this priority (1–99), and
+    /// the attacher thread (clients coming and going) one below it, so that ordinary processes
+    /// never keep them from a core: for control loops that run under SCHED_FIFO themselves.
+    /// Needs root, CAP_SYS_NICE or `ulimit -r`; best with
     /// `--mode wait` (a spinning real-time thread holds its core, leaving it only the kernel's
     /// 5% real-time throttling margin for anything else).
     #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(u8).range(1..=99))]
