@@ -22,7 +22,17 @@ pub struct Removal {
 pub fn remove_if_unused(instance: &str) -> Removal {
     let dir = root_dir(instance);
     let nodes = Path::new(&dir).join("nodes");
-    let live_nodes = std::fs::read_dir(&nodes).map(|d| d.count()).unwrap_or(0);
+    // iceoryx2 keeps a directory per node there (beside its monitor and lock files): a node is
+    // a directory; any other entry left means something is still there too.
+    let (node_dirs, entries) = std::fs::read_dir(&nodes)
+        .map(|dir| {
+            dir.flatten().fold((0, 0), |(dirs, all), entry| {
+                let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+                (dirs + usize::from(is_dir), all + 1)
+            })
+        })
+        .unwrap_or((0, 0));
+    let live_nodes = if entries > 0 { node_dirs.max(1) } else { 0 };
     let mut removal = Removal {
         live_nodes,
         removed: Vec::new(),
