@@ -1,4 +1,4 @@
-//! The iceoryx2 port and sample types of a model's request-response service, client side.
+//! The iceoryx2 port and sample types of a handle's own request-response service, client side.
 
 use std::mem::MaybeUninit;
 

@@ -20,6 +20,7 @@ impl Server {
         // When the loop last found nothing to do after having had work; read only when idle, so
         // that the busy paths read no clock for it.
         let mut idle_since: Option<Instant> = None;
+        let mut attacher_ended = false;
         while !shutdown.load(Ordering::Relaxed) {
             if let Some(listener) = &self.wake_listener {
                 // Drain wake-ups first, then serve: a request sent after the drain comes with
@@ -37,6 +38,16 @@ impl Server {
             if served > 0 {
                 idle_since = None;
                 continue;
+            }
+            if self
+                .attacher
+                .as_ref()
+                .is_some_and(std::thread::JoinHandle::is_finished)
+            {
+                // Only a bug ends it early; without it no client can attach any more. Stop
+                // (answering what was received) and fail, for a supervisor to start it again.
+                attacher_ended = true;
+                break;
             }
             match &self.wake_listener {
                 // Just busy: keep polling a while, yielding the core, so that a client streaming
@@ -66,6 +77,10 @@ impl Server {
                 tracing::warn!("the attacher thread panicked");
             }
         }
+        anyhow::ensure!(
+            !attacher_ended,
+            "the attacher thread ended unexpectedly (no new client could attach): stopped"
+        );
         info!("torqued stopped");
         Ok(())
     }
