@@ -1134,6 +1134,96 @@ fn expected_status(
     }
 }
 
+/// Randomised attach requests (any bytes, and JSON with any model, dof and service name) are
+/// each answered with a refusal and its reason; the server keeps attaching real clients.
+#[test]
+fn randomised_attach_requests_are_refused_with_a_reason() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+    let server = ServerProcess::start("attach-fuzz", &["--model", "panda"]);
+    let node = raw_node(&server.instance);
+    let port = attach_service(&node, false)
+        .unwrap()
+        .client_builder()
+        .initial_max_slice_len(4096)
+        .allocation_strategy(AllocationStrategy::Static)
+        .create()
+        .unwrap();
+    let wake = attacher_wake_event_service(&node, false)
+        .unwrap()
+        .notifier_builder()
+        .create()
+        .unwrap();
+    let name = prop_oneof![
+        Just("panda".to_string()),
+        Just("atlas".to_string()),
+        Just(String::new()),
+        "[a-z/]{0,20}",
+        ".{0,80}",
+    ];
+    let service = prop_oneof![
+        Just("torqued/catalog".to_string()),
+        Just("torqued/attach".to_string()),
+        Just("torqued/client/".to_string()),
+        "torqued/client/[a-z0-9-]{0,20}/[0-9]{1,3}",
+        ".{0,300}",
+    ];
+    let json = (name, 0usize..20, service).prop_map(|(model, dof, service)| {
+        serde_json::to_vec(&AttachRequest {
+            model,
+            dof,
+            service,
+        })
+        .unwrap()
+    });
+    let strategy = prop_oneof![
+        json,
+        proptest::collection::vec(any::<u8>(), 0..1500),
+        Just(b"{}".to_vec()),
+        Just(br#"{"model": "panda", "dof": 7}"#.to_vec()),
+    ];
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases: 200,
+            failure_persistence: None,
+            ..Config::default()
+        },
+        proptest::test_runner::TestRng::deterministic_rng(
+            proptest::test_runner::RngAlgorithm::ChaCha,
+        ),
+    );
+    runner
+        .run(&strategy, |request| {
+            let pending = port
+                .loan_slice_uninit(request.len())
+                .unwrap()
+                .write_from_slice(&request)
+                .send()
+                .unwrap();
+            wake.notify().unwrap();
+            let deadline = Instant::now() + Duration::from_secs(10);
+            let answer: AttachAnswer = loop {
+                if let Some(answer) = pending.receive().unwrap() {
+                    break serde_json::from_slice(answer.payload()).unwrap();
+                }
+                prop_assert!(Instant::now() < deadline, "no answer");
+                std::thread::sleep(Duration::from_micros(50));
+            };
+            prop_assert!(!answer.attached, "{:?}", answer);
+            prop_assert!(!answer.reason.is_empty());
+            Ok(())
+        })
+        .unwrap();
+    let mut tau = [0.0; 7];
+    server
+        .client()
+        .model("panda")
+        .unwrap()
+        .gravity(&[0.3; 7], &mut tau)
+        .unwrap();
+    assert!(tau.iter().any(|t| t.abs() > 1.0), "{tau:?}");
+}
+
 /// Randomised hostile requests against a live server: every header field and payload length
 /// gets the status the protocol prescribes, the request id comes back, an ok answer has
 /// count · dof values and an error none, and the server keeps serving.
