@@ -42,4 +42,4 @@ pub struct AttachAnswer {
 /// Longest attach request (bytes of JSON) a server reads.
 pub const MAX_ATTACH_REQUEST: usize = 1024;
 /// Room for an answer (bytes of JSON).
-pub const MAX_ATTACH_ANSWER: usize = 1024;
+pub const MAX_ATTACH_ANSWER: usize = 4096;

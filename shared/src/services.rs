@@ -32,6 +32,8 @@ pub const MAX_CLIENTS: usize = 64;
 pub const MAX_NODES: usize = 128;
 /// Requests one client may have in flight.
 pub const MAX_ACTIVE_REQUESTS_PER_CLIENT: usize = 16;
+/// Requests one client may have in flight on the catalog and attach services.
+pub const BYTE_REQUESTS_PER_CLIENT: usize = 2;
 
 /// The service of one client handle: `torqued/client/<client>/<handle>`, where `client` is
 /// unique to the client's process and `handle` counts its handles.
@@ -165,8 +167,8 @@ pub fn catalog_service<S: iceoryx2::service::Service>(
     byte_service(node, CATALOG_SERVICE_NAME, serve)
 }
 
-/// A request-response service of bytes both ways, with two requests per client in flight and
-/// one answer each (the catalog's and the attach service's QoS).
+/// A request-response service of bytes both ways, with [`BYTE_REQUESTS_PER_CLIENT`] requests
+/// per client in flight and one answer each (the catalog's and the attach service's QoS).
 fn byte_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
     name: &str,
@@ -179,8 +181,8 @@ fn byte_service<S: iceoryx2::service::Service>(
         .max_clients(MAX_CLIENTS)
         .max_servers(1)
         .max_nodes(MAX_NODES)
-        .max_active_requests_per_client(2)
-        .max_loaned_requests(2)
+        .max_active_requests_per_client(BYTE_REQUESTS_PER_CLIENT)
+        .max_loaned_requests(BYTE_REQUESTS_PER_CLIENT)
         .max_response_buffer_size(1)
         .max_borrowed_responses_per_pending_response(1)
         .enable_fire_and_forget_requests(false);

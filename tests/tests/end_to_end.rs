@@ -116,48 +116,74 @@ struct RawClient {
     _service: torqued_shared::services::ModelServiceFactory<ipc::Service>,
 }
 
+/// A client of the attach service that sends whatever bytes it is given, and wakes the
+/// attacher after each request as clients do.
+struct AttachClient {
+    port: iceoryx2::port::client::Client<ipc::Service, [u8], (), [u8], ()>,
+    wake: iceoryx2::port::notifier::Notifier<ipc::Service>,
+}
+
+impl AttachClient {
+    fn open(node: &Node<ipc::Service>) -> AttachClient {
+        let port = attach_service(node, false)
+            .unwrap()
+            .client_builder()
+            .initial_max_slice_len(4096)
+            .allocation_strategy(AllocationStrategy::Static)
+            .create()
+            .unwrap();
+        let wake = attacher_wake_event_service(node, false)
+            .unwrap()
+            .notifier_builder()
+            .create()
+            .unwrap();
+        AttachClient { port, wake }
+    }
+
+    /// Sends `request` and returns the server's answer (within 10 s).
+    fn ask(&self, request: &[u8]) -> AttachAnswer {
+        let pending = self
+            .port
+            .loan_slice_uninit(request.len())
+            .unwrap()
+            .write_from_slice(request)
+            .send()
+            .unwrap();
+        self.wake.notify().unwrap();
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            if let Some(answer) = pending.receive().unwrap() {
+                return serde_json::from_slice(answer.payload()).unwrap();
+            }
+            assert!(Instant::now() < deadline, "no attach answer");
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    }
+}
+
 /// Asks the server to attach `service` as `model` (`dof` degrees of freedom); its answer.
 fn attach(node: &Node<ipc::Service>, model: &str, dof: usize, service: &str) -> AttachAnswer {
-    let attach = attach_service(node, false).unwrap();
-    let port = attach
-        .client_builder()
-        .initial_max_slice_len(1024)
-        .allocation_strategy(AllocationStrategy::Static)
-        .create()
-        .unwrap();
     let request = serde_json::to_vec(&AttachRequest {
         model: model.to_string(),
         dof,
         service: service.to_string(),
     })
     .unwrap();
-    let pending = port
-        .loan_slice_uninit(request.len())
-        .unwrap()
-        .write_from_slice(&request)
-        .send()
-        .unwrap();
-    wake_attacher(node);
-    let deadline = Instant::now() + Duration::from_secs(10);
-    loop {
-        if let Some(answer) = pending.receive().unwrap() {
-            return serde_json::from_slice(answer.payload()).unwrap();
-        }
-        assert!(Instant::now() < deadline, "no attach answer");
-        std::thread::sleep(Duration::from_micros(50));
-    }
+    AttachClient::open(node).ask(&request)
 }
 
-/// What clients do after a catalog or attach request (the attacher would otherwise see it
-/// only at its next housekeeping).
-fn wake_attacher(node: &Node<ipc::Service>) {
-    attacher_wake_event_service(node, false)
-        .unwrap()
-        .notifier_builder()
-        .create()
-        .unwrap()
-        .notify()
-        .unwrap();
+/// A proptest runner with a fixed seed: the same cases on every run.
+fn deterministic_runner(cases: u32) -> proptest::test_runner::TestRunner {
+    proptest::test_runner::TestRunner::new_with_rng(
+        proptest::test_runner::Config {
+            cases,
+            failure_persistence: None,
+            ..proptest::test_runner::Config::default()
+        },
+        proptest::test_runner::TestRng::deterministic_rng(
+            proptest::test_runner::RngAlgorithm::ChaCha,
+        ),
+    )
 }
 
 fn raw_node(instance: &str) -> Node<ipc::Service> {
@@ -322,27 +348,7 @@ fn bad_attach_requests_are_refused_and_departed_handles_free_their_lines() {
         assert!(answer.reason.contains(reason), "{answer:?}");
     }
     // Not JSON at all.
-    let port = attach_service(&node, false)
-        .unwrap()
-        .client_builder()
-        .initial_max_slice_len(16)
-        .create()
-        .unwrap();
-    let pending = port
-        .loan_slice_uninit(5)
-        .unwrap()
-        .write_from_slice(b"hello")
-        .send()
-        .unwrap();
-    wake_attacher(&node);
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let answer: AttachAnswer = loop {
-        if let Some(answer) = pending.receive().unwrap() {
-            break serde_json::from_slice(answer.payload()).unwrap();
-        }
-        assert!(Instant::now() < deadline, "no answer");
-        std::thread::sleep(Duration::from_micros(50));
-    };
+    let answer = AttachClient::open(&node).ask(b"hello");
     assert!(
         answer.reason.contains("not an attach request"),
         "{answer:?}"
@@ -1139,21 +1145,9 @@ fn expected_status(
 #[test]
 fn randomised_attach_requests_are_refused_with_a_reason() {
     use proptest::prelude::*;
-    use proptest::test_runner::{Config, TestRunner};
     let server = ServerProcess::start("attach-fuzz", &["--model", "panda"]);
     let node = raw_node(&server.instance);
-    let port = attach_service(&node, false)
-        .unwrap()
-        .client_builder()
-        .initial_max_slice_len(4096)
-        .allocation_strategy(AllocationStrategy::Static)
-        .create()
-        .unwrap();
-    let wake = attacher_wake_event_service(&node, false)
-        .unwrap()
-        .notifier_builder()
-        .create()
-        .unwrap();
+    let client = AttachClient::open(&node);
     let name = prop_oneof![
         Just("panda".to_string()),
         Just("atlas".to_string()),
@@ -1166,7 +1160,7 @@ fn randomised_attach_requests_are_refused_with_a_reason() {
         Just("torqued/attach".to_string()),
         Just("torqued/client/".to_string()),
         "torqued/client/[a-z0-9-]{0,20}/[0-9]{1,3}",
-        ".{0,300}",
+        ".{0,900}",
     ];
     let json = (name, 0usize..20, service).prop_map(|(model, dof, service)| {
         serde_json::to_vec(&AttachRequest {
@@ -1182,33 +1176,9 @@ fn randomised_attach_requests_are_refused_with_a_reason() {
         Just(b"{}".to_vec()),
         Just(br#"{"model": "panda", "dof": 7}"#.to_vec()),
     ];
-    let mut runner = TestRunner::new_with_rng(
-        Config {
-            cases: 200,
-            failure_persistence: None,
-            ..Config::default()
-        },
-        proptest::test_runner::TestRng::deterministic_rng(
-            proptest::test_runner::RngAlgorithm::ChaCha,
-        ),
-    );
-    runner
+    deterministic_runner(200)
         .run(&strategy, |request| {
-            let pending = port
-                .loan_slice_uninit(request.len())
-                .unwrap()
-                .write_from_slice(&request)
-                .send()
-                .unwrap();
-            wake.notify().unwrap();
-            let deadline = Instant::now() + Duration::from_secs(10);
-            let answer: AttachAnswer = loop {
-                if let Some(answer) = pending.receive().unwrap() {
-                    break serde_json::from_slice(answer.payload()).unwrap();
-                }
-                prop_assert!(Instant::now() < deadline, "no answer");
-                std::thread::sleep(Duration::from_micros(50));
-            };
+            let answer = client.ask(&request);
             prop_assert!(!answer.attached, "{:?}", answer);
             prop_assert!(!answer.reason.is_empty());
             Ok(())
@@ -1230,7 +1200,6 @@ fn randomised_attach_requests_are_refused_with_a_reason() {
 #[test]
 fn randomised_hostile_requests_get_the_prescribed_status() {
     use proptest::prelude::*;
-    use proptest::test_runner::{Config, TestRunner};
     const MAX_BATCH: u32 = 4;
     let server = ServerProcess::start("fuzz", &["--model", "panda", "--max-batch", "4"]);
     let raw = RawClient::open(&server.instance, "panda");
@@ -1283,16 +1252,7 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
     let seen = std::cell::RefCell::new(std::collections::BTreeMap::<u32, usize>::new());
     // A fixed seed: the same 600 cases on every run (the check that every status was reached
     // must not depend on luck).
-    let mut runner = TestRunner::new_with_rng(
-        Config {
-            cases: 600,
-            failure_persistence: None,
-            ..Config::default()
-        },
-        proptest::test_runner::TestRng::deterministic_rng(
-            proptest::test_runner::RngAlgorithm::ChaCha,
-        ),
-    );
+    let mut runner = deterministic_runner(600);
     runner
         .run(
             &strategy,

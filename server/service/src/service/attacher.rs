@@ -14,7 +14,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
-use torqued_shared::attach::{AttachAnswer, AttachRequest, MAX_ATTACH_REQUEST};
+use torqued_shared::attach::{AttachAnswer, AttachRequest, MAX_ATTACH_ANSWER, MAX_ATTACH_REQUEST};
 use torqued_shared::services::{
     model_service, AttachServiceFactory, CatalogServiceFactory, CLIENT_SERVICE_PREFIX,
     MAX_ACTIVE_REQUESTS_PER_CLIENT, MAX_CLIENTS,
@@ -111,7 +111,7 @@ impl Attacher {
                         }
                     }
                 };
-                answer_bytes(&active, &serde_json::to_vec(&answer).unwrap_or_default());
+                answer_bytes(&active, &answer_json(answer));
             }
             let since_housekeeping = last_housekeeping.elapsed();
             if since_housekeeping >= self.housekeeping_period {
@@ -175,7 +175,7 @@ impl Attacher {
             let served: Vec<&str> = self.models.iter().map(|m| m.name.as_str()).collect();
             return Err(format!(
                 "no model named '{}' is served here (served: {})",
-                request.model,
+                echoed(&request.model),
                 served.join(", ")
             ));
         };
@@ -184,21 +184,22 @@ impl Attacher {
             return Err(format!(
                 "model '{}' has {dof} degrees of freedom here, the client expected {}: open \
                  a new handle (the server was restarted with another model under this name)",
-                request.model, request.dof
+                echoed(&request.model),
+                request.dof
             ));
         }
         if !request.service.starts_with(CLIENT_SERVICE_PREFIX) {
             return Err(format!(
                 "service '{}' is not a client's (they start with '{CLIENT_SERVICE_PREFIX}')",
-                request.service
+                echoed(&request.service)
             ));
         }
         let service = model_service(&self.node, &request.service, false)
-            .map_err(|e| format!("cannot open the client's service: {e}"))?;
+            .map_err(|e| format!("cannot open the client's service: {}", echoed(&e)))?;
         if service.dynamic_config().number_of_clients() == 0 {
             return Err(format!(
                 "service '{}' has no client port (create it before attaching)",
-                request.service
+                echoed(&request.service)
             ));
         }
         if service.dynamic_config().number_of_servers() > 0 {
@@ -243,6 +244,48 @@ impl Attacher {
         debug!(line = id, model = %request.model, service = %request.service, "attached");
         Ok(())
     }
+}
+
+/// Stops the attacher thread (sets `stop`, wakes it) and waits for it.
+pub(crate) fn stop(
+    attacher: JoinHandle<()>,
+    stop: &AtomicBool,
+    wake: &iceoryx2::port::notifier::Notifier<Ipc>,
+) {
+    stop.store(true, Ordering::Relaxed);
+    let _ = wake.notify();
+    if attacher.join().is_err() {
+        warn!("the attacher thread panicked");
+    }
+}
+
+/// The answer as JSON, in at most [`MAX_ATTACH_ANSWER`] bytes: a refusal whose reason would not
+/// fit says so instead (a client must get an answer).
+fn answer_json(answer: AttachAnswer) -> Vec<u8> {
+    match serde_json::to_vec(&answer) {
+        Ok(json) if json.len() <= MAX_ATTACH_ANSWER => json,
+        _ => serde_json::to_vec(&AttachAnswer {
+            attached: answer.attached,
+            reason: "refused (its reason is too long to send)".to_string(),
+        })
+        .unwrap_or_default(),
+    }
+}
+
+/// Longest piece of a client's text a refusal repeats, so that the reason stays readable and
+/// its answer fits the attach port's slots.
+const MAX_ECHOED: usize = 200;
+
+/// `text` as a refusal repeats it: cut after [`MAX_ECHOED`] bytes (at a character boundary).
+fn echoed(text: &str) -> String {
+    if text.len() <= MAX_ECHOED {
+        return text.to_string();
+    }
+    let mut end = MAX_ECHOED;
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!("{}…", &text[..end])
 }
 
 type ByteActive = iceoryx2::active_request::ActiveRequest<Ipc, [u8], (), [u8], ()>;

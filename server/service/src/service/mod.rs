@@ -44,8 +44,6 @@ use catalog::catalog_entry;
 use lines::{ClientLine, LineChannels};
 use ports::{ByteServer, Ipc};
 
-/// Requests one client may have in flight on the catalog and attach services (their QoS).
-const BYTE_REQUESTS_PER_CLIENT: usize = 2;
 /// Room in the catalog's slots beyond its JSON at start-up, for the payloads attached later
 /// (each adds its link, mass and inertia: a few hundred bytes).
 const CATALOG_HEADROOM: usize = 16 * 1024;
@@ -285,9 +283,7 @@ impl Server {
         // After the workers are started: threads inherit their creator's policy.
         if let Some(priority) = settings.realtime_priority {
             if let Err(refused) = crate::realtime::make_current_thread_realtime(priority) {
-                stop_attacher.store(true, std::sync::atomic::Ordering::Relaxed);
-                let _ = attacher_notifier.notify();
-                let _ = attacher.join();
+                attacher::stop(attacher, &stop_attacher, &attacher_notifier);
                 return Err(refused);
             }
             if settings.mode == Mode::Spin {
@@ -337,7 +333,7 @@ impl Server {
 /// A server port on a bytes-both-ways service (catalog, attach) whose answers are at most
 /// `capacity` bytes: one fixed-size segment.
 fn byte_server(
-    service: &torqued_shared::services::CatalogServiceFactory<Ipc>,
+    service: &torqued_shared::services::ByteServiceFactory<Ipc>,
     capacity: usize,
 ) -> Result<ByteServer, iceoryx2::service::port_factory::server::ServerCreateError> {
     service
@@ -346,7 +342,8 @@ fn byte_server(
         .allocation_strategy(AllocationStrategy::Static)
         .max_loaned_responses_per_request(1)
         .override_response_preallocation(|_| {
-            torqued_shared::services::MAX_CLIENTS * BYTE_REQUESTS_PER_CLIENT
+            torqued_shared::services::MAX_CLIENTS
+                * torqued_shared::services::BYTE_REQUESTS_PER_CLIENT
         })
         .create()
 }

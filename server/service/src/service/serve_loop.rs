@@ -70,12 +70,12 @@ impl Server {
             self.advance_batches();
             self.finish_batches();
         }
-        self.stop_attacher.store(true, Ordering::Relaxed);
-        let _ = self.line_channels.wake_attacher.notify();
         if let Some(attacher) = self.attacher.take() {
-            if attacher.join().is_err() {
-                tracing::warn!("the attacher thread panicked");
-            }
+            super::attacher::stop(
+                attacher,
+                &self.stop_attacher,
+                &self.line_channels.wake_attacher,
+            );
         }
         anyhow::ensure!(
             !attacher_ended,
