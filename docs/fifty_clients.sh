@@ -4,10 +4,11 @@
 # usage: docs/fifty_clients.sh INSTANCE   (run from the repository root)
 # CONTROL_PREFIX runs the control loop under another command, e.g. CONTROL_PREFIX="chrt -f 60"
 # for SCHED_FIFO (with a server started with --realtime-priority). BIN: where load_client is
-# (default ./target/release).
+# (default ./target/release). CONTROL_ARGS: more load_client arguments for the control loop,
+# e.g. CONTROL_ARGS="--polling busy".
 I=$1
 BIN=${BIN:-./target/release}
-${CONTROL_PREFIX:-} $BIN/load_client --instance $I --model panda --period-us 1000 --duration-ms 4000 > /tmp/ctl50.json &
+${CONTROL_PREFIX:-} $BIN/load_client --instance $I --model panda --period-us 1000 --duration-ms 4000 ${CONTROL_ARGS:-} > /tmp/ctl50.json &
 ctl=$!
 sleep 0.5
 for k in $(seq 1 50); do

@@ -1,6 +1,7 @@
 //! `--realtime-priority P`: the service thread runs under SCHED_FIFO at P and answers, the
 //! attacher thread at P − 1, the workers stay ordinary; out-of-range priorities are refused;
-//! where this process may not use SCHED_FIFO, the server refuses to start and says why.
+//! where this process may not use SCHED_FIFO, the server refuses to start and says why; under
+//! SCHED_FIFO the workers, not the service thread, evaluate the large batches.
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -15,6 +16,34 @@ fn may_use_fifo() -> bool {
         .unwrap()
 }
 
+/// The fields of a thread's /proc stat from the third (state) on, and its name.
+fn thread_stat(pid: u32, tid: u32) -> Option<(Vec<String>, String)> {
+    // A thread may end between the listing and the read.
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/stat")).ok()?;
+    let fields = stat[stat.rfind(')').unwrap() + 2..]
+        .split(' ')
+        .map(str::to_string)
+        .collect();
+    let name = stat[stat.find('(').unwrap() + 1..stat.rfind(')').unwrap()].to_string();
+    Some((fields, name))
+}
+
+/// CPU time (user + system, clock ticks) of every thread of `pid`, with its id and name.
+fn thread_cpu_ticks(pid: u32) -> Vec<(u32, u64, String)> {
+    let mut threads = Vec::new();
+    for entry in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
+        let Ok(entry) = entry else { continue };
+        let tid: u32 = entry.file_name().to_str().unwrap().parse().unwrap();
+        let Some((fields, name)) = thread_stat(pid, tid) else {
+            continue;
+        };
+        // utime and stime are fields 14 and 15.
+        let ticks = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
+        threads.push((tid, ticks, name));
+    }
+    threads
+}
+
 /// (thread id, policy, real-time priority, name) of every thread of `pid`, from /proc (fields
 /// 41 and 40 of each thread's stat, and its comm).
 fn thread_policies(pid: u32) -> Vec<(u32, u32, u32, String)> {
@@ -22,13 +51,10 @@ fn thread_policies(pid: u32) -> Vec<(u32, u32, u32, String)> {
     for entry in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
         let Ok(entry) = entry else { continue };
         let tid: u32 = entry.file_name().to_str().unwrap().parse().unwrap();
-        // A thread may end between the listing and the read.
-        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/stat")) else {
+        let Some((fields, name)) = thread_stat(pid, tid) else {
             continue;
         };
-        let fields: Vec<&str> = stat[stat.rfind(')').unwrap() + 2..].split(' ').collect();
         // Fields from the third on: rt_priority is field 40, policy field 41.
-        let name = stat[stat.find('(').unwrap() + 1..stat.rfind(')').unwrap()].to_string();
         threads.push((
             tid,
             fields[38].parse().unwrap(),
@@ -122,4 +148,110 @@ fn the_service_and_attacher_threads_run_under_fifo_or_the_server_says_why_not() 
         .gravity(&[0.1; 7], &mut tau)
         .unwrap();
     assert!(tau.iter().any(|t| t.abs() > 1.0), "{tau:?}");
+}
+
+/// Under SCHED_FIFO a service thread that evaluated a steady stream of large batches itself
+/// would use its core beyond the kernel's real-time share and be stopped for the rest of
+/// every second, every client waiting. Twelve clients (more than the pool's eight batch
+/// slots, so that batches queue) send batches of 2000 for a while: every answer is right, and
+/// the worker, not the service thread, did the computing.
+#[test]
+fn under_fifo_the_workers_evaluate_the_large_batches_and_every_answer_is_right() {
+    if !may_use_fifo() {
+        eprintln!("SCHED_FIFO not permitted here: the refusal is checked by the test above");
+        let stderr = serve_fails(&["--workers", "2", "--realtime-priority", "10"]);
+        assert!(stderr.contains("SCHED_FIFO"), "{stderr}");
+        return;
+    }
+    let server = ServerProcess::start(
+        "rt-batches",
+        &[
+            "--model",
+            "panda",
+            "--mode",
+            "wait",
+            "--workers",
+            "2",
+            "--realtime-priority",
+            "10",
+        ],
+    );
+    let before = thread_cpu_ticks(server.pid());
+    let clients: Vec<_> = (0..12)
+        .map(|k| {
+            Command::new(binary("load_client"))
+                .args(["--instance", &server.instance, "--model", "panda"])
+                .args([
+                    "--batch",
+                    "2000",
+                    "--batch-every",
+                    "1",
+                    "--duration-ms",
+                    "1500",
+                ])
+                .args(["--seed", &k.to_string(), "--timeout-ms", "20000"])
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let mut batches = 0;
+    for child in clients {
+        let output = wait_bounded(child, Duration::from_secs(60));
+        assert!(output.status.success(), "{output:?}");
+        let summary: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+        assert_eq!(summary["mismatches"], 0, "{summary}");
+        assert_eq!(summary["errors"], serde_json::json!({}), "{summary}");
+        assert_eq!(summary["ok"], summary["calls"], "{summary}");
+        batches += summary["ok"].as_u64().unwrap();
+    }
+    assert!(batches >= 12, "{batches} batches answered");
+    let after = thread_cpu_ticks(server.pid());
+    let used = |name: &dyn Fn(u32, &str) -> bool| -> u64 {
+        after
+            .iter()
+            .filter(|t| name(t.0, &t.2))
+            .map(|t| {
+                let earlier = before.iter().find(|b| b.0 == t.0).map_or(0, |b| b.1);
+                t.1 - earlier
+            })
+            .sum()
+    };
+    let workers = used(&|_, name| name.starts_with("torqued-worker"));
+    // The worker's CPU time is at least what the batches take to compute (the same kernels,
+    // one thread, in this process), give or take; before, the service thread evaluated
+    // batches below 2048 configurations itself and the worker never woke (0 ticks).
+    let per_batch = cheapest_batch_seconds(2000);
+    let ticks_per_second = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
+    let computing_ticks = batches as f64 * per_batch * ticks_per_second;
+    assert!(
+        workers as f64 >= 0.5 * computing_ticks,
+        "{batches} batches: the worker used {workers} ticks, computing them takes \
+         {computing_ticks:.1}"
+    );
+    eprintln!(
+        "{batches} batches: worker {workers} ticks, computing them takes {computing_ticks:.1}"
+    );
+}
+
+/// The least time, of a few tries, one thread takes to evaluate a Panda batch of `count`
+/// inverse-dynamics configurations in this process.
+fn cheapest_batch_seconds(count: usize) -> f64 {
+    use torqued_dynamics::inputs::random_wire_batch;
+    use torqued_dynamics::model::source::{load_model, LoadOptions};
+    use torqued_dynamics::operation::Operation;
+    use torqued_dynamics::pool::{KernelChoice, Pool};
+    let model = std::sync::Arc::new(load_model("panda", LoadOptions::default()).unwrap());
+    let dof = model.dof();
+    let input = random_wire_batch(&model, Operation::InverseDynamics, count, 7);
+    let mut output = vec![std::mem::MaybeUninit::new(0.0); count * dof];
+    let mut pool = Pool::new(vec![model], 1, KernelChoice::Auto);
+    (0..5)
+        .map(|_| {
+            let started = std::time::Instant::now();
+            assert!(pool.evaluate(0, Operation::InverseDynamics, &input, &mut output));
+            started.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
 }

@@ -67,6 +67,9 @@ pub(crate) fn wait_for(
                 });
             }
         }
+        if connection.options.polling == Polling::Busy {
+            continue;
+        }
         if connection.options.polling == Polling::Sleep || waited > spin + YIELD_PHASE {
             std::thread::sleep(Duration::from_micros(20));
         } else if waited > spin {

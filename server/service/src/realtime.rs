@@ -43,3 +43,23 @@ pub fn make_thread_realtime(thread: &str, priority: u8) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// The kernel's real-time throttling, as `runtime of period` from
+/// `/proc/sys/kernel/sched_rt_{runtime,period}_us`: real-time threads of a core that use more
+/// than the runtime in a period are stopped for the rest of it ("off": -1, no throttling).
+pub fn throttling() -> String {
+    let read = |name: &str| {
+        std::fs::read_to_string(format!("/proc/sys/kernel/{name}"))
+            .ok()
+            .and_then(|text| text.trim().parse::<i64>().ok())
+    };
+    match (read("sched_rt_runtime_us"), read("sched_rt_period_us")) {
+        (Some(-1), _) => "off (sched_rt_runtime_us = -1)".to_string(),
+        (Some(runtime), Some(period)) => format!(
+            "{} ms of every {} ms (sched_rt_runtime_us, sched_rt_period_us)",
+            runtime / 1000,
+            period / 1000
+        ),
+        _ => "unknown".to_string(),
+    }
+}

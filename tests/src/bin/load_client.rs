@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use torqued_client::{Client, ClientOptions, ModelHandle, Operation};
+use torqued_client::{Client, ClientOptions, ModelHandle, Operation, Polling};
 use torqued_dynamics::algorithm::batch::evaluate_scalar;
 use torqued_dynamics::algorithm::data::Data;
 use torqued_dynamics::inputs::random_wire_batch;
@@ -49,6 +49,27 @@ struct Args {
     /// Timeout of one call, in milliseconds.
     #[arg(long, default_value_t = 5000)]
     timeout_ms: u64,
+    /// How the client waits for an answer: spin (then yield, then sleep: the library's
+    /// default), sleep, or busy (spin until the answer; for a control loop under SCHED_FIFO).
+    #[arg(long, value_enum, default_value_t = WaitArg::Spin)]
+    polling: WaitArg,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum WaitArg {
+    Spin,
+    Sleep,
+    Busy,
+}
+
+impl From<WaitArg> for Polling {
+    fn from(arg: WaitArg) -> Self {
+        match arg {
+            WaitArg::Spin => Polling::Spin,
+            WaitArg::Sleep => Polling::Sleep,
+            WaitArg::Busy => Polling::Busy,
+        }
+    }
 }
 
 struct Target {
@@ -72,6 +93,7 @@ fn main() {
     let args = Args::parse();
     let options = ClientOptions {
         timeout: Duration::from_millis(args.timeout_ms),
+        polling: args.polling.into(),
         ..ClientOptions::default()
     };
     let client = Client::connect_with(&args.instance, options).expect("connect");

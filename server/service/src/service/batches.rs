@@ -13,10 +13,20 @@ use super::answer::{reject_non_finite, send_written};
 use super::ports::{ActiveRequest, LoanedResponse};
 use super::Server;
 
+/// A real-time service thread still evaluates batches up to this size at once (a few
+/// microseconds); larger ones go to the workers.
+const REALTIME_INLINE_BATCH: usize = 16;
+/// How many batches a real-time service thread keeps in progress or queued for the pool
+/// (one per client handle at most, usually); beyond it a batch is evaluated as without
+/// real-time priority.
+const MAX_QUEUED: usize = torqued_shared::services::MAX_CLIENTS;
 /// How a large batch is being evaluated.
 pub(crate) enum Progress {
     /// Published to the pool; its workers and the service thread claim parts of it.
     Shared(Ticket),
+    /// Waiting for a free pool slot: a real-time service thread evaluates no large batch
+    /// itself (see [`Server::start_batch`]).
+    Queued { model: usize, count: usize },
     /// Evaluated by the service thread alone, one bite per turn of the loop.
     Here {
         model: usize,
@@ -44,6 +54,27 @@ pub(crate) struct InFlight {
 }
 
 impl InFlight {
+    /// Hands a queued batch to the pool if it has a free slot; true if it did.
+    fn submit_queued(&mut self, pool: &mut Pool) -> bool {
+        let Progress::Queued { model, count } = self.progress else {
+            return false;
+        };
+        let input = self.request.payload().as_ptr();
+        let output = self.response.payload_mut().as_mut_ptr().cast();
+        let loads = self.loads.as_deref().unwrap_or(&NO_LOADS);
+        // SAFETY: the request and the response, which own `input` (count · input stride
+        // values, checked with the request) and `output` (loaned with count · output stride
+        // values), and the boxed loads stay in this record, untouched by the service thread,
+        // until `finish_batches` sees the pool report the ticket done.
+        match unsafe { pool.submit(model, self.op, loads, input, count, output) } {
+            Some(ticket) => {
+                self.progress = Progress::Shared(ticket);
+                true
+            }
+            None => false,
+        }
+    }
+
     /// Evaluates the next bite of a batch the service thread runs alone; false if this batch
     /// is not one, or has nothing left.
     pub(crate) fn bite(&mut self, pool: &mut Pool) -> bool {
@@ -88,6 +119,33 @@ impl Server {
         input: &[f64],
         output: &mut [std::mem::MaybeUninit<f64>],
     ) -> Option<(Progress, Option<Box<Loads>>)> {
+        if self.batches_on_workers
+            && count > REALTIME_INLINE_BATCH
+            && self.in_flight.len() < MAX_QUEUED
+        {
+            // A real-time service thread that computed the large batches itself would, under
+            // a steady stream of them, use its core beyond the kernel's real-time share
+            // (sched_rt_runtime_us, 95%) and be stopped for the rest of each second (50 ms):
+            // every client, the control loop's included, would wait that long. The workers
+            // (ordinary threads) take them; the batch waits for a pool slot if none is free.
+            let loads = (!self.loads.is_none()).then(|| Box::new(self.loads.clone()));
+            // SAFETY: as for the submission below.
+            let ticket = unsafe {
+                self.pool.submit(
+                    model,
+                    op,
+                    loads.as_deref().unwrap_or(&NO_LOADS),
+                    input.as_ptr(),
+                    count,
+                    output.as_mut_ptr().cast(),
+                )
+            };
+            let progress = match ticket {
+                Some(ticket) => Progress::Shared(ticket),
+                None => Progress::Queued { model, count },
+            };
+            return Some((progress, loads));
+        }
         if count < service_bite(op) || self.in_flight.len() >= MAX_RUNNING {
             return None;
         }
@@ -121,20 +179,38 @@ impl Server {
 
     /// One bite of work on the large batches: of a batch the service thread runs alone if
     /// there is one, otherwise of the batches shared with the pool.
-    pub(crate) fn advance_batches(&mut self) {
+    /// Returns whether it did anything (a bite, a claim helped with, a queued batch handed
+    /// to the pool). With `batches_on_workers` it computes nothing: it hands queued batches to
+    /// the pool, in arrival order, as slots free up.
+    pub(crate) fn advance_batches(&mut self) -> bool {
         let pool = &mut self.pool;
+        if self.batches_on_workers {
+            let mut submitted = false;
+            for flight in &mut self.in_flight {
+                if matches!(flight.progress, Progress::Queued { .. }) {
+                    if !flight.submit_queued(pool) {
+                        break;
+                    }
+                    submitted = true;
+                }
+            }
+            return submitted;
+        }
         if self.in_flight.iter_mut().any(|flight| flight.bite(pool)) {
-            return;
+            return true;
         }
-        if !self.pool.help(SERVICE_BITE) {
-            // Nothing left to claim: the rest is held by workers. Where they share the cores
-            // with other threads (clients, on a small machine), let them run.
-            std::thread::yield_now();
+        if self.pool.help(SERVICE_BITE) {
+            return true;
         }
+        // Nothing left to claim: the rest is held by workers. Where they share the cores
+        // with other threads (clients, on a small machine), let them run.
+        std::thread::yield_now();
+        false
     }
 
-    /// Sends the responses of the large batches that are complete.
-    pub(crate) fn finish_batches(&mut self) {
+    /// Sends the responses of the large batches that are complete; returns how many.
+    pub(crate) fn finish_batches(&mut self) -> usize {
+        let mut finished = 0;
         let mut k = 0;
         while k < self.in_flight.len() {
             let finite = match self.in_flight[k].progress {
@@ -153,6 +229,7 @@ impl Server {
                 }
             };
             let done = self.in_flight.swap_remove(k);
+            finished += 1;
             if !finite {
                 // SAFETY: the batch is complete (see the send below): every value is written.
                 unsafe {
@@ -177,5 +254,6 @@ impl Server {
             // `answer`).
             unsafe { send_written(done.response, header) };
         }
+        finished
     }
 }

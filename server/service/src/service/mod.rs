@@ -28,7 +28,7 @@ use anyhow::{anyhow, Context};
 use iceoryx2::prelude::*;
 use torqued_dynamics::model::source::load_model;
 use torqued_dynamics::model::Model;
-use torqued_dynamics::pool::{KernelChoice, Pool, MAX_RUNNING};
+use torqued_dynamics::pool::{KernelChoice, Pool};
 use torqued_shared::attach::MAX_ATTACH_ANSWER;
 use torqued_shared::catalog::Catalog;
 use torqued_shared::services::{
@@ -150,6 +150,9 @@ pub struct Server {
     pool: Pool,
     memory: memory::MemoryGuard,
     in_flight: Vec<InFlight>,
+    /// Under `--realtime-priority` with workers: large batches are evaluated by the workers
+    /// only, never by the service thread (see `start_batch`).
+    batches_on_workers: bool,
     mode: Mode,
     max_batch: usize,
     attacher: Option<JoinHandle<()>>,
@@ -289,12 +292,23 @@ impl Server {
             if settings.mode == Mode::Spin {
                 warn!(
                     priority,
+                    throttling = %crate::realtime::throttling(),
                     "a spinning SCHED_FIFO service thread holds its core: other processes get \
-                     it only in the kernel's real-time throttling margin"
+                     it only in the kernel's real-time throttling margin, and the kernel stops \
+                     the thread for that margin of every period (answers wait that long); \
+                     prefer --mode wait"
+                );
+            }
+            if pool.threads() < 2 {
+                warn!(
+                    "no worker threads (--workers 1): the SCHED_FIFO service thread evaluates the large batches \
+                     itself, and under a steady stream of them the kernel's real-time \
+                     throttling stops it for part of every period"
                 );
             }
             info!(priority, "service thread under SCHED_FIFO");
         }
+        let batches_on_workers = settings.realtime_priority.is_some() && pool.threads() > 1;
 
         info!(
             instance,
@@ -320,7 +334,8 @@ impl Server {
             wake_listener,
             pool,
             memory: memory::MemoryGuard::new(instance, settings.max_shared_memory),
-            in_flight: Vec::with_capacity(MAX_RUNNING),
+            in_flight: Vec::with_capacity(torqued_shared::services::MAX_CLIENTS),
+            batches_on_workers,
             mode: settings.mode,
             max_batch: settings.max_batch,
             attacher: Some(attacher),

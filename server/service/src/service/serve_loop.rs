@@ -13,6 +13,10 @@ const WAIT_PERIOD: Duration = Duration::from_millis(100);
 /// In wait mode, how long after its last request or batch the service thread polls before it
 /// sleeps on the wake-up event.
 const WAIT_MODE_POLL: Duration = Duration::from_micros(300);
+/// Longest sleep in wait mode while the workers alone have batches in progress (under
+/// `--realtime-priority`, where the service thread computes none): the latest a finished
+/// batch is noticed, besides the kernel's wake-up latency.
+const WORKERS_POLL: Duration = Duration::from_micros(100);
 
 impl Server {
     /// Serves until `shutdown` is set, then answers what was received and returns.
@@ -28,14 +32,20 @@ impl Server {
                 let _ = listener.try_wait(|_| {});
             }
             let served = self.serve_pending();
+            let mut busy = served > 0;
             if !self.in_flight.is_empty() {
                 // Work on the large batches a little at a time, answering between bites.
-                self.advance_batches();
-                self.finish_batches();
-                idle_since = None;
-                continue;
+                busy |= self.advance_batches();
+                busy |= self.finish_batches() > 0;
+                if !self.batches_on_workers {
+                    idle_since = None;
+                    continue;
+                }
+                // The workers compute them. The service thread must not poll for them without
+                // end: a real-time thread that keeps its core busy is stopped by the kernel
+                // for the rest of the period (sched_rt_runtime_us), so it waits as when idle.
             }
-            if served > 0 {
+            if busy {
                 idle_since = None;
                 continue;
             }
@@ -58,7 +68,12 @@ impl Server {
                     std::thread::yield_now()
                 }
                 Some(listener) => {
-                    let _ = listener.timed_wait(|_| {}, WAIT_PERIOD);
+                    let period = if self.in_flight.is_empty() {
+                        WAIT_PERIOD
+                    } else {
+                        WORKERS_POLL
+                    };
+                    let _ = listener.timed_wait(|_| {}, period);
                     // The events were consumed; serve whatever they announced.
                 }
                 None => std::hint::spin_loop(),
