@@ -255,3 +255,41 @@ fn cheapest_batch_seconds(count: usize) -> f64 {
         })
         .fold(f64::INFINITY, f64::min)
 }
+
+/// `--mode spin` under SCHED_FIFO: refused, saying why, while the kernel throttles real-time
+/// threads (a thread that never sleeps would be stopped for the rest of every period); served
+/// where the throttling is off.
+#[test]
+fn spinning_under_fifo_is_refused_while_the_kernel_throttles() {
+    let args = [
+        "--mode",
+        "spin",
+        "--workers",
+        "2",
+        "--realtime-priority",
+        "10",
+    ];
+    let runtime = std::fs::read_to_string("/proc/sys/kernel/sched_rt_runtime_us")
+        .map(|text| text.trim().to_string())
+        .unwrap_or_default();
+    if runtime == "-1" && may_use_fifo() {
+        eprintln!("real-time throttling is off here: checked that the server serves instead");
+        let server = ServerProcess::start("rt-spin", &args);
+        let mut tau = [0.0; 7];
+        server
+            .client()
+            .model("panda")
+            .unwrap()
+            .gravity(&[0.1; 7], &mut tau)
+            .unwrap();
+        return;
+    }
+    let stderr = serve_fails(&args);
+    assert!(
+        stderr.contains("--mode spin with --realtime-priority") || stderr.contains("SCHED_FIFO"),
+        "{stderr}"
+    );
+    if may_use_fifo() {
+        assert!(stderr.contains("--mode wait"), "{stderr}");
+    }
+}

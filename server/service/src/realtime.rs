@@ -44,22 +44,55 @@ pub fn make_thread_realtime(thread: &str, priority: u8) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The kernel's real-time throttling, as `runtime of period` from
-/// `/proc/sys/kernel/sched_rt_{runtime,period}_us`: real-time threads of a core that use more
-/// than the runtime in a period are stopped for the rest of it ("off": -1, no throttling).
-pub fn throttling() -> String {
+/// The kernel's real-time throttling: (runtime, period) in µs from
+/// `/proc/sys/kernel/sched_rt_{runtime,period}_us`. Real-time threads of a core that run
+/// longer than the runtime in a period are stopped for the rest of it; a runtime of -1 turns
+/// it off. `None` where the files cannot be read.
+pub fn throttling() -> Option<(i64, i64)> {
     let read = |name: &str| {
         std::fs::read_to_string(format!("/proc/sys/kernel/{name}"))
             .ok()
             .and_then(|text| text.trim().parse::<i64>().ok())
     };
-    match (read("sched_rt_runtime_us"), read("sched_rt_period_us")) {
-        (Some(-1), _) => "off (sched_rt_runtime_us = -1)".to_string(),
-        (Some(runtime), Some(period)) => format!(
-            "{} ms of every {} ms (sched_rt_runtime_us, sched_rt_period_us)",
-            runtime / 1000,
+    Some((read("sched_rt_runtime_us")?, read("sched_rt_period_us")?))
+}
+
+/// Refuses `--mode spin` with `--realtime-priority` while the kernel throttles real-time
+/// threads: a SCHED_FIFO thread that never sleeps uses its core beyond the runtime and is
+/// stopped for the rest of every period (50 ms of every second by default), every client
+/// waiting that long.
+pub fn check_spin_allowed(throttling: Option<(i64, i64)>) -> anyhow::Result<()> {
+    match throttling {
+        Some((-1, _)) => Ok(()),
+        Some((runtime, period)) => bail!(
+            "--mode spin with --realtime-priority: the kernel stops a real-time thread that \
+             never sleeps for {} ms of every {} ms (sched_rt_runtime_us {runtime} of \
+             sched_rt_period_us {period}), and every client would wait that long; use --mode \
+             wait, or turn the throttling off on a machine with a core to spare \
+             (`sysctl kernel.sched_rt_runtime_us=-1`)",
+            (period - runtime) / 1000,
             period / 1000
         ),
-        _ => "unknown".to_string(),
+        None => bail!(
+            "--mode spin with --realtime-priority: cannot read the kernel's real-time \
+             throttling (/proc/sys/kernel/sched_rt_runtime_us), which would stop a spinning \
+             real-time thread for part of every period; use --mode wait"
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_spin_allowed;
+
+    #[test]
+    fn spinning_under_fifo_is_refused_while_the_kernel_throttles() {
+        let refused = check_spin_allowed(Some((950_000, 1_000_000)))
+            .unwrap_err()
+            .to_string();
+        assert!(refused.contains("50 ms of every 1000 ms"), "{refused}");
+        assert!(refused.contains("--mode wait"), "{refused}");
+        assert!(check_spin_allowed(None).is_err());
+        assert!(check_spin_allowed(Some((-1, 1_000_000))).is_ok());
     }
 }

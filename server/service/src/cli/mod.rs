@@ -111,9 +111,11 @@ pub struct ServeArgs {
     /// Run the service thread (not the workers) under SCHED_FIFO at this priority (1–99), and
     /// the attacher thread (clients coming and going) one below it, so that ordinary processes
     /// never keep them from a core: for control loops that run under SCHED_FIFO themselves.
-    /// Needs root, CAP_SYS_NICE or `ulimit -r`; best with
-    /// `--mode wait` (a spinning real-time thread holds its core, leaving it only the kernel's
-    /// 5% real-time throttling margin for anything else).
+    /// Needs root, CAP_SYS_NICE or `ulimit -r`. The workers (ordinary threads) then evaluate
+    /// the large batches, never the service thread. With `--mode spin` it is refused unless
+    /// the kernel's real-time throttling is off (`kernel.sched_rt_runtime_us = -1`): the
+    /// kernel stops a real-time thread that never sleeps for the rest of every period (50 ms
+    /// of every second by default).
     #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(u8).range(1..=99))]
     pub realtime_priority: Option<u8>,
     #[command(flatten)]

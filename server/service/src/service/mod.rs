@@ -285,19 +285,15 @@ impl Server {
         }
         // After the workers are started: threads inherit their creator's policy.
         if let Some(priority) = settings.realtime_priority {
-            if let Err(refused) = crate::realtime::make_current_thread_realtime(priority) {
+            let allowed = match settings.mode {
+                Mode::Spin => crate::realtime::check_spin_allowed(crate::realtime::throttling()),
+                Mode::Wait => Ok(()),
+            };
+            if let Err(refused) =
+                allowed.and_then(|()| crate::realtime::make_current_thread_realtime(priority))
+            {
                 attacher::stop(attacher, &stop_attacher, &attacher_notifier);
                 return Err(refused);
-            }
-            if settings.mode == Mode::Spin {
-                warn!(
-                    priority,
-                    throttling = %crate::realtime::throttling(),
-                    "a spinning SCHED_FIFO service thread holds its core: other processes get \
-                     it only in the kernel's real-time throttling margin, and the kernel stops \
-                     the thread for that margin of every period (answers wait that long); \
-                     prefer --mode wait"
-                );
             }
             if pool.threads() < 2 {
                 warn!(
