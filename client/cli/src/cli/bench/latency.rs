@@ -24,10 +24,13 @@ const PAYLOADS: usize = 1024;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ClientMode {
-    /// Busy-poll for the response.
+    /// Busy-poll for the response (for 200 µs, then yield, then sleep between polls).
     Spin,
     /// Sleep between polls.
     Wait,
+    /// Busy-poll until the response, never yielding nor sleeping (for a loop under
+    /// SCHED_FIFO on a core it may keep).
+    Busy,
 }
 
 #[derive(Debug, Args)]
@@ -162,6 +165,7 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
         polling: match args.mode {
             ClientMode::Spin => Polling::Spin,
             ClientMode::Wait => Polling::Sleep,
+            ClientMode::Busy => Polling::Busy,
         },
         ..options
     };
@@ -277,7 +281,7 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
         "dof": n,
         "n": args.n,
         "warmup": args.warmup,
-        "mode": match args.mode { ClientMode::Spin => "spin", ClientMode::Wait => "wait" },
+        "mode": match args.mode { ClientMode::Spin => "spin", ClientMode::Wait => "wait", ClientMode::Busy => "busy" },
         "server_mode": server_mode,
         "torqued": torqued_stats,
         "echo": echo_stats,
