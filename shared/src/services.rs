@@ -28,6 +28,10 @@ pub const CLIENT_SERVICE_PREFIX: &str = "torqued/client/";
 /// Clients (model handles) a server serves at once, and clients of its catalog and attach
 /// services.
 pub const MAX_CLIENTS: usize = 64;
+/// Model handles one client (one iceoryx2 node: a `Client` of the client library) may hold on
+/// a server at once, so that one process opening handles in a loop cannot take every one of
+/// the [`MAX_CLIENTS`] lines from the others.
+pub const MAX_HANDLES_PER_CLIENT: usize = 16;
 /// Nodes (processes) an instance is set up for.
 pub const MAX_NODES: usize = 128;
 /// Requests one client may have in flight.

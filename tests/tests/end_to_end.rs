@@ -10,7 +10,7 @@ use torqued_shared::attach::{AttachAnswer, AttachRequest};
 use torqued_shared::protocol::{RequestHeader, ResponseHeader, PROTOCOL_VERSION};
 use torqued_shared::services::{
     attach_service, attacher_wake_event_service, client_model_service_name, iceoryx_config,
-    model_service,
+    model_service, MAX_HANDLES_PER_CLIENT,
 };
 use torqued_tests::{
     assert_rows_match, reference, relative_error, run_torquectl, test_data_path, wait_bounded,
@@ -367,6 +367,47 @@ fn bad_attach_requests_are_refused_and_departed_handles_free_their_lines() {
         drop(panda);
         // Its line goes once the server has seen the handle's port leave.
         std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(tau.iter().any(|t| t.abs() > 1.0), "{tau:?}");
+}
+
+/// One client (one `Client`, one iceoryx2 node) holds at most `MAX_HANDLES_PER_CLIENT` model
+/// handles, so that a process opening handles in a loop cannot take every line from the
+/// others: the next is refused with the reason, another client still attaches, and a handle
+/// dropped makes room at once.
+#[test]
+fn one_client_holds_at_most_its_share_of_handles_and_others_still_attach() {
+    let server = ServerProcess::start("per-client", &["--model", "panda"]);
+    let client = server.client();
+    let mut tau = [0.0; 7];
+    let mut handles: Vec<_> = (0..MAX_HANDLES_PER_CLIENT)
+        .map(|k| {
+            client
+                .model("panda")
+                .unwrap_or_else(|e| panic!("handle {k}: {e}"))
+        })
+        .collect();
+    match client.model("panda") {
+        Err(ClientError::AttachRefused { reason, .. }) => assert!(
+            reason.contains(&format!("({MAX_HANDLES_PER_CLIENT})")),
+            "{reason}"
+        ),
+        Err(other) => panic!("refused for another reason: {other}"),
+        Ok(_) => panic!("handle {} was attached", MAX_HANDLES_PER_CLIENT + 1),
+    }
+    let other = server.client();
+    other
+        .model("panda")
+        .unwrap()
+        .gravity(&[0.1; 7], &mut tau)
+        .unwrap();
+    drop(handles.pop());
+    let replacement = client
+        .model("panda")
+        .expect("a handle after one was dropped");
+    replacement.gravity(&[0.3; 7], &mut tau).unwrap();
+    for handle in &mut handles {
+        handle.gravity(&[0.2; 7], &mut tau).unwrap();
     }
     assert!(tau.iter().any(|t| t.abs() > 1.0), "{tau:?}");
 }

@@ -7,17 +7,19 @@
 //! the port to the service thread ([`super::lines`]). Lines the service thread gives back
 //! (their client gone) are dropped here, which is where iceoryx2 tears their connections down.
 
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use iceoryx2::identifiers::UniqueNodeId;
 use iceoryx2::prelude::*;
 use torqued_shared::attach::{AttachAnswer, AttachRequest, MAX_ATTACH_ANSWER, MAX_ATTACH_REQUEST};
 use torqued_shared::services::{
     model_service, AttachServiceFactory, CatalogServiceFactory, CLIENT_SERVICE_PREFIX,
-    MAX_ACTIVE_REQUESTS_PER_CLIENT, MAX_CLIENTS,
+    MAX_ACTIVE_REQUESTS_PER_CLIENT, MAX_CLIENTS, MAX_HANDLES_PER_CLIENT,
 };
 use tracing::{debug, info, warn};
 
@@ -53,6 +55,8 @@ pub(crate) struct Attacher {
     pub(crate) housekeeping_period: Duration,
     /// The service thread's SCHED_FIFO priority, if any ([`crate::realtime`]).
     pub(crate) realtime_priority: Option<u8>,
+    /// Lines held by each client node (at most [`MAX_HANDLES_PER_CLIENT`]).
+    pub(crate) lines_per_client: HashMap<UniqueNodeId, usize>,
     // Kept alive as long as the ports.
     pub(crate) _attach: AttachServiceFactory<Ipc>,
     pub(crate) _catalog: CatalogServiceFactory<Ipc>,
@@ -86,15 +90,18 @@ impl Attacher {
             let _ = self.listener.try_wait(|_| {});
             let mut busy = false;
             while let Ok(line) = self.leaving.try_recv() {
-                debug!(line = line.id, "dropping a client line");
-                drop(line);
+                self.let_go(line);
                 lines_alive -= 1;
                 busy = true;
             }
             busy |= self.serve_catalog();
             while let Some(active) = self.receive_attach() {
                 busy = true;
-                let answer = match self.attach(active.payload(), lines_alive, next_line_id) {
+                let mut departed = 0;
+                let attached =
+                    self.attach(active.payload(), lines_alive, next_line_id, &mut departed);
+                lines_alive -= departed;
+                let answer = match attached {
                     Ok(()) => {
                         lines_alive += 1;
                         next_line_id += 1;
@@ -160,9 +167,34 @@ impl Attacher {
         }
     }
 
+    /// Lines of the client with node `client_node`.
+    fn lines_held_by(&self, client_node: UniqueNodeId) -> usize {
+        self.lines_per_client
+            .get(&client_node)
+            .copied()
+            .unwrap_or(0)
+    }
+
+    /// Drops a line the service thread gave back (its client has gone).
+    fn let_go(&mut self, line: ClientLine) {
+        debug!(line = line.id, "dropping a client line");
+        if let Some(held) = self.lines_per_client.get_mut(&line.client_node) {
+            *held -= 1;
+            if *held == 0 {
+                self.lines_per_client.remove(&line.client_node);
+            }
+        }
+    }
+
     /// Checks an attach request, creates the server's port on the client's service and hands
-    /// it to the service thread.
-    fn attach(&mut self, request: &[u8], lines_alive: usize, id: u64) -> Result<(), String> {
+    /// it to the service thread. `departed`: lines given back (and let go) meanwhile.
+    fn attach(
+        &mut self,
+        request: &[u8],
+        lines_alive: usize,
+        id: u64,
+        departed: &mut usize,
+    ) -> Result<(), String> {
         if request.len() > MAX_ATTACH_REQUEST {
             return Err(format!(
                 "an attach request of {} bytes (at most {MAX_ATTACH_REQUEST})",
@@ -206,7 +238,45 @@ impl Attacher {
             // Asked twice (the first answer was late): it is served.
             return Ok(());
         }
-        if lines_alive >= MAX_CLIENTS {
+        let mut client_node = None;
+        service.dynamic_config().list_clients(|client| {
+            client_node = Some(client.node_id);
+            CallbackProgression::Stop
+        });
+        let Some(client_node) = client_node else {
+            return Err(format!(
+                "service '{}' has no client port (create it before attaching)",
+                echoed(&request.service)
+            ));
+        };
+        let mut held = self.lines_held_by(client_node);
+        if held >= MAX_HANDLES_PER_CLIENT {
+            // Some of them may have gone without the service thread having looked yet (a
+            // handle dropped just before this one was opened): wake it, and take back what
+            // it gives back for a moment.
+            if let Some(wake) = &self.wake {
+                let _ = wake.notify();
+            }
+            let deadline = Instant::now() + DEPARTURE_GRACE;
+            while held >= MAX_HANDLES_PER_CLIENT {
+                let Some(left) = deadline.checked_duration_since(Instant::now()) else {
+                    break;
+                };
+                let Ok(line) = self.leaving.recv_timeout(left) else {
+                    break;
+                };
+                self.let_go(line);
+                *departed += 1;
+                held = self.lines_held_by(client_node);
+            }
+        }
+        if held >= MAX_HANDLES_PER_CLIENT {
+            return Err(format!(
+                "this client holds {held} model handles already, the most one client may \
+                 ({MAX_HANDLES_PER_CLIENT}): drop some, or share one handle"
+            ));
+        }
+        if lines_alive - *departed >= MAX_CLIENTS {
             return Err(format!(
                 "the server serves {MAX_CLIENTS} client handles already: close some"
             ));
@@ -234,10 +304,12 @@ impl Attacher {
             model,
             port,
             service,
+            client_node,
         };
         self.arriving
             .send(line)
             .map_err(|_| "the server is stopping".to_string())?;
+        *self.lines_per_client.entry(client_node).or_default() += 1;
         if let Some(wake) = &self.wake {
             let _ = wake.notify();
         }
@@ -245,6 +317,10 @@ impl Attacher {
         Ok(())
     }
 }
+
+/// How long an attach request from a client at [`MAX_HANDLES_PER_CLIENT`] waits for lines
+/// of its that have gone to come back from the service thread before it is refused.
+const DEPARTURE_GRACE: Duration = Duration::from_millis(20);
 
 /// Stops the attacher thread (sets `stop`, wakes it) and waits for it.
 pub(crate) fn stop(

@@ -22,6 +22,8 @@ pub(crate) struct ClientLine {
     pub(crate) model: usize,
     pub(crate) port: ModelServer,
     pub(crate) service: ModelServiceFactory<Ipc>,
+    /// The node of the client's port (the attacher counts each client's lines).
+    pub(crate) client_node: iceoryx2::identifiers::UniqueNodeId,
 }
 
 impl ClientLine {

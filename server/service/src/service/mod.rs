@@ -268,6 +268,7 @@ impl Server {
             listener: attacher_listener,
             housekeeping_period: settings.housekeeping_period,
             realtime_priority: settings.realtime_priority,
+            lines_per_client: std::collections::HashMap::new(),
             _attach: attach,
             _catalog: catalog,
             _attacher_wake: attacher_wake,
