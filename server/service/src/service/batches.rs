@@ -228,7 +228,9 @@ impl Server {
                     continue;
                 }
             };
-            let done = self.in_flight.swap_remove(k);
+            // `remove`, not `swap_remove`: the list stays in arrival order, so that queued
+            // batches go to the pool first come, first served (at most 64 entries).
+            let done = self.in_flight.remove(k);
             finished += 1;
             if !finite {
                 // SAFETY: the batch is complete (see the send below): every value is written.
