@@ -16,53 +16,52 @@ fn may_use_fifo() -> bool {
         .unwrap()
 }
 
-/// The fields of a thread's /proc stat from the third (state) on, and its name.
-fn thread_stat(pid: u32, tid: u32) -> Option<(Vec<String>, String)> {
-    // A thread may end between the listing and the read.
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/stat")).ok()?;
-    let fields = stat[stat.rfind(')').unwrap() + 2..]
-        .split(' ')
-        .map(str::to_string)
-        .collect();
-    let name = stat[stat.find('(').unwrap() + 1..stat.rfind(')').unwrap()].to_string();
-    Some((fields, name))
-}
-
-/// CPU time (user + system, clock ticks) of every thread of `pid`, with its id and name.
-fn thread_cpu_ticks(pid: u32) -> Vec<(u32, u64, String)> {
+/// Every thread of `pid`: its id, the fields of its /proc stat from the third (state) on,
+/// and its name. A thread that ends between the listing and the read is left out.
+fn threads(pid: u32) -> Vec<(u32, Vec<String>, String)> {
     let mut threads = Vec::new();
     for entry in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
         let Ok(entry) = entry else { continue };
         let tid: u32 = entry.file_name().to_str().unwrap().parse().unwrap();
-        let Some((fields, name)) = thread_stat(pid, tid) else {
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/stat")) else {
             continue;
         };
-        // utime and stime are fields 14 and 15.
-        let ticks = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
-        threads.push((tid, ticks, name));
+        let fields = stat[stat.rfind(')').unwrap() + 2..]
+            .split(' ')
+            .map(str::to_string)
+            .collect();
+        let name = stat[stat.find('(').unwrap() + 1..stat.rfind(')').unwrap()].to_string();
+        threads.push((tid, fields, name));
     }
     threads
+}
+
+/// CPU time (user + system, clock ticks: fields 14 and 15) of every thread of `pid`, with its
+/// id and name.
+fn thread_cpu_ticks(pid: u32) -> Vec<(u32, u64, String)> {
+    threads(pid)
+        .into_iter()
+        .map(|(tid, fields, name)| {
+            let ticks = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
+            (tid, ticks, name)
+        })
+        .collect()
 }
 
 /// (thread id, policy, real-time priority, name) of every thread of `pid`, from /proc (fields
 /// 41 and 40 of each thread's stat, and its comm).
 fn thread_policies(pid: u32) -> Vec<(u32, u32, u32, String)> {
-    let mut threads = Vec::new();
-    for entry in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
-        let Ok(entry) = entry else { continue };
-        let tid: u32 = entry.file_name().to_str().unwrap().parse().unwrap();
-        let Some((fields, name)) = thread_stat(pid, tid) else {
-            continue;
-        };
-        // Fields from the third on: rt_priority is field 40, policy field 41.
-        threads.push((
-            tid,
-            fields[38].parse().unwrap(),
-            fields[37].parse().unwrap(),
-            name,
-        ));
-    }
-    threads
+    threads(pid)
+        .into_iter()
+        .map(|(tid, fields, name)| {
+            (
+                tid,
+                fields[38].parse().unwrap(),
+                fields[37].parse().unwrap(),
+                name,
+            )
+        })
+        .collect()
 }
 
 fn serve_fails(args: &[&str]) -> String {
@@ -223,6 +222,7 @@ fn under_fifo_the_workers_evaluate_the_large_batches_and_every_answer_is_right()
     // one thread, in this process), give or take; before, the service thread evaluated
     // batches below 2048 configurations itself and the worker never woke (0 ticks).
     let per_batch = cheapest_batch_seconds(2000);
+    // SAFETY: sysconf takes no pointer and only reads a configuration value.
     let ticks_per_second = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
     let computing_ticks = batches as f64 * per_batch * ticks_per_second;
     assert!(
@@ -272,7 +272,12 @@ fn spinning_under_fifo_is_refused_while_the_kernel_throttles() {
     let runtime = std::fs::read_to_string("/proc/sys/kernel/sched_rt_runtime_us")
         .map(|text| text.trim().to_string())
         .unwrap_or_default();
-    if runtime == "-1" && may_use_fifo() {
+    if runtime == "-1" {
+        if !may_use_fifo() {
+            let stderr = serve_fails(&args);
+            assert!(stderr.contains("SCHED_FIFO"), "{stderr}");
+            return;
+        }
         eprintln!("real-time throttling is off here: checked that the server serves instead");
         let server = ServerProcess::start("rt-spin", &args);
         let mut tau = [0.0; 7];
@@ -284,12 +289,11 @@ fn spinning_under_fifo_is_refused_while_the_kernel_throttles() {
             .unwrap();
         return;
     }
+    // Refused before the thread's policy is even tried, with or without the permission.
     let stderr = serve_fails(&args);
     assert!(
-        stderr.contains("--mode spin with --realtime-priority") || stderr.contains("SCHED_FIFO"),
+        stderr.contains("--mode spin with --realtime-priority"),
         "{stderr}"
     );
-    if may_use_fifo() {
-        assert!(stderr.contains("--mode wait"), "{stderr}");
-    }
+    assert!(stderr.contains("--mode wait"), "{stderr}");
 }

@@ -55,7 +55,8 @@ pub(crate) struct Attacher {
     pub(crate) housekeeping_period: Duration,
     /// The service thread's SCHED_FIFO priority, if any ([`crate::realtime`]).
     pub(crate) realtime_priority: Option<u8>,
-    /// Lines held by each client node (at most [`MAX_HANDLES_PER_CLIENT`]).
+    /// Lines held by each client node (at most [`MAX_HANDLES_PER_CLIENT`]); together, every
+    /// line handed to the service thread and not yet given back.
     pub(crate) lines_per_client: HashMap<UniqueNodeId, usize>,
     // Kept alive as long as the ports.
     pub(crate) _attach: AttachServiceFactory<Ipc>,
@@ -81,7 +82,6 @@ impl Attacher {
                 Err(e) => warn!("{e:#}"),
             }
         }
-        let mut lines_alive = 0usize;
         let mut next_line_id = 0u64;
         let mut last_housekeeping = Instant::now();
         while !stop.load(Ordering::Relaxed) {
@@ -91,19 +91,13 @@ impl Attacher {
             let mut busy = false;
             while let Ok(line) = self.leaving.try_recv() {
                 self.let_go(line);
-                lines_alive -= 1;
                 busy = true;
             }
             busy |= self.serve_catalog();
             while let Some(active) = self.receive_attach() {
                 busy = true;
-                let mut departed = 0;
-                let attached =
-                    self.attach(active.payload(), lines_alive, next_line_id, &mut departed);
-                lines_alive -= departed;
-                let answer = match attached {
+                let answer = match self.attach(active.payload(), next_line_id) {
                     Ok(()) => {
-                        lines_alive += 1;
                         next_line_id += 1;
                         AttachAnswer {
                             attached: true,
@@ -187,14 +181,8 @@ impl Attacher {
     }
 
     /// Checks an attach request, creates the server's port on the client's service and hands
-    /// it to the service thread. `departed`: lines given back (and let go) meanwhile.
-    fn attach(
-        &mut self,
-        request: &[u8],
-        lines_alive: usize,
-        id: u64,
-        departed: &mut usize,
-    ) -> Result<(), String> {
+    /// it to the service thread.
+    fn attach(&mut self, request: &[u8], id: u64) -> Result<(), String> {
         if request.len() > MAX_ATTACH_REQUEST {
             return Err(format!(
                 "an attach request of {} bytes (at most {MAX_ATTACH_REQUEST})",
@@ -266,7 +254,6 @@ impl Attacher {
                     break;
                 };
                 self.let_go(line);
-                *departed += 1;
                 held = self.lines_held_by(client_node);
             }
         }
@@ -276,7 +263,7 @@ impl Attacher {
                  ({MAX_HANDLES_PER_CLIENT}): drop some, or share one handle"
             ));
         }
-        if lines_alive - *departed >= MAX_CLIENTS {
+        if self.lines_per_client.values().sum::<usize>() >= MAX_CLIENTS {
             return Err(format!(
                 "the server serves {MAX_CLIENTS} client handles already: close some"
             ));

@@ -24,8 +24,8 @@ const MAX_QUEUED: usize = torqued_shared::services::MAX_CLIENTS;
 pub(crate) enum Progress {
     /// Published to the pool; its workers and the service thread claim parts of it.
     Shared(Ticket),
-    /// Waiting for a free pool slot: a real-time service thread evaluates no large batch
-    /// itself (see [`Server::start_batch`]).
+    /// For the pool, when it has a free slot: a real-time service thread evaluates no large
+    /// batch itself (see [`Server::start_batch`]).
     Queued { model: usize, count: usize },
     /// Evaluated by the service thread alone, one bite per turn of the loop.
     Here {
@@ -106,8 +106,9 @@ impl InFlight {
 impl Server {
     /// Starts a batch that is not to be evaluated at once: from `service_shares_from(op)`
     /// configurations on on the pool (where it has workers), from `service_bite(op)` on by the
-    /// service thread alone, bite by bite. `None`: evaluate it now (small, or `MAX_RUNNING`
-    /// batches in progress). With the progress comes the batch's own copy of the request's
+    /// service thread alone, bite by bite; with `batches_on_workers`, from
+    /// `REALTIME_INLINE_BATCH` on, queued for the pool. `None`: evaluate it now (small, or
+    /// `MAX_RUNNING` batches in progress). With the progress comes the batch's own copy of the request's
     /// loads (`self.loads`), if it has any: the workers read it while the batch runs. The
     /// caller keeps the request and the response, which own `input` and `output`, and the
     /// loads in `in_flight` until the batch is done.
@@ -127,30 +128,14 @@ impl Server {
             // a steady stream of them, use its core beyond the kernel's real-time share
             // (sched_rt_runtime_us, 95%) and be stopped for the rest of each second (50 ms):
             // every client, the control loop's included, would wait that long. The workers
-            // (ordinary threads) take them; the batch waits for a pool slot if none is free.
-            let loads = (!self.loads.is_none()).then(|| Box::new(self.loads.clone()));
-            // SAFETY: as for the submission below.
-            let ticket = unsafe {
-                self.pool.submit(
-                    model,
-                    op,
-                    loads.as_deref().unwrap_or(&NO_LOADS),
-                    input.as_ptr(),
-                    count,
-                    output.as_mut_ptr().cast(),
-                )
-            };
-            let progress = match ticket {
-                Some(ticket) => Progress::Shared(ticket),
-                None => Progress::Queued { model, count },
-            };
-            return Some((progress, loads));
+            // (ordinary threads) take them: `advance_batches`, next in the loop, hands the
+            // batch to the pool, or it waits there for a free slot.
+            return Some((Progress::Queued { model, count }, self.batch_loads()));
         }
         if count < service_bite(op) || self.in_flight.len() >= MAX_RUNNING {
             return None;
         }
-        // Boxed, so that they stay where they are while the batch's record moves.
-        let loads = (!self.loads.is_none()).then(|| Box::new(self.loads.clone()));
+        let loads = self.batch_loads();
         if count >= service_shares_from(op) && self.pool.shares(count) {
             // SAFETY: both buffers and the loads stay alive and untouched until the pool reports
             // the batch done (see above; the loads are boxed in the batch's `InFlight`).
@@ -175,6 +160,12 @@ impl Server {
             finite: true,
         };
         Some((progress, loads))
+    }
+
+    /// The batch's own copy of the request's loads, if it has any: boxed, so that they stay
+    /// where they are while the batch's record moves.
+    fn batch_loads(&self) -> Option<Box<Loads>> {
+        (!self.loads.is_none()).then(|| Box::new(self.loads.clone()))
     }
 
     /// One bite of work on the large batches: of a batch the service thread runs alone if
