@@ -39,36 +39,37 @@ pub fn mass_matrix(
 
 /// The kernel behind [`mass_matrix`]: writes M(q) row-major into `out` (n · n values; M is
 /// symmetric, so column-major is the same). `q` must have `model.dof()` finite entries and
-/// `data` must fit the model. A chain of at most eight joints on a processor with AVX-512 runs
-/// the kernel with one joint per lane (`simd::crba_chain`), anything else
+/// `data` must fit the model. A chain of at most eight joints on a processor with AVX-512 or
+/// AVX2 runs the kernel with one joint per lane (`simd::crba_chain`), anything else
 /// [`mass_matrix_in_body_frames`].
 pub fn mass_matrix_unchecked(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(chain) = chain_kernel(model) {
-        // SAFETY: `chain_kernel` found AVX-512 F, VL, DQ and FMA here, every feature the
-        // kernel is compiled for. Its masked load and stores stay inside q and out: it
-        // asserts n ≤ 8 and out.len() ≥ n · n, and q is cut to n values here.
-        return unsafe {
-            crate::simd::crba_chain::mass_matrix_chain(chain, &q[..model.dof()], out)
-        };
+    if !mass_matrix_with_chain_kernel(model, crate::simd::detected_isa(), q, out) {
+        mass_matrix_in_body_frames(model, data, q, out);
     }
-    mass_matrix_in_body_frames(model, data, q, out);
 }
 
-/// The chain kernel's constants where [`mass_matrix_unchecked`] runs it: a chain of at most
-/// eight joints on a processor with AVX-512.
-#[cfg(target_arch = "x86_64")]
-fn chain_kernel(model: &Model) -> Option<&crate::simd::crba_chain::ChainConstants> {
-    model
-        .chain_constants()
-        .filter(|_| crate::simd::Isa::Avx512.supported())
+/// M(q) as [`mass_matrix_unchecked`] writes it, by the chain kernel compiled for `isa`; false,
+/// with nothing written, where the model is not a chain of at most eight joints, the processor
+/// cannot run that variant, or `isa` is the portable one (which has no such kernel).
+pub fn mass_matrix_with_chain_kernel(
+    model: &Model,
+    isa: crate::simd::Isa,
+    q: &[f64],
+    out: &mut [f64],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(chain) = model.chain_constants() {
+        return crate::simd::crba_chain::mass_matrix_chain_on(isa, chain, &q[..model.dof()], out);
+    }
+    let _ = (model, isa, q, out);
+    false
 }
 
-/// Whether [`mass_matrix_unchecked`] takes the AVX-512 kernel for chains here: the model is a
-/// chain of at most eight joints and the processor has AVX-512.
+/// Whether [`mass_matrix_unchecked`] takes the chain kernel here: the model is a chain of at
+/// most eight joints and the processor has AVX2 or AVX-512.
 pub fn uses_chain_kernel(model: &Model) -> bool {
     #[cfg(target_arch = "x86_64")]
-    return chain_kernel(model).is_some();
+    return model.chain_constants().is_some() && crate::simd::Isa::Avx2.supported();
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = model;

@@ -1,5 +1,6 @@
-//! M(q) of one configuration of a chain of at most eight joints with AVX-512, the lanes across
-//! the joints instead of across configurations (lane i: joint i and its body).
+//! M(q) of one configuration of a chain of at most eight joints, the lanes across the joints
+//! instead of across configurations (lane i: joint i and its body): eight lanes in one AVX-512
+//! register, or in two AVX2 registers.
 //!
 //! The composite rigid body algorithm in the root frame: every joint's transform at q at
 //! once, the poses root_from_joint_i = J_0 ∘ … ∘ J_i as a prefix scan over the lanes (three
@@ -10,17 +11,17 @@
 //! transforms per pair of joints becomes a few dozen independent vector operations.
 //!
 //! Written with the intrinsics: the portable lane type's element loops are not turned back into
-//! vector code reliably in a kernel this size (most of it came out scalar).
+//! vector code reliably in a kernel this size (most of it came out scalar). The algorithm is
+//! written once (`chain_kernel!`) over a few vector primitives, which `avx512` implements on
+//! one 512-bit register and `avx2` on a pair of 256-bit ones.
 
 #![cfg(target_arch = "x86_64")]
 
-use std::arch::x86_64::*;
-
-use super::data::SYM3_INDEX as SYM;
-use super::lanes::{lanes_sin_cos, Lanes, W};
+use super::lanes::{Lanes, W};
+use super::Isa;
 use crate::model::{JointConstants, Motion};
 
-const _: () = assert!(W == 8, "one AVX-512 register holds the chain");
+const _: () = assert!(W == 8, "the chain's lanes are eight doubles");
 
 /// What the kernel reads of a chain model, joint i in lane i; lanes past the last joint hold
 /// an identity joint with no body. Built once with the model.
@@ -62,7 +63,8 @@ impl ChainConstants {
                 c.translation[a].0[l] = joint.parent_from_joint_translation[a];
                 c.body[1 + a].0[l] = joint.com[a];
                 for b in a..3 {
-                    c.body[4 + SYM[a][b]].0[l] = joint.inertia_about_com.col(b)[a];
+                    c.body[4 + super::data::SYM3_INDEX[a][b]].0[l] =
+                        joint.inertia_about_com.col(b)[a];
                 }
             }
             c.body[0].0[l] = joint.mass;
@@ -77,264 +79,601 @@ impl ChainConstants {
     }
 }
 
-type V = __m512d;
-
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn load(l: &Lanes) -> V {
-    // SAFETY: `Lanes` is 64 bytes, 64-byte aligned.
-    unsafe { _mm512_load_pd(l.0.as_ptr()) }
-}
-
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn fma(a: V, b: V, c: V) -> V {
-    _mm512_fmadd_pd(a, b, c)
-}
-
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn mul(a: V, b: V) -> V {
-    _mm512_mul_pd(a, b)
-}
-
-/// Lane l gets lane l − S of x; the first S lanes get `fill`.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn shifted_up<const S: usize>(x: V, fill: V) -> V {
-    const { assert!(S == 1 || S == 2 || S == 4, "the scan shifts by 1, 2 and 4") };
-    let (x, fill) = (_mm512_castpd_si512(x), _mm512_castpd_si512(fill));
-    _mm512_castsi512_pd(match S {
-        1 => _mm512_alignr_epi64::<7>(x, fill),
-        2 => _mm512_alignr_epi64::<6>(x, fill),
-        _ => _mm512_alignr_epi64::<4>(x, fill),
-    })
-}
-
-/// Lane l gets the sum of lanes l.. of x.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn sums_to_tip(x: V) -> V {
-    let zero = _mm512_setzero_si512();
-    let cast = _mm512_castpd_si512;
-    let x = _mm512_add_pd(
-        x,
-        _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(zero, cast(x))),
-    );
-    let x = _mm512_add_pd(
-        x,
-        _mm512_castsi512_pd(_mm512_alignr_epi64::<2>(zero, cast(x))),
-    );
-    _mm512_add_pd(
-        x,
-        _mm512_castsi512_pd(_mm512_alignr_epi64::<4>(zero, cast(x))),
-    )
-}
-
-/// Lane `l` of x in every lane.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn lane(x: V, l: usize) -> V {
-    _mm512_permutexvar_pd(_mm512_set1_epi64(l as i64), x)
-}
-
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn cross(a: &[V; 3], b: &[V; 3]) -> [V; 3] {
-    [
-        _mm512_fmsub_pd(a[1], b[2], mul(a[2], b[1])),
-        _mm512_fmsub_pd(a[2], b[0], mul(a[0], b[2])),
-        _mm512_fmsub_pd(a[0], b[1], mul(a[1], b[0])),
-    ]
-}
-
-/// Poses per lane: rotation entry (a, b) at 3a + b, and the origin.
-#[derive(Clone, Copy)]
-struct Poses {
-    rotation: [V; 9],
-    origin: [V; 3],
-}
-
-/// `a ∘ b` lane by lane: b's pose seen from a's parent frame.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn then(a: &Poses, b: &Poses) -> Poses {
-    let (ra, rb) = (&a.rotation, &b.rotation);
-    let mut rotation = ra.to_owned();
-    let mut origin = a.origin;
-    for i in 0..3 {
-        for j in 0..3 {
-            rotation[3 * i + j] = fma(
-                ra[3 * i + 2],
-                rb[6 + j],
-                fma(ra[3 * i + 1], rb[3 + j], mul(ra[3 * i], rb[j])),
-            );
+/// The algorithm over the primitives of the module it is expanded in (`V`, `load`, `fma`,
+/// `mul`, `fmsub`, `fnmadd`, `add`, `sub`, `splat`, `zero`, `shifted_up`, `sums_to_tip`,
+/// `lane`, `store_row`), compiled for `$features`.
+macro_rules! chain_kernel {
+    ($features:literal) => {
+        #[inline]
+        #[target_feature(enable = $features)]
+        fn cross(a: &[V; 3], b: &[V; 3]) -> [V; 3] {
+            [
+                fmsub(a[1], b[2], mul(a[2], b[1])),
+                fmsub(a[2], b[0], mul(a[0], b[2])),
+                fmsub(a[0], b[1], mul(a[1], b[0])),
+            ]
         }
-        origin[i] = fma(
-            ra[3 * i + 2],
-            b.origin[2],
-            fma(
-                ra[3 * i + 1],
-                b.origin[1],
-                fma(ra[3 * i], b.origin[0], a.origin[i]),
-            ),
-        );
-    }
-    Poses { rotation, origin }
-}
 
-/// Every lane composed with the one S lanes before it (the first S lanes: with the identity).
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn scan_round<const S: usize>(poses: &Poses) -> Poses {
-    let (one, zero) = (_mm512_set1_pd(1.0), _mm512_setzero_pd());
-    let mut before = *poses;
-    for (k, entry) in before.rotation.iter_mut().enumerate() {
-        *entry = shifted_up::<S>(*entry, if k % 4 == 0 { one } else { zero });
-    }
-    for entry in &mut before.origin {
-        *entry = shifted_up::<S>(*entry, zero);
-    }
-    then(&before, poses)
-}
-
-/// M(q) row-major into `out` (n · n values, n = `q.len()` ≤ 8, the chain's length).
-///
-/// # Safety
-/// The processor must have AVX-512 F and DQ and FMA (`Isa::Avx512`, checked by the caller).
-#[target_feature(enable = "avx512f,avx512dq,fma")]
-pub(crate) unsafe fn mass_matrix_chain(k: &ChainConstants, q: &[f64], out: &mut [f64]) {
-    let n = q.len();
-    assert!(n <= W && out.len() >= n * n);
-    let mask = ((1u32 << n) - 1) as __mmask8;
-    // SAFETY: the mask reads only q's n values.
-    let angle = unsafe { _mm512_maskz_loadu_pd(mask, q.as_ptr()) };
-    let mut angles = Lanes::ZERO;
-    // SAFETY: `Lanes` is 64 bytes, 64-byte aligned.
-    unsafe { _mm512_store_pd(angles.0.as_mut_ptr(), angle) };
-    let (sin, cos) = lanes_sin_cos(angles);
-    let (sin, cos) = (load(&sin), load(&cos));
-    let one = _mm512_set1_pd(1.0);
-    let revolute = load(&k.revolute);
-    // A prismatic joint (or a lane past the last) does not turn: cos 1, sin 0; it slides q.
-    let cos = fma(_mm512_sub_pd(cos, one), revolute, one);
-    let sin = mul(sin, revolute);
-    let slide = _mm512_fnmadd_pd(angle, revolute, angle);
-    // parent_from_joint = r0 Rz(q), its origin moved by the slide along r0's z.
-    let mut r0 = [one; 9];
-    for (value, lanes) in r0.iter_mut().zip(&k.rotation) {
-        *value = load(lanes);
-    }
-    let mut rotation = r0;
-    let mut origin = [_mm512_setzero_pd(); 3];
-    for a in 0..3 {
-        rotation[3 * a] = fma(r0[3 * a], cos, mul(r0[3 * a + 1], sin));
-        rotation[3 * a + 1] = _mm512_fmsub_pd(r0[3 * a + 1], cos, mul(r0[3 * a], sin));
-        origin[a] = fma(r0[3 * a + 2], slide, load(&k.translation[a]));
-    }
-    let mut poses = Poses { rotation, origin };
-    poses = scan_round::<1>(&poses);
-    poses = scan_round::<2>(&poses);
-    poses = scan_round::<4>(&poses);
-    let (r, p) = (&poses.rotation, &poses.origin);
-
-    // Each body's spatial inertia about the root origin, in root axes.
-    let mut body = [one; 10];
-    for (value, lanes) in body.iter_mut().zip(&k.body) {
-        *value = load(lanes);
-    }
-    let mass = body[0];
-    let mut com = [mass; 3];
-    let mut h = [mass; 3];
-    for a in 0..3 {
-        com[a] = fma(
-            r[3 * a + 2],
-            body[3],
-            fma(r[3 * a + 1], body[2], fma(r[3 * a], body[1], p[a])),
-        );
-        h[a] = mul(mass, com[a]);
-    }
-    // (R I)[a][b], then (R I Rᵀ)[a][b] = Σ_c (R I)[a][c] R[b][c].
-    let mut ri = [[mass; 3]; 3];
-    for a in 0..3 {
-        for b in 0..3 {
-            ri[a][b] = fma(
-                r[3 * a + 2],
-                body[4 + SYM[2][b]],
-                fma(
-                    r[3 * a + 1],
-                    body[4 + SYM[1][b]],
-                    mul(r[3 * a], body[4 + SYM[0][b]]),
-                ),
-            );
+        /// Poses per lane: rotation entry (a, b) at 3a + b, and the origin.
+        #[derive(Clone, Copy)]
+        struct Poses {
+            rotation: [V; 9],
+            origin: [V; 3],
         }
-    }
-    let h_dot_c = fma(h[2], com[2], fma(h[1], com[1], mul(h[0], com[0])));
-    // About the origin: + m(|c|² E − c cᵀ) = (h·c) E − h cᵀ; then summed to the tip.
-    let mut inertia = [mass; 6];
-    for a in 0..3 {
-        for b in a..3 {
-            let rotated = fma(
-                ri[a][2],
-                r[3 * b + 2],
-                fma(ri[a][1], r[3 * b + 1], mul(ri[a][0], r[3 * b])),
-            );
-            let mut value = _mm512_fnmadd_pd(h[a], com[b], rotated);
-            if a == b {
-                value = _mm512_add_pd(value, h_dot_c);
+
+        /// `a ∘ b` lane by lane: b's pose seen from a's parent frame.
+        #[inline]
+        #[target_feature(enable = $features)]
+        fn then(a: &Poses, b: &Poses) -> Poses {
+            let (ra, rb) = (&a.rotation, &b.rotation);
+            let mut rotation = ra.to_owned();
+            let mut origin = a.origin;
+            for i in 0..3 {
+                for j in 0..3 {
+                    rotation[3 * i + j] = fma(
+                        ra[3 * i + 2],
+                        rb[6 + j],
+                        fma(ra[3 * i + 1], rb[3 + j], mul(ra[3 * i], rb[j])),
+                    );
+                }
+                origin[i] = fma(
+                    ra[3 * i + 2],
+                    b.origin[2],
+                    fma(
+                        ra[3 * i + 1],
+                        b.origin[1],
+                        fma(ra[3 * i], b.origin[0], a.origin[i]),
+                    ),
+                );
             }
-            inertia[SYM[a][b]] = sums_to_tip(value);
+            Poses { rotation, origin }
         }
+
+        /// Every lane composed with the one S lanes before it (the first S lanes: with the identity).
+        #[inline]
+        #[target_feature(enable = $features)]
+        fn scan_round<const S: usize>(poses: &Poses) -> Poses {
+            let (one, zero) = (splat(1.0), zero());
+            let mut before = *poses;
+            for (k, entry) in before.rotation.iter_mut().enumerate() {
+                *entry = shifted_up::<S>(*entry, if k % 4 == 0 { one } else { zero });
+            }
+            for entry in &mut before.origin {
+                *entry = shifted_up::<S>(*entry, zero);
+            }
+            then(&before, poses)
+        }
+
+        /// M(q) row-major into `out` (n · n values, n = `q.len()` ≤ 8, the chain's length).
+        #[target_feature(enable = $features)]
+        pub(super) fn mass_matrix_chain(k: &ChainConstants, q: &[f64], out: &mut [f64]) {
+            let n = q.len();
+            assert!(n <= W && out.len() >= n * n);
+            let mut angles = Lanes::ZERO;
+            angles.0[..n].copy_from_slice(q);
+            let angle = load(&angles);
+            let (sin, cos) = lanes_sin_cos(angles);
+            let (sin, cos) = (load(&sin), load(&cos));
+            let one = splat(1.0);
+            let revolute = load(&k.revolute);
+            // A prismatic joint (or a lane past the last) does not turn: cos 1, sin 0; it slides q.
+            let cos = fma(sub(cos, one), revolute, one);
+            let sin = mul(sin, revolute);
+            let slide = fnmadd(angle, revolute, angle);
+            // parent_from_joint = r0 Rz(q), its origin moved by the slide along r0's z.
+            let mut r0 = [one; 9];
+            for (value, lanes) in r0.iter_mut().zip(&k.rotation) {
+                *value = load(lanes);
+            }
+            let mut rotation = r0;
+            let mut origin = [zero(); 3];
+            for a in 0..3 {
+                rotation[3 * a] = fma(r0[3 * a], cos, mul(r0[3 * a + 1], sin));
+                rotation[3 * a + 1] = fmsub(r0[3 * a + 1], cos, mul(r0[3 * a], sin));
+                origin[a] = fma(r0[3 * a + 2], slide, load(&k.translation[a]));
+            }
+            let mut poses = Poses { rotation, origin };
+            poses = scan_round::<1>(&poses);
+            poses = scan_round::<2>(&poses);
+            poses = scan_round::<4>(&poses);
+            let (r, p) = (&poses.rotation, &poses.origin);
+
+            // Each body's spatial inertia about the root origin, in root axes.
+            let mut body = [one; 10];
+            for (value, lanes) in body.iter_mut().zip(&k.body) {
+                *value = load(lanes);
+            }
+            let mass = body[0];
+            let mut com = [mass; 3];
+            let mut h = [mass; 3];
+            for a in 0..3 {
+                com[a] = fma(
+                    r[3 * a + 2],
+                    body[3],
+                    fma(r[3 * a + 1], body[2], fma(r[3 * a], body[1], p[a])),
+                );
+                h[a] = mul(mass, com[a]);
+            }
+            // (R I)[a][b], then (R I Rᵀ)[a][b] = Σ_c (R I)[a][c] R[b][c].
+            let mut ri = [[mass; 3]; 3];
+            for a in 0..3 {
+                for b in 0..3 {
+                    ri[a][b] = fma(
+                        r[3 * a + 2],
+                        body[4 + SYM[2][b]],
+                        fma(
+                            r[3 * a + 1],
+                            body[4 + SYM[1][b]],
+                            mul(r[3 * a], body[4 + SYM[0][b]]),
+                        ),
+                    );
+                }
+            }
+            let h_dot_c = fma(h[2], com[2], fma(h[1], com[1], mul(h[0], com[0])));
+            // About the origin: + m(|c|² E − c cᵀ) = (h·c) E − h cᵀ; then summed to the tip.
+            let mut inertia = [mass; 6];
+            for a in 0..3 {
+                for b in a..3 {
+                    let rotated = fma(
+                        ri[a][2],
+                        r[3 * b + 2],
+                        fma(ri[a][1], r[3 * b + 1], mul(ri[a][0], r[3 * b])),
+                    );
+                    let mut value = fnmadd(h[a], com[b], rotated);
+                    if a == b {
+                        value = add(value, h_dot_c);
+                    }
+                    inertia[SYM[a][b]] = sums_to_tip(value);
+                }
+            }
+            let mass = sums_to_tip(mass);
+            for value in &mut h {
+                *value = sums_to_tip(*value);
+            }
+
+            // Unit motion: revolute ω = z, v = p × z; prismatic ω = 0, v = z.
+            let axis = [r[2], r[5], r[8]];
+            let p_cross_z = cross(p, &axis);
+            let mut omega = axis;
+            let mut v = axis;
+            for a in 0..3 {
+                omega[a] = mul(axis[a], revolute);
+                v[a] = fma(sub(p_cross_z[a], axis[a]), revolute, axis[a]);
+            }
+            // The wrench for it: force m v + ω × h, moment about the origin h × v + I ω.
+            let omega_cross_h = cross(&omega, &h);
+            let h_cross_v = cross(&h, &v);
+            let mut force = v;
+            let mut moment = v;
+            for a in 0..3 {
+                force[a] = fma(mass, v[a], omega_cross_h[a]);
+                moment[a] = fma(
+                    inertia[SYM[a][2]],
+                    omega[2],
+                    fma(
+                        inertia[SYM[a][1]],
+                        omega[1],
+                        fma(inertia[SYM[a][0]], omega[0], h_cross_v[a]),
+                    ),
+                );
+            }
+
+            // Row j of M: S_j · F_i for i ≥ j (j is i's ancestor), F_j · S_i for i < j.
+            let motion = [omega[0], omega[1], omega[2], v[0], v[1], v[2]];
+            let wrench = [
+                moment[0], moment[1], moment[2], force[0], force[1], force[2],
+            ];
+            let armature = load(&k.armature);
+            // Each of them in a form whose lanes are cheap to broadcast.
+            let motion_lanes = [
+                spread(motion[0]),
+                spread(motion[1]),
+                spread(motion[2]),
+                spread(motion[3]),
+                spread(motion[4]),
+                spread(motion[5]),
+            ];
+            let wrench_lanes = [
+                spread(wrench[0]),
+                spread(wrench[1]),
+                spread(wrench[2]),
+                spread(wrench[3]),
+                spread(wrench[4]),
+                spread(wrench[5]),
+            ];
+            for j in 0..n {
+                let mut s_dot_f = zero();
+                let mut f_dot_s = zero();
+                for x in 0..6 {
+                    s_dot_f = fma(lane(&motion_lanes[x], j), wrench[x], s_dot_f);
+                    f_dot_s = fma(lane(&wrench_lanes[x], j), motion[x], f_dot_s);
+                }
+                store_row(&mut out[j * n..(j + 1) * n], j, s_dot_f, f_dot_s, armature);
+            }
+        }
+    };
+}
+
+/// M(q) of the chain row-major into `out` (n · n values, n = `q.len()` ≤ 8) with the kernel
+/// compiled for `isa`; false, with nothing written, where this processor cannot run it or
+/// `isa` is the portable one (the caller then takes the body-frame recursion).
+pub(crate) fn mass_matrix_chain_on(
+    isa: Isa,
+    k: &ChainConstants,
+    q: &[f64],
+    out: &mut [f64],
+) -> bool {
+    if !isa.supported() {
+        return false;
     }
-    let mass = sums_to_tip(mass);
-    for value in &mut h {
-        *value = sums_to_tip(*value);
+    match isa {
+        // SAFETY: the processor reported AVX-512 F, VL, DQ and FMA (`Isa::supported`), every
+        // feature the function is compiled for.
+        Isa::Avx512 => unsafe { avx512::mass_matrix_chain(k, q, out) },
+        // SAFETY: the processor reported AVX2 and FMA (and so AVX), as above.
+        Isa::Avx2 => unsafe { avx2::mass_matrix_chain(k, q, out) },
+        Isa::Portable => return false,
+    }
+    true
+}
+
+/// The primitives on one 512-bit register.
+mod avx512 {
+    use std::arch::x86_64::*;
+
+    use crate::simd::data::SYM3_INDEX as SYM;
+    use crate::simd::lanes::{lanes_sin_cos, Lanes, W};
+
+    use super::ChainConstants;
+
+    type V = __m512d;
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn load(l: &Lanes) -> V {
+        // SAFETY: `Lanes` is 64 bytes, 64-byte aligned.
+        unsafe { _mm512_load_pd(l.0.as_ptr()) }
     }
 
-    // Unit motion: revolute ω = z, v = p × z; prismatic ω = 0, v = z.
-    let axis = [r[2], r[5], r[8]];
-    let p_cross_z = cross(p, &axis);
-    let mut omega = axis;
-    let mut v = axis;
-    for a in 0..3 {
-        omega[a] = mul(axis[a], revolute);
-        v[a] = fma(_mm512_sub_pd(p_cross_z[a], axis[a]), revolute, axis[a]);
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn fma(a: V, b: V, c: V) -> V {
+        _mm512_fmadd_pd(a, b, c)
     }
-    // The wrench for it: force m v + ω × h, moment about the origin h × v + I ω.
-    let omega_cross_h = cross(&omega, &h);
-    let h_cross_v = cross(&h, &v);
-    let mut force = v;
-    let mut moment = v;
-    for a in 0..3 {
-        force[a] = fma(mass, v[a], omega_cross_h[a]);
-        moment[a] = fma(
-            inertia[SYM[a][2]],
-            omega[2],
-            fma(
-                inertia[SYM[a][1]],
-                omega[1],
-                fma(inertia[SYM[a][0]], omega[0], h_cross_v[a]),
-            ),
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn mul(a: V, b: V) -> V {
+        _mm512_mul_pd(a, b)
+    }
+
+    /// Lane l gets lane l − S of x; the first S lanes get `fill`.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn shifted_up<const S: usize>(x: V, fill: V) -> V {
+        const { assert!(S == 1 || S == 2 || S == 4, "the scan shifts by 1, 2 and 4") };
+        let (x, fill) = (_mm512_castpd_si512(x), _mm512_castpd_si512(fill));
+        _mm512_castsi512_pd(match S {
+            1 => _mm512_alignr_epi64::<7>(x, fill),
+            2 => _mm512_alignr_epi64::<6>(x, fill),
+            _ => _mm512_alignr_epi64::<4>(x, fill),
+        })
+    }
+
+    /// Lane l gets the sum of lanes l.. of x.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn sums_to_tip(x: V) -> V {
+        let zero = _mm512_setzero_si512();
+        let cast = _mm512_castpd_si512;
+        let x = _mm512_add_pd(
+            x,
+            _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(zero, cast(x))),
         );
+        let x = _mm512_add_pd(
+            x,
+            _mm512_castsi512_pd(_mm512_alignr_epi64::<2>(zero, cast(x))),
+        );
+        _mm512_add_pd(
+            x,
+            _mm512_castsi512_pd(_mm512_alignr_epi64::<4>(zero, cast(x))),
+        )
     }
 
-    // Row j of M: S_j · F_i for i ≥ j (j is i's ancestor), F_j · S_i for i < j.
-    let motion = [omega[0], omega[1], omega[2], v[0], v[1], v[2]];
-    let wrench = [
-        moment[0], moment[1], moment[2], force[0], force[1], force[2],
-    ];
-    let armature = load(&k.armature);
-    for j in 0..n {
-        let mut s_dot_f = _mm512_setzero_pd();
-        let mut f_dot_s = _mm512_setzero_pd();
-        for x in 0..6 {
-            s_dot_f = fma(lane(motion[x], j), wrench[x], s_dot_f);
-            f_dot_s = fma(lane(wrench[x], j), motion[x], f_dot_s);
-        }
-        let from_j = (0xffu32 << j) as __mmask8;
-        let row = _mm512_mask_blend_pd(from_j, f_dot_s, s_dot_f);
-        let row = _mm512_mask_add_pd(row, (1u32 << j) as __mmask8, row, armature);
-        // SAFETY: the mask writes the n values of row j, inside `out` (n · n values).
-        unsafe { _mm512_mask_storeu_pd(out.as_mut_ptr().add(j * n), mask, row) };
+    /// A vector kept for [`lane`]: in its register.
+    type Spread = V;
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn spread(x: V) -> Spread {
+        x
     }
+
+    /// Lane `l` of x in every lane.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn lane(x: &Spread, l: usize) -> V {
+        _mm512_permutexvar_pd(_mm512_set1_epi64(l as i64), *x)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn fmsub(a: V, b: V, c: V) -> V {
+        _mm512_fmsub_pd(a, b, c)
+    }
+
+    /// c − a b.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn fnmadd(a: V, b: V, c: V) -> V {
+        _mm512_fnmadd_pd(a, b, c)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn add(a: V, b: V) -> V {
+        _mm512_add_pd(a, b)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn sub(a: V, b: V) -> V {
+        _mm512_sub_pd(a, b)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn splat(v: f64) -> V {
+        _mm512_set1_pd(v)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn zero() -> V {
+        _mm512_setzero_pd()
+    }
+
+    /// Row j of M (`row`: its n values): lanes i ≥ j from `s_dot_f`, the others from `f_dot_s`,
+    /// the armature added on the diagonal.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn store_row(row: &mut [f64], j: usize, s_dot_f: V, f_dot_s: V, armature: V) {
+        let n = row.len();
+        assert!(n <= W);
+        let mask = ((1u32 << n) - 1) as __mmask8;
+        let values = _mm512_mask_blend_pd((0xffu32 << j) as __mmask8, f_dot_s, s_dot_f);
+        let values = _mm512_mask_add_pd(values, (1u32 << j) as __mmask8, values, armature);
+        // SAFETY: the mask writes the first n lanes, the n values of `row`.
+        unsafe { _mm512_mask_storeu_pd(row.as_mut_ptr(), mask, values) };
+    }
+
+    chain_kernel!("avx512f,avx512dq,fma");
+}
+
+/// The primitives on a pair of 256-bit registers: lanes 0–3 and 4–7.
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    use crate::simd::data::SYM3_INDEX as SYM;
+    use crate::simd::lanes::{lanes_sin_cos, Lanes, W};
+
+    use super::ChainConstants;
+
+    #[derive(Clone, Copy)]
+    struct V {
+        lo: __m256d,
+        hi: __m256d,
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn load(l: &Lanes) -> V {
+        // SAFETY: `Lanes` is eight doubles aligned to 64 bytes: two aligned 32-byte loads.
+        unsafe {
+            V {
+                lo: _mm256_load_pd(l.0.as_ptr()),
+                hi: _mm256_load_pd(l.0.as_ptr().add(4)),
+            }
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn store(l: &mut Lanes, x: V) {
+        // SAFETY: as in `load`, two aligned 32-byte stores.
+        unsafe {
+            _mm256_store_pd(l.0.as_mut_ptr(), x.lo);
+            _mm256_store_pd(l.0.as_mut_ptr().add(4), x.hi);
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx,fma")]
+    fn fma(a: V, b: V, c: V) -> V {
+        V {
+            lo: _mm256_fmadd_pd(a.lo, b.lo, c.lo),
+            hi: _mm256_fmadd_pd(a.hi, b.hi, c.hi),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx,fma")]
+    fn fmsub(a: V, b: V, c: V) -> V {
+        V {
+            lo: _mm256_fmsub_pd(a.lo, b.lo, c.lo),
+            hi: _mm256_fmsub_pd(a.hi, b.hi, c.hi),
+        }
+    }
+
+    /// c − a b.
+    #[inline]
+    #[target_feature(enable = "avx,fma")]
+    fn fnmadd(a: V, b: V, c: V) -> V {
+        V {
+            lo: _mm256_fnmadd_pd(a.lo, b.lo, c.lo),
+            hi: _mm256_fnmadd_pd(a.hi, b.hi, c.hi),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn mul(a: V, b: V) -> V {
+        V {
+            lo: _mm256_mul_pd(a.lo, b.lo),
+            hi: _mm256_mul_pd(a.hi, b.hi),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn add(a: V, b: V) -> V {
+        V {
+            lo: _mm256_add_pd(a.lo, b.lo),
+            hi: _mm256_add_pd(a.hi, b.hi),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn sub(a: V, b: V) -> V {
+        V {
+            lo: _mm256_sub_pd(a.lo, b.lo),
+            hi: _mm256_sub_pd(a.hi, b.hi),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn splat(v: f64) -> V {
+        V {
+            lo: _mm256_set1_pd(v),
+            hi: _mm256_set1_pd(v),
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn zero() -> V {
+        splat(0.0)
+    }
+
+    /// Lane l gets lane l − S of x; the first S lanes get `fill` (a constant in every lane).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn shifted_up<const S: usize>(x: V, fill: V) -> V {
+        const { assert!(S == 1 || S == 2 || S == 4, "the scan shifts by 1, 2 and 4") };
+        match S {
+            1 => {
+                // Each half turned up by one lane; lane 0 of each from below it.
+                let lo = _mm256_permute4x64_pd::<0b10_01_00_11>(x.lo);
+                let hi = _mm256_permute4x64_pd::<0b10_01_00_11>(x.hi);
+                V {
+                    lo: _mm256_blend_pd::<0b0001>(lo, fill.lo),
+                    hi: _mm256_blend_pd::<0b0001>(hi, lo),
+                }
+            }
+            2 => V {
+                lo: _mm256_permute2f128_pd::<0x20>(fill.lo, x.lo),
+                hi: _mm256_permute2f128_pd::<0x21>(x.lo, x.hi),
+            },
+            _ => V {
+                lo: fill.lo,
+                hi: x.lo,
+            },
+        }
+    }
+
+    /// Lane l gets the sum of lanes l.. of x.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn sums_to_tip(x: V) -> V {
+        let zero = _mm256_setzero_pd();
+        // Lane l + 1 into lane l.
+        let lo = _mm256_permute4x64_pd::<0b00_11_10_01>(x.lo);
+        let hi = _mm256_permute4x64_pd::<0b00_11_10_01>(x.hi);
+        let x = add(
+            x,
+            V {
+                lo: _mm256_blend_pd::<0b1000>(lo, hi),
+                hi: _mm256_blend_pd::<0b1000>(hi, zero),
+            },
+        );
+        // Lane l + 2 into lane l.
+        let x = add(
+            x,
+            V {
+                lo: _mm256_permute2f128_pd::<0x21>(x.lo, x.hi),
+                hi: _mm256_permute2f128_pd::<0x21>(x.hi, zero),
+            },
+        );
+        // Lane l + 4 into lane l.
+        add(x, V { lo: x.hi, hi: zero })
+    }
+
+    /// A vector kept for [`lane`]: in memory, where one value broadcasts with one load (a
+    /// lane-crossing permute of a register pair would cost more).
+    type Spread = Lanes;
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn spread(x: V) -> Spread {
+        let mut lanes = Lanes::ZERO;
+        store(&mut lanes, x);
+        lanes
+    }
+
+    /// Lane `l` of x in every lane.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn lane(x: &Spread, l: usize) -> V {
+        splat(x.0[l])
+    }
+
+    /// Row j of M (`row`: its n values): lanes i ≥ j from `s_dot_f`, the others from `f_dot_s`,
+    /// the armature added on the diagonal.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn store_row(row: &mut [f64], j: usize, s_dot_f: V, f_dot_s: V, armature: V) {
+        let j_lanes = _mm256_set1_pd(j as f64);
+        let values = V {
+            lo: row_half(
+                _mm256_set_pd(3.0, 2.0, 1.0, 0.0),
+                j_lanes,
+                s_dot_f.lo,
+                f_dot_s.lo,
+                armature.lo,
+            ),
+            hi: row_half(
+                _mm256_set_pd(7.0, 6.0, 5.0, 4.0),
+                j_lanes,
+                s_dot_f.hi,
+                f_dot_s.hi,
+                armature.hi,
+            ),
+        };
+        let mut lanes = Lanes::ZERO;
+        store(&mut lanes, values);
+        row.copy_from_slice(&lanes.0[..row.len()]);
+    }
+
+    /// Four lanes of a row: `upper` where the lane index is at least j, else `lower`, plus
+    /// `armature` in lane j.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn row_half(
+        index: __m256d,
+        j: __m256d,
+        upper: __m256d,
+        lower: __m256d,
+        armature: __m256d,
+    ) -> __m256d {
+        let from_j = _mm256_cmp_pd::<_CMP_GE_OQ>(index, j);
+        let at_j = _mm256_cmp_pd::<_CMP_EQ_OQ>(index, j);
+        _mm256_add_pd(
+            _mm256_blendv_pd(lower, upper, from_j),
+            _mm256_and_pd(at_j, armature),
+        )
+    }
+
+    chain_kernel!("avx2,fma,avx");
 }
