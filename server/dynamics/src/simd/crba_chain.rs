@@ -81,7 +81,7 @@ impl ChainConstants {
 
 /// The algorithm over the primitives of the module it is expanded in (`V`, `load`, `fma`,
 /// `mul`, `fmsub`, `fnmadd`, `add`, `sub`, `splat`, `zero`, `shifted_up`, `sums_to_tip`,
-/// `lane`, `store_row`), compiled for `$features`.
+/// `spread`, `lane`, `store_row`), compiled for `$features`.
 macro_rules! chain_kernel {
     ($features:literal) => {
         #[inline]
