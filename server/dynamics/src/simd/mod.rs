@@ -28,7 +28,7 @@ use crate::output::as_output;
 /// The vector extension the lane kernels run on here.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Isa {
-    /// AVX-512 (F, VL, DQ) with FMA: one register per lane block.
+    /// AVX-512 (F, VL, DQ) with FMA and AVX2: one register per lane block.
     Avx512,
     /// AVX2 with FMA.
     Avx2,
@@ -62,7 +62,10 @@ impl Isa {
 pub fn detected_isa() -> Isa {
     #[cfg(target_arch = "x86_64")]
     {
+        // The AVX-512 variants are compiled with AVX2 too, and `Isa::Avx2.supported()` holds
+        // wherever AVX-512 does: both ask for it here.
         if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("avx512vl")
             && std::arch::is_x86_feature_detected!("avx512dq")
             && std::arch::is_x86_feature_detected!("fma")
