@@ -7,7 +7,7 @@
 //! Allocation-free: the factorisation works in the workspace's own n × n matrix, which is
 //! moved into nalgebra's `Cholesky` and back.
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, SMatrix, SVector};
 
 use super::crba::mass_matrix_unchecked;
 use super::data::Data;
@@ -110,10 +110,41 @@ pub fn solve_mass_matrix(mass: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool 
     }
 }
 
-/// [`solve_mass_matrix`] with the right-hand side in a slice, through the workspace's vector.
+/// [`solve_mass_matrix`] with the right-hand side in a slice, through the workspace's vector;
+/// for n ≤ 8 with nalgebra's fixed-size factorisation (unrolled: it took about a quarter of a
+/// single Panda forward dynamics in the dynamic-size form, see the benchmarks).
 fn solve_in_place(mass: &mut DMatrix<f64>, rhs: &mut DVector<f64>, b: &mut [f64]) -> bool {
+    macro_rules! fixed {
+        ($($n:literal)*) => {
+            match b.len() {
+                $($n => return solve_fixed::<$n>(mass.as_mut_slice(), b),)*
+                _ => {}
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8);
     rhs.as_mut_slice().copy_from_slice(b);
     let solved = solve_mass_matrix(mass, rhs);
     b.copy_from_slice(rhs.as_slice());
     solved
+}
+
+/// [`solve_mass_matrix`] for an N × N matrix (column-major in `mass`, as nalgebra keeps it)
+/// and the right-hand side `b`, both overwritten in the same way.
+fn solve_fixed<const N: usize>(mass: &mut [f64], b: &mut [f64]) -> bool {
+    let matrix = SMatrix::<f64, N, N>::from_column_slice(mass);
+    match Cholesky::new(matrix) {
+        Some(factor) => {
+            let mut x = SVector::<f64, N>::from_column_slice(b);
+            factor.solve_mut(&mut x);
+            b.copy_from_slice(x.as_slice());
+            mass.copy_from_slice(factor.unpack().as_slice());
+            true
+        }
+        None => {
+            mass.fill(0.0);
+            b.fill(0.0);
+            false
+        }
+    }
 }

@@ -79,7 +79,8 @@ impl ChainConstants {
     }
 }
 
-/// The algorithm over the primitives of the module it is expanded in (`V`, `load`, `fma`,
+/// The algorithm over the primitives of the module it is expanded in (`V`, `load`,
+/// `load_prefix`, `store`, `fma`,
 /// `mul`, `fmsub`, `fnmadd`, `add`, `sub`, `splat`, `zero`, `shifted_up`, `sums_to_tip`,
 /// `spread`, `lane`, `store_row`), compiled for `$features`.
 macro_rules! chain_kernel {
@@ -149,9 +150,10 @@ macro_rules! chain_kernel {
         pub(super) fn mass_matrix_chain(k: &ChainConstants, q: &[f64], out: &mut [f64]) {
             let n = q.len();
             assert!(n <= W && out.len() >= n * n);
+            // The angles in lanes 0..n, zero past them (a masked load: no library copy).
+            let angle = load_prefix(q);
             let mut angles = Lanes::ZERO;
-            angles.0[..n].copy_from_slice(q);
-            let angle = load(&angles);
+            store(&mut angles, angle);
             let (sin, cos) = lanes_sin_cos(angles);
             let (sin, cos) = (load(&sin), load(&cos));
             let one = splat(1.0);
@@ -258,13 +260,14 @@ macro_rules! chain_kernel {
                 );
             }
 
-            // Row j of M: S_j · F_i for i ≥ j (j is i's ancestor), F_j · S_i for i < j.
+            // Row j of M: S_j · F_i for i ≥ j (j is i's ancestor); the entries left of the
+            // diagonal are copied from the rows above afterwards (M is symmetric).
             let motion = [omega[0], omega[1], omega[2], v[0], v[1], v[2]];
             let wrench = [
                 moment[0], moment[1], moment[2], force[0], force[1], force[2],
             ];
             let armature = load(&k.armature);
-            // Each of them in a form whose lanes are cheap to broadcast.
+            // In a form whose lanes are cheap to broadcast.
             let motion_lanes = [
                 spread(motion[0]),
                 spread(motion[1]),
@@ -273,22 +276,19 @@ macro_rules! chain_kernel {
                 spread(motion[4]),
                 spread(motion[5]),
             ];
-            let wrench_lanes = [
-                spread(wrench[0]),
-                spread(wrench[1]),
-                spread(wrench[2]),
-                spread(wrench[3]),
-                spread(wrench[4]),
-                spread(wrench[5]),
-            ];
+            let rows = &mut out[..n * n];
             for j in 0..n {
                 let mut s_dot_f = zero();
-                let mut f_dot_s = zero();
                 for x in 0..6 {
                     s_dot_f = fma(lane(&motion_lanes[x], j), wrench[x], s_dot_f);
-                    f_dot_s = fma(lane(&wrench_lanes[x], j), motion[x], f_dot_s);
                 }
-                store_row(&mut out[j * n..(j + 1) * n], j, s_dot_f, f_dot_s, armature);
+                store_row(rows, n, j, s_dot_f, armature);
+            }
+            // Lanes i < j of row j hold S_j · F_i, which is not M there: M[j][i] = M[i][j].
+            for j in 1..n {
+                for i in 0..j {
+                    rows[j * n + i] = rows[i * n + j];
+                }
             }
         }
     };
@@ -333,6 +333,25 @@ mod avx512 {
     fn load(l: &Lanes) -> V {
         // SAFETY: `Lanes` is 64 bytes, 64-byte aligned.
         unsafe { _mm512_load_pd(l.0.as_ptr()) }
+    }
+
+    /// The n ≤ 8 values of `values` in lanes 0..n, zero in the others.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn load_prefix(values: &[f64]) -> V {
+        let n = values.len();
+        assert!(n <= W);
+        let mask = ((1u32 << n) - 1) as __mmask8;
+        // SAFETY: the mask reads the first n lanes, the n values of `values`; masked-off
+        // lanes are not accessed.
+        unsafe { _mm512_maskz_loadu_pd(mask, values.as_ptr()) }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn store(l: &mut Lanes, x: V) {
+        // SAFETY: `Lanes` is 64 bytes, 64-byte aligned.
+        unsafe { _mm512_store_pd(l.0.as_mut_ptr(), x) }
     }
 
     #[inline]
@@ -433,15 +452,14 @@ mod avx512 {
         _mm512_setzero_pd()
     }
 
-    /// Row j of M (`row`: its n values): lanes i ≥ j from `s_dot_f`, the others from `f_dot_s`,
-    /// the armature added on the diagonal.
+    /// Row j of the n × n matrix `rows` (row-major): `values`, the armature added on the
+    /// diagonal.
     #[inline]
     #[target_feature(enable = "avx512f")]
-    fn store_row(row: &mut [f64], j: usize, s_dot_f: V, f_dot_s: V, armature: V) {
-        let n = row.len();
-        assert!(n <= W);
+    fn store_row(rows: &mut [f64], n: usize, j: usize, values: V, armature: V) {
+        assert!(n <= W && rows.len() == n * n);
+        let row = &mut rows[j * n..][..n];
         let mask = ((1u32 << n) - 1) as __mmask8;
-        let values = _mm512_mask_blend_pd((0xffu32 << j) as __mmask8, f_dot_s, s_dot_f);
         let values = _mm512_mask_add_pd(values, (1u32 << j) as __mmask8, values, armature);
         // SAFETY: the mask writes the first n lanes, the n values of `row`.
         unsafe { _mm512_mask_storeu_pd(row.as_mut_ptr(), mask, values) };
@@ -473,6 +491,50 @@ mod avx2 {
             V {
                 lo: _mm256_load_pd(l.0.as_ptr()),
                 hi: _mm256_load_pd(l.0.as_ptr().add(4)),
+            }
+        }
+    }
+
+    /// Lane indices 0–3 and 4–7.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn lane_indices() -> V {
+        V {
+            lo: _mm256_set_pd(3.0, 2.0, 1.0, 0.0),
+            hi: _mm256_set_pd(7.0, 6.0, 5.0, 4.0),
+        }
+    }
+
+    /// All bits set in the lanes below n (n ≤ 8), clear above: a mask for `vmaskmovpd`.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn lanes_below(n: usize) -> (__m256i, __m256i) {
+        let (index, n) = (lane_indices(), _mm256_set1_pd(n as f64));
+        (
+            _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_LT_OQ>(index.lo, n)),
+            _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_LT_OQ>(index.hi, n)),
+        )
+    }
+
+    /// The n ≤ 8 values of `values` in lanes 0..n, zero in the others.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn load_prefix(values: &[f64]) -> V {
+        let n = values.len();
+        assert!(n <= W);
+        let (lo, hi) = lanes_below(n);
+        let at = values.as_ptr();
+        // SAFETY: `vmaskmovpd` reads only the lanes whose mask is set, the first n values of
+        // `values` (the masked-off ones are not accessed and cannot fault); the upper half's
+        // address is formed only where `values` reaches past it.
+        unsafe {
+            V {
+                lo: _mm256_maskload_pd(at, lo),
+                hi: if n > 4 {
+                    _mm256_maskload_pd(at.add(4), hi)
+                } else {
+                    _mm256_setzero_pd()
+                },
             }
         }
     }
@@ -629,50 +691,54 @@ mod avx2 {
         splat(x.0[l])
     }
 
-    /// Row j of M (`row`: its n values): lanes i ≥ j from `s_dot_f`, the others from `f_dot_s`,
-    /// the armature added on the diagonal.
+    /// Row j of the n × n matrix `rows` (row-major): `values`, the armature added on the
+    /// diagonal. Rows whose eight lanes end inside `rows` are stored whole (the lanes past the
+    /// row land on the start of row j + 1, which the next row's store overwrites), the others
+    /// with masked stores, which cost several times more on some processors.
     #[inline]
     #[target_feature(enable = "avx")]
-    fn store_row(row: &mut [f64], j: usize, s_dot_f: V, f_dot_s: V, armature: V) {
-        let j_lanes = _mm256_set1_pd(j as f64);
-        let values = V {
-            lo: row_half(
-                _mm256_set_pd(3.0, 2.0, 1.0, 0.0),
-                j_lanes,
-                s_dot_f.lo,
-                f_dot_s.lo,
-                armature.lo,
-            ),
-            hi: row_half(
-                _mm256_set_pd(7.0, 6.0, 5.0, 4.0),
-                j_lanes,
-                s_dot_f.hi,
-                f_dot_s.hi,
-                armature.hi,
-            ),
-        };
-        let mut lanes = Lanes::ZERO;
-        store(&mut lanes, values);
-        row.copy_from_slice(&lanes.0[..row.len()]);
+    fn store_row(rows: &mut [f64], n: usize, j: usize, values: V, armature: V) {
+        assert!(n <= W && rows.len() == n * n);
+        let (index, j_lanes) = (lane_indices(), _mm256_set1_pd(j as f64));
+        let lo = with_armature(index.lo, j_lanes, values.lo, armature.lo);
+        let hi = with_armature(index.hi, j_lanes, values.hi, armature.hi);
+        if j * n + W <= rows.len() {
+            let at = rows[j * n..][..W].as_mut_ptr();
+            // SAFETY: `at` starts eight values of `rows`: two unaligned 32-byte stores.
+            unsafe {
+                _mm256_storeu_pd(at, lo);
+                _mm256_storeu_pd(at.add(4), hi);
+            }
+        } else {
+            store_row_masked(&mut rows[j * n..][..n], lo, hi);
+        }
     }
 
-    /// Four lanes of a row: `upper` where the lane index is at least j, else `lower`, plus
-    /// `armature` in lane j.
+    /// The first `row.len()` ≤ 8 lanes of (lo, hi) into `row`.
     #[inline]
     #[target_feature(enable = "avx")]
-    fn row_half(
-        index: __m256d,
-        j: __m256d,
-        upper: __m256d,
-        lower: __m256d,
-        armature: __m256d,
-    ) -> __m256d {
-        let from_j = _mm256_cmp_pd::<_CMP_GE_OQ>(index, j);
+    fn store_row_masked(row: &mut [f64], lo: __m256d, hi: __m256d) {
+        let n = row.len();
+        assert!(n <= W);
+        let (lo_mask, hi_mask) = lanes_below(n);
+        let at = row.as_mut_ptr();
+        // SAFETY: `vmaskmovpd` writes only the lanes whose mask is set, the first n values of
+        // `row` (masked-off lanes are not accessed); the upper half's address is formed only
+        // where `row` reaches past it.
+        unsafe {
+            _mm256_maskstore_pd(at, lo_mask, lo);
+            if n > 4 {
+                _mm256_maskstore_pd(at.add(4), hi_mask, hi);
+            }
+        }
+    }
+
+    /// Four lanes of a row, plus `armature` in lane j.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn with_armature(index: __m256d, j: __m256d, values: __m256d, armature: __m256d) -> __m256d {
         let at_j = _mm256_cmp_pd::<_CMP_EQ_OQ>(index, j);
-        _mm256_add_pd(
-            _mm256_blendv_pd(lower, upper, from_j),
-            _mm256_and_pd(at_j, armature),
-        )
+        _mm256_add_pd(values, _mm256_and_pd(at_j, armature))
     }
 
     chain_kernel!("avx2,fma,avx");
