@@ -5,7 +5,8 @@
 //! benchmarks); [`solve_mass_matrix`] exposes the solve itself.
 //!
 //! Allocation-free: the factorisation works in the workspace's own n × n matrix, which is
-//! moved into nalgebra's `Cholesky` and back.
+//! moved into nalgebra's `Cholesky` and back (for n ≤ 8: copied into a fixed-size matrix on
+//! the stack and the factor copied back).
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, SMatrix, SVector};
 
@@ -111,8 +112,8 @@ pub fn solve_mass_matrix(mass: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool 
 }
 
 /// [`solve_mass_matrix`] with the right-hand side in a slice, through the workspace's vector;
-/// for n ≤ 8 with nalgebra's fixed-size factorisation (unrolled: it took about a quarter of a
-/// single Panda forward dynamics in the dynamic-size form, see the benchmarks).
+/// for n ≤ 8 with nalgebra's fixed-size factorisation (unrolled; with the dynamic-size one the
+/// loop it was inlined into took about a quarter of a Panda forward dynamics, BENCHMARKS.md §8e).
 fn solve_in_place(mass: &mut DMatrix<f64>, rhs: &mut DVector<f64>, b: &mut [f64]) -> bool {
     macro_rules! fixed {
         ($($n:literal)*) => {
@@ -145,6 +146,54 @@ fn solve_fixed<const N: usize>(mass: &mut [f64], b: &mut [f64]) -> bool {
             mass.fill(0.0);
             b.fill(0.0);
             false
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A symmetric positive definite n × n matrix: AᵀA + n I for a fixed A.
+    fn spd(n: usize) -> DMatrix<f64> {
+        let a = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+        a.transpose() * &a + DMatrix::identity(n, n) * n as f64
+    }
+
+    #[test]
+    fn fixed_and_dynamic_solves_agree_with_a_direct_solve() {
+        // n ≤ 8 takes the fixed-size factorisation, larger n the dynamic-size one.
+        for n in [1, 3, 7, 8, 9, 12] {
+            let m = spd(n);
+            let b: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
+            let expected = m
+                .clone()
+                .lu()
+                .solve(&DVector::from_column_slice(&b))
+                .unwrap();
+            let (mut mass, mut rhs, mut x) = (m.clone(), DVector::zeros(n), b.clone());
+            assert!(solve_in_place(&mut mass, &mut rhs, &mut x), "n = {n}");
+            for (got, want) in x.iter().zip(expected.iter()) {
+                assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "n = {n}");
+            }
+            // The factor is left in the lower triangle: L Lᵀ = M.
+            let l = mass.lower_triangle();
+            assert!(
+                (&l * l.transpose() - &m).abs().max() <= 1e-10 * m.abs().max(),
+                "n = {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_matrix_that_is_not_positive_definite_is_reported_and_zeroes_the_solution() {
+        for n in [3, 9] {
+            let mut m = spd(n);
+            m[(1, 1)] = -1.0;
+            let (mut rhs, mut x) = (DVector::zeros(n), vec![1.0; n]);
+            assert!(!solve_in_place(&mut m, &mut rhs, &mut x), "n = {n}");
+            assert!(x.iter().all(|v| *v == 0.0), "n = {n}");
+            assert_eq!(m.shape(), (n, n));
         }
     }
 }
