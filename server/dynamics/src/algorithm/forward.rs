@@ -92,8 +92,21 @@ pub fn forward_dynamics_loaded_unchecked(
 
 /// Solves M x = b for x, in place in `b`, with M(q)'s Cholesky factor: `mass` is overwritten
 /// (its lower triangle holds the factor afterwards). Returns false if M is not positive
-/// definite (then `b` is zeroed).
+/// definite (then `b` is zeroed). For n ≤ 8 with nalgebra's fixed-size factorisation
+/// (unrolled; with the dynamic-size one, the scalar batch loop it was inlined into took about a
+/// quarter of a Panda forward dynamics, BENCHMARKS.md §8e), the dynamic-size one above.
 pub fn solve_mass_matrix(mass: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+    if mass.is_square() && b.len() == mass.nrows() {
+        macro_rules! fixed {
+            ($($n:literal)*) => {
+                match b.len() {
+                    $($n => return solve_fixed::<$n>(mass.as_mut_slice(), b.as_mut_slice()),)*
+                    _ => {}
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8);
+    }
     let matrix = std::mem::replace(mass, DMatrix::zeros(0, 0));
     let n = matrix.nrows();
     match Cholesky::<f64, Dyn>::new(matrix) {
@@ -111,19 +124,8 @@ pub fn solve_mass_matrix(mass: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool 
     }
 }
 
-/// [`solve_mass_matrix`] with the right-hand side in a slice, through the workspace's vector;
-/// for n ≤ 8 with nalgebra's fixed-size factorisation (unrolled; with the dynamic-size one the
-/// loop it was inlined into took about a quarter of a Panda forward dynamics, BENCHMARKS.md §8e).
+/// [`solve_mass_matrix`] with the right-hand side in a slice, through the workspace's vector.
 fn solve_in_place(mass: &mut DMatrix<f64>, rhs: &mut DVector<f64>, b: &mut [f64]) -> bool {
-    macro_rules! fixed {
-        ($($n:literal)*) => {
-            match b.len() {
-                $($n => return solve_fixed::<$n>(mass.as_mut_slice(), b),)*
-                _ => {}
-            }
-        };
-    }
-    fixed!(1 2 3 4 5 6 7 8);
     rhs.as_mut_slice().copy_from_slice(b);
     let solved = solve_mass_matrix(mass, rhs);
     b.copy_from_slice(rhs.as_slice());

@@ -80,9 +80,9 @@ impl ChainConstants {
 }
 
 /// The algorithm over the primitives of the module it is expanded in (`V`, `load`,
-/// `load_prefix`, `store`, `fma`,
-/// `mul`, `fmsub`, `fnmadd`, `add`, `sub`, `splat`, `zero`, `shifted_up`, `sums_to_tip`,
-/// `spread`, `lane`, `store_row`), compiled for `$features`.
+/// `load_prefix`, `store`, `fma`, `mul`, `fmsub`, `fnmadd`, `add`, `sub`, `splat`, `zero`,
+/// `shifted_up`, `sums_to_tip`, `spread`, `lane`, `store_row`), compiled for `$features`.
+/// `store_row` may write past row j into row j + 1: the rows are stored in order.
 macro_rules! chain_kernel {
     ($features:literal) => {
         #[inline]
@@ -694,7 +694,8 @@ mod avx2 {
     /// Row j of the n × n matrix `rows` (row-major): `values`, the armature added on the
     /// diagonal. Rows whose eight lanes end inside `rows` are stored whole (the lanes past the
     /// row land on the start of row j + 1, which the next row's store overwrites), the others
-    /// with masked stores, which cost several times more on some processors.
+    /// with masked stores (masked stores for every row measured no faster than a copy through
+    /// memory, BENCHMARKS.md §8e).
     #[inline]
     #[target_feature(enable = "avx")]
     fn store_row(rows: &mut [f64], n: usize, j: usize, values: V, armature: V) {
