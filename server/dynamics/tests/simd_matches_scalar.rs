@@ -14,8 +14,8 @@ use torqued_dynamics::model::source::{load_model, LoadOptions};
 use torqued_dynamics::model::urdf::{parse_urdf, UrdfOptions};
 use torqued_dynamics::simd::{evaluate_simd_on, Isa, SimdData};
 use torqued_dynamics::Operation;
+use torqued_dynamics::{mass_matrix, Data, Model};
 use torqued_dynamics::{BatchEngine, KernelChoice};
-use torqued_dynamics::{Data, Model};
 
 /// A tree with revolute, continuous, prismatic and fixed joints on skewed axes.
 const MIXED_URDF: &str = r#"<robot name="mixed">
@@ -65,7 +65,23 @@ fn models() -> Vec<Arc<Model>> {
     let puma = common::load_file("dh_puma560_mdh.json", with_rotors);
     assert!(puma.has_armature() && puma.has_friction());
     models.push(Arc::new(puma));
+    // Chains with prismatic joints and frames that are not quarter turns (the mass-matrix
+    // kernel for chains re-chooses their frames).
+    models.push(Arc::new(common::skewed_chain()));
+    models.push(Arc::new(common::load_file(
+        "dh_stanford_std.json",
+        common::nonphysical_allowed(),
+    )));
     models
+}
+
+/// The 2-norm condition number of M(q).
+fn condition_number(model: &Model, q: &[f64]) -> f64 {
+    let n = model.dof();
+    let mut m = nalgebra::DMatrix::zeros(n, n);
+    mass_matrix(model, &mut Data::new(model), q, &mut m).unwrap();
+    let singular = m.singular_values();
+    singular.max() / singular.min()
 }
 
 fn check(model: &Model, op: Operation, count: usize, seed: u64) -> Result<(), TestCaseError> {
@@ -90,9 +106,18 @@ fn check(model: &Model, op: Operation, count: usize, seed: u64) -> Result<(), Te
             &mut lanes,
         );
         for (k, (a, b)) in scalar.chunks(n).zip(lanes.chunks(n)).enumerate() {
+            // q̈ = M⁻¹ (τ − nle) magnifies M's rounding by up to M's condition number; the
+            // two paths compute M in a different order.
+            let magnification = if op == Operation::ForwardDynamics {
+                let dof = model.dof();
+                let q = &input[k * op.input_stride(dof)..][..dof];
+                condition_number(model, q)
+            } else {
+                1.0
+            };
             for j in 0..n {
                 prop_assert!(
-                    (a[j] - b[j]).abs() <= 1e-12 * scale,
+                    (a[j] - b[j]).abs() <= 1e-12 * scale * magnification,
                     "{} {:?} {:?} count {} config {} dof {}: scalar {} simd {}",
                     model.name(),
                     isa,
@@ -113,10 +138,33 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     #[test]
-    fn lanes_match_scalar(which in 0usize..8, count in 1usize..41, seed in 0u64..1000, which_op in 0usize..5) {
+    fn lanes_match_scalar(which in 0usize..10, count in 1usize..41, seed in 0u64..1000, which_op in 0usize..5) {
         let models = models();
         check(&models[which], Operation::ALL[which_op], count, seed)?;
     }
+}
+
+/// Every chain model, M and forward dynamics, full and partial blocks, every variant.
+#[test]
+fn chains_match_scalar_for_mass_matrix_and_forward_dynamics() {
+    let mut chains = 0;
+    for model in models() {
+        let is_chain = model
+            .constants()
+            .iter()
+            .enumerate()
+            .all(|(i, joint)| joint.parent_slot == i);
+        if !is_chain {
+            continue;
+        }
+        chains += 1;
+        for op in [Operation::MassMatrix, Operation::ForwardDynamics] {
+            for (count, seed) in [(1, 1), (8, 2), (13, 3), (40, 4)] {
+                check(&model, op, count, seed).unwrap();
+            }
+        }
+    }
+    assert_eq!(chains, 8, "panda, ur5, puma560, double_pendulum, chain17, the DH Puma 560, the skewed chain and the DH Stanford arm");
 }
 
 #[test]
@@ -144,12 +192,21 @@ fn split_over_workers_matches_one_thread() {
                 BatchEngine::new(model.clone(), 2, KernelChoice::Auto)
                     .evaluate(op, &input, &mut two);
                 let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                for (a, b) in one.iter().zip(&two) {
-                    assert!(
-                        (a - b).abs() <= 1e-12 * scale,
-                        "{} {op} count {count}",
-                        model.name()
-                    );
+                for (k, (a, b)) in one.chunks(n).zip(two.chunks(n)).enumerate() {
+                    // As in `check`.
+                    let magnification = if op == Operation::ForwardDynamics {
+                        let dof = model.dof();
+                        condition_number(&model, &input[k * op.input_stride(dof)..][..dof])
+                    } else {
+                        1.0
+                    };
+                    for (a, b) in a.iter().zip(b) {
+                        assert!(
+                            (a - b).abs() <= 1e-12 * scale * magnification,
+                            "{} {op} count {count}",
+                            model.name()
+                        );
+                    }
                 }
             }
         }

@@ -225,6 +225,9 @@ impl Model {
             .collect();
         #[cfg(target_arch = "x86_64")]
         let chain_constants = crate::simd::crba_chain::ChainConstants::of(&constants);
+        #[cfg(target_arch = "x86_64")]
+        let block_chain_constants =
+            crate::simd::crba_block_chain::BlockChainConstants::of(&constants);
         Ok(Model {
             name: desc.name.clone(),
             gravity: desc.gravity,
@@ -239,6 +242,8 @@ impl Model {
             friction_given: frictions.iter().any(|f| !f.is_zero()),
             #[cfg(target_arch = "x86_64")]
             chain_constants,
+            #[cfg(target_arch = "x86_64")]
+            block_chain_constants,
             source: std::sync::Arc::new((desc.clone(), options)),
             payloads: Vec::new(),
             dof_order: options.dof_order,

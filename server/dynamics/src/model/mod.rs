@@ -112,6 +112,9 @@ pub struct Model {
     /// A chain of at most eight joints: the constants of its mass-matrix kernel.
     #[cfg(target_arch = "x86_64")]
     chain_constants: Option<crate::simd::crba_chain::ChainConstants>,
+    /// A chain of any length: the constants of its mass-matrix kernel for blocks.
+    #[cfg(target_arch = "x86_64")]
+    block_chain_constants: Option<crate::simd::crba_block_chain::BlockChainConstants>,
     /// What the model was built from and how, for rebuilding it with a payload.
     source: std::sync::Arc<(RobotDescription, BuildOptions)>,
     /// Payloads attached since it was loaded (link, payload in the link frame).
@@ -196,6 +199,14 @@ impl Model {
     #[cfg(target_arch = "x86_64")]
     pub(crate) fn chain_constants(&self) -> Option<&crate::simd::crba_chain::ChainConstants> {
         self.chain_constants.as_ref()
+    }
+
+    /// A chain of any length: the constants of its mass-matrix kernel for blocks.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn block_chain_constants(
+        &self,
+    ) -> Option<&crate::simd::crba_block_chain::BlockChainConstants> {
+        self.block_chain_constants.as_ref()
     }
 
     /// Whether τ includes joint friction unless a request says otherwise: built with

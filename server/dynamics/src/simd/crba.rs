@@ -5,18 +5,12 @@
 //! by q, then the constant rotation into the parent's axes.
 
 use super::data::{Composite, SimdData, Sym3};
-use super::joint::{in_parent_axes, lever, turn_from_joint, update_turns};
+use super::joint::{in_parent_axes, lever, turn_from_joint};
 use super::lanes::{Lanes, V3};
 use crate::model::{JointAxes, JointConstants, Model, Motion};
 
-/// M(q) for the block held in `data.input` (q only is read), row-major into `data.mass`.
-#[inline(always)]
-pub(crate) fn crba_block(model: &Model, data: &mut SimdData) {
-    update_turns(model, data);
-    crba_block_with_turns(model, data);
-}
-
-/// [`crba_block`] for a block whose `data.turns` already hold cos q and sin q.
+/// M(q) for the block held in `data.input` (q only is read), row-major into `data.mass`;
+/// `data.turns` must already hold cos q and sin q (`joint::update_turns`).
 #[inline(always)]
 pub(crate) fn crba_block_with_turns(model: &Model, data: &mut SimdData) {
     let n = model.dof();

@@ -83,6 +83,8 @@ pub struct SimdData {
     pub(crate) input: Vec<Lanes>,
     pub(crate) tau: Vec<Lanes>,
     pub(crate) turns: Vec<Turn>,
+    /// The turns of a chain's re-chosen frames (`crba_block_chain`): q plus a constant.
+    pub(crate) chain_turns: Vec<Turn>,
     pub(crate) bodies: Vec<BodyLanes>,
     /// Composite bodies, by dof (mass matrix).
     pub(crate) composites: Vec<Composite>,
@@ -107,6 +109,13 @@ impl SimdData {
             input: vec![Lanes::ZERO; 3 * n],
             tau: vec![Lanes::ZERO; n],
             turns: vec![
+                Turn {
+                    cos: Lanes::splat(1.0),
+                    sin: Lanes::ZERO,
+                };
+                n
+            ],
+            chain_turns: vec![
                 Turn {
                     cos: Lanes::splat(1.0),
                     sin: Lanes::ZERO,

@@ -3,7 +3,6 @@
 //! factorisation M = L Lᵀ with its two triangular solves written out for lanes (the same
 //! method as the scalar path's nalgebra `Cholesky`, which works on one matrix at a time).
 
-use super::crba::crba_block_with_turns;
 use super::data::SimdData;
 use super::joint_terms::add_joint_terms;
 use super::lanes::Lanes;
@@ -13,9 +12,13 @@ use crate::model::Model;
 
 /// q̈ for the block held in `data.input` (`[q | q̇ | τ]`), into `data.tau`. Where M(q) is not
 /// positive definite the lane's q̈ is NaN (a square root of a negative number), which the
-/// block loop's finiteness check reports.
+/// block loop's finiteness check reports. `AVX2_CHAIN` as in `super::mass_matrix_block`.
 #[inline(always)]
-pub(crate) fn forward_block(model: &Model, loads: &Loads, data: &mut SimdData) {
+pub(crate) fn forward_block<const AVX2_CHAIN: bool>(
+    model: &Model,
+    loads: &Loads,
+    data: &mut SimdData,
+) {
     let n = model.dof();
     // The τ lanes move aside; Newton–Euler then runs at q̈ = 0, giving the nonlinear effects.
     data.rhs[..n].copy_from_slice(&data.input[2 * n..3 * n]);
@@ -25,7 +28,8 @@ pub(crate) fn forward_block(model: &Model, loads: &Loads, data: &mut SimdData) {
     for (rhs, nle) in data.rhs[..n].iter_mut().zip(&data.tau[..n]) {
         *rhs = *rhs - *nle;
     }
-    crba_block_with_turns(model, data);
+    // Newton–Euler left cos q and sin q in `data.turns`.
+    super::mass_matrix_block::<AVX2_CHAIN>(model, data, true);
     cholesky_solve(n, &mut data.mass, &mut data.rhs);
     data.tau[..n].copy_from_slice(&data.rhs[..n]);
 }

@@ -4,6 +4,7 @@
 //! built on one x86-64 machine runs correctly on another.
 
 mod crba;
+pub(crate) mod crba_block_chain;
 pub(crate) mod crba_chain;
 pub mod data;
 mod forward;
@@ -205,7 +206,7 @@ fn dispatch<const LAYOUT_ONLY: bool>(
         }
     }
     let _ = isa;
-    blocks::<LAYOUT_ONLY, false>(model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, false, false>(model, data, op, loads, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -218,7 +219,7 @@ fn blocks_avx512<const LAYOUT_ONLY: bool>(
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    blocks::<LAYOUT_ONLY, true>(model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, true, false>(model, data, op, loads, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -231,13 +232,14 @@ fn blocks_avx2<const LAYOUT_ONLY: bool>(
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    blocks::<LAYOUT_ONLY, false>(model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, false, true>(model, data, op, loads, input, output)
 }
 
 /// The block loop; inlined into each instruction-set variant above. `AVX512_LAYOUT` selects the
-/// shuffle transposition (only from the AVX-512 variant).
+/// shuffle transposition (only from the AVX-512 variant), `AVX2_CHAIN` the AVX2 mass-matrix
+/// kernel for chains (only from the AVX2 variant).
 #[inline(always)]
-fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
+fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2_CHAIN: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Operation,
@@ -272,8 +274,10 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
                     joint_terms::add_joint_terms(model, loads, data);
                 }
                 Operation::Gravity => gravity::gravity_block(model, data),
-                Operation::MassMatrix => crba::crba_block(model, data),
-                Operation::ForwardDynamics => forward::forward_block(model, loads, data),
+                Operation::MassMatrix => mass_matrix_block::<AVX2_CHAIN>(model, data, false),
+                Operation::ForwardDynamics => {
+                    forward::forward_block::<AVX2_CHAIN>(model, loads, data)
+                }
             }
         }
         let results = if op == Operation::MassMatrix && !LAYOUT_ONLY {
@@ -287,6 +291,32 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool>(
         base += W;
     }
     poison.0.iter().all(|v| *v == 0.0)
+}
+
+/// M(q) for the block: the AVX2 chain kernel where `AVX2_CHAIN` and the model is a chain,
+/// otherwise the lane recursion. `turns_ready`: `data.turns` already hold cos q and sin q.
+#[inline(always)]
+fn mass_matrix_block<const AVX2_CHAIN: bool>(
+    model: &Model,
+    data: &mut SimdData,
+    turns_ready: bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX2_CHAIN {
+        if let Some(chain) = model.block_chain_constants() {
+            if !turns_ready {
+                joint::update_turns(model, data);
+            }
+            // SAFETY: only `blocks_avx2`, which runs after the processor reported AVX2 and
+            // FMA, instantiates this with AVX2_CHAIN.
+            unsafe { crba_block_chain::mass_matrix_block(chain, data) };
+            return;
+        }
+    }
+    if !turns_ready {
+        joint::update_turns(model, data);
+    }
+    crba::crba_block_with_turns(model, data)
 }
 
 /// NaN in each lane where some value of `values` is NaN or infinite, 0 elsewhere: v · 0 summed

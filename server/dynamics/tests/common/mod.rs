@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use serde_json::Value;
 use torqued_dynamics::model::source::{load_model, LoadOptions};
+use torqued_dynamics::model::urdf::{parse_urdf, UrdfOptions};
 use torqued_dynamics::model::{BuildOptions, TriangleInequality};
 use torqued_dynamics::Model;
 
@@ -59,4 +60,43 @@ pub fn nonphysical_allowed() -> LoadOptions {
         },
         ..LoadOptions::default()
     }
+}
+
+/// A chain of eight joints: prismatic and revolute, skewed axes and frames, a fixed joint.
+pub fn skewed_chain() -> Model {
+    let mut urdf = String::from(r#"<robot name="skewed"><link name="l0"/>"#);
+    for i in 1..=9 {
+        let kind = match i {
+            3 | 6 => "prismatic",
+            5 => "fixed",
+            _ => "revolute",
+        };
+        let f = i as f64;
+        urdf += &format!(
+            r#"<link name="l{i}"><inertial><origin xyz="{:.3} {:.3} {:.3}" rpy="{:.2} 0.1 -0.2"/>
+            <mass value="{:.2}"/><inertia ixx="0.02" ixy="0.001" ixz="-0.002" iyy="0.03"
+            iyz="0.0005" izz="0.015"/></inertial></link>
+            <joint name="j{i}" type="{kind}"><parent link="l{}"/><child link="l{i}"/>
+            <origin xyz="{:.3} {:.3} 0.1" rpy="{:.2} {:.2} {:.2}"/><axis xyz="{:.2} {:.2} 0.8"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#,
+            0.01 * f,
+            -0.02 * f,
+            0.05,
+            0.3 * f,
+            0.5 + 0.1 * f,
+            i - 1,
+            0.05 * f,
+            -0.03,
+            0.2 * f,
+            -0.1 * f,
+            0.7,
+            0.3 - 0.1 * f,
+            0.2,
+        );
+    }
+    urdf += "</robot>";
+    let description = parse_urdf(&urdf, UrdfOptions::default()).unwrap();
+    let model = Model::build(&description).unwrap();
+    assert_eq!(model.dof(), 8);
+    model
 }
