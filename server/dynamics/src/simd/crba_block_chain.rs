@@ -581,3 +581,50 @@ fn columns(k: &BlockChainConstants, data: &mut SimdData) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rotation(roll: f64, pitch: f64, yaw: f64) -> DMat3 {
+        DMat3::from_rotation_z(yaw) * DMat3::from_rotation_y(pitch) * DMat3::from_rotation_x(roll)
+    }
+
+    fn reassembled(r: DMat3) -> DMat3 {
+        let (alpha, beta, gamma) = z_x_z(r);
+        rot_z(alpha[0], alpha[1]) * rot_x(beta[0], beta[1]) * rot_z(gamma[0], gamma[1])
+    }
+
+    #[test]
+    fn z_x_z_reassembles_the_rotation() {
+        let mut cases = vec![DMat3::IDENTITY, rot_x(-1.0, 0.0), rot_z(0.0, 1.0)];
+        for k in 0..200 {
+            let f = k as f64;
+            cases.push(rotation(0.37 * f, -0.91 * f + 0.2, 1.3 * f));
+            // Axes nearly parallel: β tiny, α and γ poorly defined one by one.
+            cases.push(rotation(1e-9 * f, -3e-10 * f, 0.7 * f));
+        }
+        for r in cases {
+            let error = (reassembled(r) - r).to_cols_array().map(f64::abs);
+            let worst = error.iter().fold(0.0f64, |m, v| m.max(*v));
+            assert!(worst <= 4e-16, "{r:?}: off by {worst}");
+            let (_, [_, sin_beta], _) = z_x_z(r);
+            assert!(sin_beta >= 0.0);
+        }
+    }
+
+    #[test]
+    fn quarter_turns_give_exact_angles() {
+        // Rx(±90°), as URDF files write them (after snapping).
+        for sign in [1.0, -1.0] {
+            let r = rot_x(0.0, sign);
+            let (alpha, beta, gamma) = z_x_z(r);
+            assert_eq!(beta, [0.0, 1.0]);
+            assert!(alpha
+                .iter()
+                .chain(&gamma)
+                .all(|v| [0.0, 1.0, -1.0].contains(v)));
+            assert_eq!(reassembled(r), r);
+        }
+    }
+}
