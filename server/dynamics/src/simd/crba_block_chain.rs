@@ -562,23 +562,67 @@ fn columns(k: &BlockChainConstants, data: &mut SimdData) {
         for half in [0, 4] {
             let (c, s) = turn_of(data, j, half);
             let p = lever(across, load(&data.input[j], half));
-            for i in j..n {
-                let body = &mut data.bodies[i + 1];
-                let force = tilt(across.tilt, turn(c, s, load3(&body.force, half)));
-                let lever_moment = cross(p, force);
-                let turned = tilt(across.tilt, turn(c, s, load3(&body.moment, half)));
-                let moment = V3 {
-                    x: _mm256_add_pd(turned.x, lever_moment.x),
-                    y: _mm256_add_pd(turned.y, lever_moment.y),
-                    z: _mm256_add_pd(turned.z, lever_moment.z),
-                };
-                store3(&mut body.force, half, force);
-                store3(&mut body.moment, half, moment);
-                let value = if parent_revolute { moment.z } else { force.z };
-                store(&mut data.mass[i * n + (j - 1)], half, value);
-                store(&mut data.mass[(j - 1) * n + i], half, value);
+            let carry = Carry {
+                j,
+                half,
+                cos: c,
+                sin: s,
+                lever: p,
+                parent_revolute,
+            };
+            // The tilt's kind picked once per joint rather than once per wrench.
+            match across.tilt {
+                Tilt::None => carry_across(k, data, &carry, |v| v),
+                Tilt::Quarter => carry_across(k, data, &carry, |v| tilt(Tilt::Quarter, v)),
+                tilt_kind => carry_across(k, data, &carry, |v| tilt(tilt_kind, v)),
             }
         }
+    }
+}
+
+/// Joint j's step, lanes `half..half + 4`.
+struct Carry {
+    j: usize,
+    half: usize,
+    cos: __m256d,
+    sin: __m256d,
+    lever: V3,
+    parent_revolute: bool,
+}
+
+/// Every wrench F_i (i ≥ j) across joint j into body j − 1; M[i][j − 1] and M[j − 1][i].
+#[inline]
+#[target_feature(enable = "avx2,fma,avx")]
+fn carry_across(
+    k: &BlockChainConstants,
+    data: &mut SimdData,
+    step: &Carry,
+    tilted: impl Fn(V3) -> V3,
+) {
+    let n = k.dof();
+    let (j, half) = (step.j, step.half);
+    for i in j..n {
+        let body = &mut data.bodies[i + 1];
+        let force = tilted(turn(step.cos, step.sin, load3(&body.force, half)));
+        let lever_moment = cross(step.lever, force);
+        let turned = tilted(turn(step.cos, step.sin, load3(&body.moment, half)));
+        let moment = V3 {
+            x: _mm256_add_pd(turned.x, lever_moment.x),
+            y: _mm256_add_pd(turned.y, lever_moment.y),
+            z: _mm256_add_pd(turned.z, lever_moment.z),
+        };
+        if j > 1 {
+            // Carried on across the next joint.
+            store3(&mut body.force, half, force);
+            store3(&mut body.moment, half, moment);
+        }
+        let value = if step.parent_revolute {
+            moment.z
+        } else {
+            force.z
+        };
+        store(&mut data.mass[i * n + (j - 1)], half, value);
+        store(&mut data.mass[(j - 1) * n + i], half, value);
     }
 }
 
