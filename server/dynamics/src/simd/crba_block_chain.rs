@@ -172,10 +172,7 @@ impl BlockChainConstants {
                 if revolute {
                     let p = lever.to_array();
                     let p_squared = lever.length_squared();
-                    for (k, (a, b)) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]
-                        .into_iter()
-                        .enumerate()
-                    {
+                    for (k, (a, b)) in SYM_ENTRIES.into_iter().enumerate() {
                         let diagonal = if a == b { p_squared } else { 0.0 };
                         parent_inertia[k] += m * (diagonal - p[a] * p[b]);
                     }
@@ -219,7 +216,10 @@ impl BlockChainConstants {
 pub(crate) unsafe fn mass_matrix_block(k: &BlockChainConstants, data: &mut SimdData) {
     let n = k.dof();
     assert!(
-        data.turns.len() == n && data.chain_turns.len() == n && data.mass.len() >= n * n,
+        data.turns.len() == n
+            && data.chain_turns.len() == n
+            && data.mass.len() >= n * n
+            && data.bodies.len() > n,
         "workspace made for another model"
     );
     for (i, step) in k.steps.iter().enumerate() {
@@ -241,7 +241,6 @@ pub(crate) unsafe fn mass_matrix_block(k: &BlockChainConstants, data: &mut SimdD
             }
         };
     }
-    assert!(data.bodies.len() > n, "workspace made for another model");
     for half in [0, 4] {
         composites(k, data, half);
     }
@@ -299,9 +298,9 @@ fn neg(v: __m256d) -> __m256d {
 #[target_feature(enable = "avx")]
 fn load(lanes: &Lanes, half: usize) -> __m256d {
     assert!(half <= 4);
-    // SAFETY: `Lanes` is eight doubles aligned to 64 bytes; lanes half..half + 4 are inside
-    // it and 32-byte aligned (half is 0 or 4).
-    unsafe { _mm256_load_pd(lanes.0.as_ptr().add(half)) }
+    // SAFETY: `Lanes` is eight doubles, so lanes half..half + 4 (half ≤ 4) are inside it; an
+    // unaligned load has no alignment requirement (half 0 and 4, the callers', are aligned).
+    unsafe { _mm256_loadu_pd(lanes.0.as_ptr().add(half)) }
 }
 
 #[inline]
@@ -309,7 +308,7 @@ fn load(lanes: &Lanes, half: usize) -> __m256d {
 fn store(lanes: &mut Lanes, half: usize, v: __m256d) {
     assert!(half <= 4);
     // SAFETY: as in `load`.
-    unsafe { _mm256_store_pd(lanes.0.as_mut_ptr().add(half), v) }
+    unsafe { _mm256_storeu_pd(lanes.0.as_mut_ptr().add(half), v) }
 }
 
 /// Rz v: (c x − s y, s x + c y, z).
