@@ -344,28 +344,44 @@ fn tilt(t: Tilt, v: V3) -> V3 {
     }
 }
 
-/// Rz S Rzᵀ through the double angle: the xy block turns by 2q, the z column by q.
+/// A symmetric matrix turned by an angle (cos c, sin s; cos2, sin2 of twice it) in the plane
+/// of two of its axes a and b: its entries aa, bb, ab in that plane turn by twice the angle
+/// (through their mean and half difference), ac and bc towards the third axis by the angle.
+/// Returns aa, bb, ab, ac, bc.
+#[inline]
+#[target_feature(enable = "avx,fma")]
+fn turn_in_plane(
+    [aa, bb, ab, ac, bc]: [__m256d; 5],
+    c: __m256d,
+    s: __m256d,
+    cos2: __m256d,
+    sin2: __m256d,
+) -> [__m256d; 5] {
+    let half = splat(0.5);
+    let mean = _mm256_mul_pd(_mm256_add_pd(aa, bb), half);
+    let half_difference = _mm256_mul_pd(_mm256_sub_pd(aa, bb), half);
+    let along = _mm256_fmsub_pd(half_difference, cos2, _mm256_mul_pd(ab, sin2));
+    [
+        _mm256_add_pd(mean, along),
+        _mm256_sub_pd(mean, along),
+        _mm256_fmadd_pd(half_difference, sin2, _mm256_mul_pd(ab, cos2)),
+        _mm256_fmsub_pd(ac, c, _mm256_mul_pd(bc, s)),
+        _mm256_fmadd_pd(ac, s, _mm256_mul_pd(bc, c)),
+    ]
+}
+
+/// Rz S Rzᵀ: the xy plane turns.
 #[inline]
 #[target_feature(enable = "avx,fma")]
 fn turn_sym(c: __m256d, s: __m256d, m: Sym) -> Sym {
     let [xx, yy, zz, xy, xz, yz] = m.0;
     let cos2 = _mm256_fmsub_pd(c, c, _mm256_mul_pd(s, s));
     let sin2 = _mm256_mul_pd(_mm256_add_pd(c, c), s);
-    let half = splat(0.5);
-    let mean = _mm256_mul_pd(_mm256_add_pd(xx, yy), half);
-    let half_difference = _mm256_mul_pd(_mm256_sub_pd(xx, yy), half);
-    let along = _mm256_fmsub_pd(half_difference, cos2, _mm256_mul_pd(xy, sin2));
-    Sym([
-        _mm256_add_pd(mean, along),
-        _mm256_sub_pd(mean, along),
-        zz,
-        _mm256_fmadd_pd(half_difference, sin2, _mm256_mul_pd(xy, cos2)),
-        _mm256_fmsub_pd(xz, c, _mm256_mul_pd(yz, s)),
-        _mm256_fmadd_pd(xz, s, _mm256_mul_pd(yz, c)),
-    ])
+    let [xx, yy, xy, xz, yz] = turn_in_plane([xx, yy, xy, xz, yz], c, s, cos2, sin2);
+    Sym([xx, yy, zz, xy, xz, yz])
 }
 
-/// Rx(β) S Rx(β)ᵀ: the yz block turns by 2β, the x row by β.
+/// Rx(β) S Rx(β)ᵀ: the yz plane turns.
 #[inline]
 #[target_feature(enable = "avx,fma")]
 fn tilt_sym(t: Tilt, m: Sym) -> Sym {
@@ -374,19 +390,14 @@ fn tilt_sym(t: Tilt, m: Sym) -> Sym {
         Tilt::None => m,
         Tilt::Quarter => Sym([xx, zz, yy, neg(xz), xy, neg(yz)]),
         Tilt::General([c, s, cos2, sin2]) => {
-            let (c, s, cos2, sin2) = (splat(c), splat(s), splat(cos2), splat(sin2));
-            let half = splat(0.5);
-            let mean = _mm256_mul_pd(_mm256_add_pd(yy, zz), half);
-            let half_difference = _mm256_mul_pd(_mm256_sub_pd(yy, zz), half);
-            let along = _mm256_fmsub_pd(half_difference, cos2, _mm256_mul_pd(yz, sin2));
-            Sym([
-                xx,
-                _mm256_add_pd(mean, along),
-                _mm256_sub_pd(mean, along),
-                _mm256_fmsub_pd(c, xy, _mm256_mul_pd(s, xz)),
-                _mm256_fmadd_pd(s, xy, _mm256_mul_pd(c, xz)),
-                _mm256_fmadd_pd(half_difference, sin2, _mm256_mul_pd(yz, cos2)),
-            ])
+            let [yy, zz, yz, xy, xz] = turn_in_plane(
+                [yy, zz, yz, xy, xz],
+                splat(c),
+                splat(s),
+                splat(cos2),
+                splat(sin2),
+            );
+            Sym([xx, yy, zz, xy, xz, yz])
         }
     }
 }
