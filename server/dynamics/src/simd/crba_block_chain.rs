@@ -108,9 +108,7 @@ fn compose(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
 
 /// (xx, yy, zz, xy, xz, yz) of a symmetric matrix.
 fn sym(m: DMat3) -> [f64; 6] {
-    [
-        m.x_axis.x, m.y_axis.y, m.z_axis.z, m.y_axis.x, m.z_axis.x, m.z_axis.y,
-    ]
+    SYM_ENTRIES.map(|(a, b)| m.col(b)[a])
 }
 
 impl BlockChainConstants {
@@ -457,7 +455,7 @@ fn store3(v: &mut super::lanes::V3, half: usize, x: V3) {
 
 /// The composites from the tip to the root, lanes `half..half + 4`: for each joint i, M[i][i]
 /// and the wrench F_i (force, moment about body i's origin) that gives the composite the
-/// joint's unit motion, kept in `data.bodies[i + 1]` for [`columns`].
+/// joint's unit motion, kept in `data.bodies[i + 1]` (i ≥ 1) for [`columns`].
 #[inline]
 #[target_feature(enable = "avx2,fma,avx")]
 fn composites(k: &BlockChainConstants, data: &mut SimdData, half: usize) {
@@ -501,12 +499,13 @@ fn composites(k: &BlockChainConstants, data: &mut SimdData, half: usize) {
             half,
             _mm256_add_pd(diagonal, splat(step.armature)),
         );
+        if i == 0 {
+            // F_0 is carried nowhere: only M[0][0] is needed of body 0's composite.
+            break;
+        }
         let body = &mut data.bodies[i + 1];
         store3(&mut body.force, half, force);
         store3(&mut body.moment, half, moment);
-        if i == 0 {
-            break;
-        }
         // The composite into body i − 1's frame, about its origin, plus body i − 1.
         let (c, s) = turn_of(data, i, half);
         let h = tilt(step.tilt, turn(c, s, first_moment));

@@ -301,20 +301,18 @@ fn mass_matrix_block<const AVX2_CHAIN: bool>(
     data: &mut SimdData,
     turns_ready: bool,
 ) {
+    if !turns_ready {
+        joint::update_turns(model, data);
+    }
     #[cfg(target_arch = "x86_64")]
     if AVX2_CHAIN {
         if let Some(chain) = model.block_chain_constants() {
-            if !turns_ready {
-                joint::update_turns(model, data);
-            }
-            // SAFETY: only `blocks_avx2`, which runs after the processor reported AVX2 and
-            // FMA, instantiates this with AVX2_CHAIN.
+            // SAFETY: AVX2_CHAIN is true only in the block loop instantiated by `blocks_avx2`
+            // (directly, and through `forward::forward_block`), which `dispatch` calls only
+            // after the processor reported AVX2 and FMA, the features the kernel needs.
             unsafe { crba_block_chain::mass_matrix_block(chain, data) };
             return;
         }
-    }
-    if !turns_ready {
-        joint::update_turns(model, data);
     }
     crba::crba_block_with_turns(model, data)
 }
