@@ -7,6 +7,8 @@
 // The coefficients are written with all the digits they were published with.
 #![allow(clippy::excessive_precision)]
 
+pub(crate) mod avx2;
+
 const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
 // π/2 split so that k · PIO2_HI is exact for |k| < 2^20.
 const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;

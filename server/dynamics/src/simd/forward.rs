@@ -12,24 +12,20 @@ use crate::model::Model;
 
 /// q̈ for the block held in `data.input` (`[q | q̇ | τ]`), into `data.tau`. Where M(q) is not
 /// positive definite the lane's q̈ is NaN (a square root of a negative number), which the
-/// block loop's finiteness check reports. `AVX2_CHAIN` as in `super::mass_matrix_block`.
+/// block loop's finiteness check reports. `AVX2` as in `super::mass_matrix_block`.
 #[inline(always)]
-pub(crate) fn forward_block<const AVX2_CHAIN: bool>(
-    model: &Model,
-    loads: &Loads,
-    data: &mut SimdData,
-) {
+pub(crate) fn forward_block<const AVX2: bool>(model: &Model, loads: &Loads, data: &mut SimdData) {
     let n = model.dof();
     // The τ lanes move aside; Newton–Euler then runs at q̈ = 0, giving the nonlinear effects.
     data.rhs[..n].copy_from_slice(&data.input[2 * n..3 * n]);
     data.input[2 * n..3 * n].fill(Lanes::ZERO);
-    rnea_block(model, loads, data);
+    rnea_block::<AVX2>(model, loads, data);
     add_joint_terms(model, loads, data);
     for (rhs, nle) in data.rhs[..n].iter_mut().zip(&data.tau[..n]) {
         *rhs = *rhs - *nle;
     }
     // Newton–Euler left cos q and sin q in `data.turns`.
-    super::mass_matrix_block::<AVX2_CHAIN>(model, data, true);
+    super::mass_matrix_block::<AVX2>(model, data, true);
     cholesky_solve(n, &mut data.mass, &mut data.rhs);
     data.tau[..n].copy_from_slice(&data.rhs[..n]);
 }

@@ -236,10 +236,10 @@ fn blocks_avx2<const LAYOUT_ONLY: bool>(
 }
 
 /// The block loop; inlined into each instruction-set variant above. `AVX512_LAYOUT` selects the
-/// shuffle transposition (only from the AVX-512 variant), `AVX2_CHAIN` the AVX2 mass-matrix
-/// kernel for chains (only from the AVX2 variant).
+/// shuffle transposition (only from the AVX-512 variant), `AVX2` the kernels written for AVX2
+/// (only from the AVX2 variant): sin and cos, and the mass matrix of a chain.
 #[inline(always)]
-fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2_CHAIN: bool>(
+fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Operation,
@@ -269,15 +269,13 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2_CHAIN: 
         } else {
             match op {
                 Operation::InverseDynamics | Operation::NonlinearEffects => {
-                    rnea::rnea_block(model, loads, data);
+                    rnea::rnea_block::<AVX2>(model, loads, data);
                     // q̈ = 0 for nle, so its armature term vanishes.
                     joint_terms::add_joint_terms(model, loads, data);
                 }
                 Operation::Gravity => gravity::gravity_block(model, data),
-                Operation::MassMatrix => mass_matrix_block::<AVX2_CHAIN>(model, data, false),
-                Operation::ForwardDynamics => {
-                    forward::forward_block::<AVX2_CHAIN>(model, loads, data)
-                }
+                Operation::MassMatrix => mass_matrix_block::<AVX2>(model, data, false),
+                Operation::ForwardDynamics => forward::forward_block::<AVX2>(model, loads, data),
             }
         }
         let results = if op == Operation::MassMatrix && !LAYOUT_ONLY {
@@ -293,21 +291,17 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2_CHAIN: 
     poison.0.iter().all(|v| *v == 0.0)
 }
 
-/// M(q) for the block: the AVX2 chain kernel where `AVX2_CHAIN` and the model is a chain,
+/// M(q) for the block: the AVX2 chain kernel where `AVX2` and the model is a chain,
 /// otherwise the lane recursion. `turns_ready`: `data.turns` already hold cos q and sin q.
 #[inline(always)]
-fn mass_matrix_block<const AVX2_CHAIN: bool>(
-    model: &Model,
-    data: &mut SimdData,
-    turns_ready: bool,
-) {
+fn mass_matrix_block<const AVX2: bool>(model: &Model, data: &mut SimdData, turns_ready: bool) {
     if !turns_ready {
-        joint::update_turns(model, data);
+        joint::update_turns::<AVX2>(model, data);
     }
     #[cfg(target_arch = "x86_64")]
-    if AVX2_CHAIN {
+    if AVX2 {
         if let Some(chain) = model.block_chain_constants() {
-            // SAFETY: AVX2_CHAIN is true only in the block loop instantiated by `blocks_avx2`
+            // SAFETY: AVX2 is true only in the block loop instantiated by `blocks_avx2`
             // (directly, and through `forward::forward_block`), which `dispatch` calls only
             // after the processor reported AVX2 and FMA, the features the kernel needs.
             unsafe { crba_block_chain::mass_matrix_block(chain, data) };

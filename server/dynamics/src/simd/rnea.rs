@@ -16,15 +16,15 @@ use crate::model::{Model, Motion};
 /// theorem when the model is built): f = m a + ω̇ × h + ω × (ω × h), n = I_o ω̇ + ω × (I_o ω) +
 /// h × a with h = m c. Equal to Craig's form, with fewer operations; every product is fused.
 /// The parent's motion is first read in the joint's zero-position axes (see `joint`), where
-/// the joint origin's acceleration is formed, then turned by q.
+/// the joint origin's acceleration is formed, then turned by q. `AVX2`: as in `update_turns`.
 #[inline(always)]
-pub(crate) fn rnea_block(model: &Model, loads: &Loads, data: &mut SimdData) {
+pub(crate) fn rnea_block<const AVX2: bool>(model: &Model, loads: &Loads, data: &mut SimdData) {
     let n = model.dof();
     let joints = &model.constants()[..n];
     data.bodies[0].omega = V3::ZERO;
     data.bodies[0].omega_dot = V3::ZERO;
     data.bodies[0].accel = V3::splat(-model.gravity());
-    update_turns(model, data);
+    update_turns::<AVX2>(model, data);
     for (i, joint) in joints.iter().enumerate() {
         let q = data.q(i);
         let (qd, qdd) = (data.qd(i), data.qdd(i));
