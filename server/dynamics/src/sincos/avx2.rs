@@ -1,8 +1,8 @@
 //! [`super::sin_cos_array`] of eight values on AVX2: the same operations in the same order, so
-//! the same results to the bit, written on two 256-bit registers side by side. Each constant
-//! is then loaded once for both, and the quadrant's swap and signs take a blend and two
-//! exclusive-ors per register, where the compiler's form of the array loop loads every
-//! constant once per register and spends a dozen bit operations on the quadrant.
+//! the same results to the bit, written on two 256-bit registers side by side. The quadrant's
+//! swap and signs take a blend and two exclusive-ors per register where the compiler's form of
+//! the array loop spends a dozen bit operations, and most constants are loaded once for both
+//! registers: about 105 instructions for eight values instead of 150.
 
 #![cfg(target_arch = "x86_64")]
 
