@@ -14,6 +14,7 @@ mod joint_terms;
 mod lanes;
 mod rnea;
 mod transpose;
+mod transpose_avx2;
 
 pub use data::SimdData;
 use lanes::Lanes;
@@ -284,8 +285,7 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
             &data.tau[..n]
         };
         // The results too: finite inputs can overflow (q̇ = 1e200 gives NaN/∞ in τ).
-        poison = poison + poison_of(results);
-        store_block::<AVX512_LAYOUT>(results, output, base, valid);
+        poison = poison + store_block::<AVX512_LAYOUT, AVX2>(results, output, base, valid);
         base += W;
     }
     poison.0.iter().all(|v| *v == 0.0)
@@ -395,21 +395,29 @@ fn load_block<const AVX512_LAYOUT: bool>(
 }
 
 /// Lanes → wire layout for the `valid` real configurations of the block at `base`: `results`
-/// holds one vector per output value of a configuration.
+/// holds one vector per output value of a configuration. Returns the finiteness marks of the
+/// results (see [`poison_of`]).
 #[inline(always)]
-fn store_block<const AVX512_LAYOUT: bool>(
+fn store_block<const AVX512_LAYOUT: bool, const AVX2: bool>(
     results: &[Lanes],
     output: &mut [MaybeUninit<f64>],
     base: usize,
     valid: usize,
-) {
+) -> Lanes {
     let width = results.len();
     let out = &mut output[base * width..(base + valid) * width];
+    #[cfg(target_arch = "x86_64")]
+    if AVX2 && valid == W {
+        // SAFETY: AVX2 is true only in the block loop of the AVX2 variant, which `dispatch`
+        // runs only after the processor reported AVX2 and FMA.
+        return unsafe { transpose_avx2::lanes_to_rows(results, width, out) };
+    }
+    let marks = poison_of(results);
     #[cfg(target_arch = "x86_64")]
     if AVX512_LAYOUT {
         // SAFETY: as in `load_block`.
         unsafe { transpose::lanes_to_rows(results, width, out, valid) };
-        return;
+        return marks;
     }
     for l in 0..valid {
         let row = &mut out[l * width..][..width];
@@ -417,4 +425,5 @@ fn store_block<const AVX512_LAYOUT: bool>(
             value.write(lanes.0[l]);
         }
     }
+    marks
 }
