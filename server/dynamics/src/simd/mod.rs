@@ -262,7 +262,8 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
     }
     while base < count {
         prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
-        let valid = load_block::<AVX512_LAYOUT>(model, data, op, input, base, count, &mut poison);
+        let valid =
+            load_block::<AVX512_LAYOUT, AVX2>(model, data, op, input, base, count, &mut poison);
         if LAYOUT_ONLY {
             for j in 0..n {
                 data.tau[j] = data.q(j) + data.qd(j);
@@ -356,7 +357,7 @@ fn prefetch_ahead(input: &[f64], start: usize, len: usize) {
 /// Wire layout → lanes for the block starting at configuration `base`; returns how many lanes
 /// hold real configurations (the rest repeat the last one).
 #[inline(always)]
-fn load_block<const AVX512_LAYOUT: bool>(
+fn load_block<const AVX512_LAYOUT: bool, const AVX2: bool>(
     model: &Model,
     data: &mut SimdData,
     op: Operation,
@@ -374,6 +375,12 @@ fn load_block<const AVX512_LAYOUT: bool>(
             // SAFETY: only the AVX-512 variant, run after the processor reported AVX-512,
             // instantiates this with AVX512_LAYOUT.
             unsafe { transpose::rows_to_lanes(block, stride, &mut data.input, poison) };
+            return valid;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 {
+            // SAFETY: as in `store_block`.
+            unsafe { transpose_avx2::rows_to_lanes(block, stride, &mut data.input, poison) };
             return valid;
         }
         // A full block: gather each field's lanes and store them as one vector.

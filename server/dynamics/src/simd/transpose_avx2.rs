@@ -1,7 +1,9 @@
-//! Lanes → wire layout with AVX2 shuffles, for full blocks: four fields of four configurations
-//! are loaded as four vectors (one per field), transposed in registers (two stages of
-//! two-source shuffles) and stored as four vectors (one per configuration), instead of one
-//! scalar load per value. The finiteness marks ride on the loads.
+//! Wire layout ↔ lanes with AVX2 shuffles, for full blocks: four fields of four configurations
+//! are loaded as four vectors (one per configuration on the way in, one per field on the way
+//! out), transposed in registers (two stages of two-source shuffles) and stored as four
+//! vectors, instead of one scalar load or store per value. The last fields of a row go
+//! through masked loads and stores, which never touch memory outside the mask. The
+//! finiteness marks ride on the vectors that hold the values anyway.
 
 #![cfg(target_arch = "x86_64")]
 
@@ -39,6 +41,49 @@ fn first(count: usize) -> __m256i {
         -i64::from(k > 1),
         -i64::from(k > 0),
     )
+}
+
+/// `block` holds 8 rows of `stride` fields; `lanes[f]` receives field f of the 8 rows.
+/// `marks` becomes NaN in some lane if any value is NaN or infinite (v · 0 + marks).
+#[inline]
+#[target_feature(enable = "avx2,fma,avx")]
+pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes], marks: &mut Lanes) {
+    assert!(block.len() == W * stride && lanes.len() >= stride);
+    let zero = _mm256_setzero_pd();
+    let full_groups = stride / 4;
+    let rest = stride % 4;
+    let start = block.as_ptr();
+    for half in [0, 4] {
+        // SAFETY: lanes half..half + 4 (half ≤ 4) of a `Lanes` of eight doubles.
+        let mut mark = unsafe { _mm256_loadu_pd(marks.0.as_ptr().add(half)) };
+        for g in 0..full_groups + usize::from(rest > 0) {
+            let count = if g < full_groups { 4 } else { rest };
+            let mask = first(count);
+            let rows: [__m256d; 4] = std::array::from_fn(|c| {
+                let at = (half + c) * stride + 4 * g;
+                // SAFETY: fields 4g..4g + count < stride of row half + c < 8 are values
+                // at..at + count of `block` (8 · stride values, asserted above); a full load
+                // reads exactly those, a masked one touches only the first `count`.
+                unsafe {
+                    if count == 4 {
+                        _mm256_loadu_pd(start.add(at))
+                    } else {
+                        _mm256_maskload_pd(start.add(at), mask)
+                    }
+                }
+            });
+            for row in rows {
+                mark = _mm256_fmadd_pd(row, zero, mark);
+            }
+            for (k, column) in transpose4(rows).into_iter().enumerate().take(count) {
+                // SAFETY: lanes half..half + 4 of `lanes[4g + k]`, with 4g + k < stride ≤
+                // lanes.len() (asserted above).
+                unsafe { _mm256_storeu_pd(lanes[4 * g + k].0.as_mut_ptr().add(half), column) };
+            }
+        }
+        // SAFETY: as the load of the marks above.
+        unsafe { _mm256_storeu_pd(marks.0.as_mut_ptr().add(half), mark) };
+    }
 }
 
 /// `lanes[f]` (f < width) goes to field f of the 8 rows of `width` values in `out` (all 8
@@ -107,17 +152,61 @@ pub(crate) fn lanes_to_rows(lanes: &[Lanes], width: usize, out: &mut [MaybeUnini
 mod tests {
     use super::*;
 
+    /// Whether the processor runs these tests (it must, unless TORQUED_ALLOW_MISSING_ISA says
+    /// otherwise knowingly).
+    fn runs_avx2() -> bool {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return true;
+        }
+        let message = "this processor has no AVX2 and FMA: the AVX2 transpositions not run";
+        assert!(
+            std::env::var_os("TORQUED_ALLOW_MISSING_ISA").is_some(),
+            "{message}; set TORQUED_ALLOW_MISSING_ISA=1 to accept that knowingly"
+        );
+        eprintln!("warning: {message} (accepted by TORQUED_ALLOW_MISSING_ISA)");
+        false
+    }
+
+    #[test]
+    fn every_input_value_lands_in_its_lane_and_non_finite_ones_are_marked() {
+        if !runs_avx2() {
+            return;
+        }
+        for stride in (1..=13).chain([14, 21]) {
+            let block: Vec<f64> = (0..W * stride).map(|i| i as f64).collect();
+            let mut lanes = vec![Lanes::splat(-1.0); stride + 2];
+            let mut marks = Lanes::ZERO;
+            // SAFETY: the processor has AVX2 and FMA (checked above).
+            unsafe { rows_to_lanes(&block, stride, &mut lanes, &mut marks) };
+            assert!(marks.0.iter().all(|m| *m == 0.0), "stride {stride}");
+            for (f, field) in lanes.iter().enumerate() {
+                for (l, value) in field.0.iter().enumerate() {
+                    let expected = if f < stride {
+                        (l * stride + f) as f64
+                    } else {
+                        -1.0
+                    };
+                    assert_eq!(*value, expected, "stride {stride}");
+                }
+            }
+            for at in [0, W * stride - 1, W * stride / 2] {
+                let mut bad = block.clone();
+                bad[at] = f64::INFINITY;
+                let mut marks = Lanes::ZERO;
+                // SAFETY: as above.
+                unsafe { rows_to_lanes(&bad, stride, &mut lanes, &mut marks) };
+                assert!(
+                    marks.0.iter().any(|m| m.is_nan()),
+                    "stride {stride} at {at}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn every_value_lands_in_its_row_and_non_finite_ones_are_marked() {
-        if !(std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma"))
-        {
-            let message = "this processor has no AVX2 and FMA: lanes_to_rows not run";
-            assert!(
-                std::env::var_os("TORQUED_ALLOW_MISSING_ISA").is_some(),
-                "{message}; set TORQUED_ALLOW_MISSING_ISA=1 to accept that knowingly"
-            );
-            eprintln!("warning: {message} (accepted by TORQUED_ALLOW_MISSING_ISA)");
+        if !runs_avx2() {
             return;
         }
         for width in (1..=13).chain([36, 49]) {
