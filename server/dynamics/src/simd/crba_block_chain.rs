@@ -610,13 +610,8 @@ fn carry_across(
 ) {
     let n = k.dof();
     let (j, half) = (step.j, step.half);
-    // Row j − 1 of M (entries j..n) and column j − 1 (rows j..n): the row lies before row j,
-    // the column's entries in and after it, so the two borrows split M there. Slices and
-    // iterators rather than indices: no bounds check per wrench.
-    let (before, after) = data.mass[..n * n].split_at_mut(j * n);
-    let row = &mut before[(j - 1) * n + j..];
-    let column = after[j - 1..].iter_mut().step_by(n);
-    for ((body, in_row), in_column) in data.bodies[j + 1..=n].iter_mut().zip(row).zip(column) {
+    for i in j..n {
+        let body = &mut data.bodies[i + 1];
         let force = tilted(turn(step.cos, step.sin, load3(&body.force, half)));
         let lever_moment = cross(step.lever, force);
         let turned = tilted(turn(step.cos, step.sin, load3(&body.moment, half)));
@@ -635,8 +630,8 @@ fn carry_across(
         } else {
             force.z
         };
-        store(in_row, half, value);
-        store(in_column, half, value);
+        store(&mut data.mass[i * n + (j - 1)], half, value);
+        store(&mut data.mass[(j - 1) * n + i], half, value);
     }
 }
 
