@@ -14,7 +14,7 @@ use super::lanes::{Lanes, W};
 
 const _: () = assert!(W == 8, "the AVX2 transposition is written for 8 lanes");
 
-/// 4 × 4 transpose: `rows[k]` holds element k of four vectors in, vector k out.
+/// 4 × 4 transpose: vector k of the result holds element k of each of the four inputs.
 #[inline]
 #[target_feature(enable = "avx")]
 fn transpose4([a, b, c, d]: [__m256d; 4]) -> [__m256d; 4] {
@@ -30,7 +30,7 @@ fn transpose4([a, b, c, d]: [__m256d; 4]) -> [__m256d; 4] {
     ]
 }
 
-/// Mask of the first `count` (≤ 4) elements of a vector, for masked stores.
+/// Mask of the first `count` (≤ 4) elements of a vector, for masked loads and stores.
 #[inline]
 #[target_feature(enable = "avx")]
 fn first(count: usize) -> __m256i {

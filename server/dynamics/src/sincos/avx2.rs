@@ -1,8 +1,8 @@
 //! [`super::sin_cos_array`] of eight values on AVX2: the same operations in the same order, so
-//! the same results to the bit, written on two 256-bit registers side by side. The quadrant's
-//! swap and signs take a blend and two exclusive-ors per register where the compiler's form of
-//! the array loop spends a dozen bit operations, and most constants are loaded once for both
-//! registers: about 105 instructions for eight values instead of 150.
+//! the same results to the bit, written on two 256-bit registers side by side, the quadrant's
+//! swap taken by a blend. The saving is small: batched M on AVX2 went from 902 to 898
+//! instructions per configuration (callgrind; BENCHMARKS.md §8g), the compiler's form of the
+//! array loop being nearly as short once this function's call and copies are counted.
 
 #![cfg(target_arch = "x86_64")]
 
