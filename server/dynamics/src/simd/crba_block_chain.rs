@@ -506,53 +506,123 @@ fn composites(k: &BlockChainConstants, data: &mut SimdData, half: usize) {
         let body = &mut data.bodies[i + 1];
         store3(&mut body.force, half, force);
         store3(&mut body.moment, half, moment);
-        // The composite into body i − 1's frame, about its origin, plus body i − 1.
+        // The composite into body i − 1's frame, about its origin, plus body i − 1; the
+        // tilt's kind picked once per step, so that each kind's step is straight-line code.
         let (c, s) = turn_of(data, i, half);
-        let h = tilt(step.tilt, turn(c, s, first_moment));
-        let turned = tilt_sym(step.tilt, turn_sym(c, s, inertia));
-        let p = lever(step, load(&data.input[i], half));
-        let mut constant = splat6(&step.parent_inertia);
-        let mut carried = splat3(&step.parent_first_moment);
-        if !step.revolute {
-            // The lever moves with q: the mass terms of the shift, m (|p|² E − p pᵀ), and
-            // m p are computed here.
-            let m = splat(step.composite_mass);
-            let squared =
-                _mm256_fmadd_pd(p.x, p.x, _mm256_fmadd_pd(p.y, p.y, _mm256_mul_pd(p.z, p.z)));
-            let pa = [p.x, p.y, p.z];
-            for (index, (a, b)) in SYM_ENTRIES.into_iter().enumerate() {
-                let mut term = neg(_mm256_mul_pd(pa[a], pa[b]));
-                if a == b {
-                    term = _mm256_add_pd(term, squared);
-                }
-                constant[index] = _mm256_fmadd_pd(m, term, constant[index]);
-            }
-            carried = V3 {
-                x: _mm256_fmadd_pd(m, p.x, carried.x),
-                y: _mm256_fmadd_pd(m, p.y, carried.y),
-                z: _mm256_fmadd_pd(m, p.z, carried.z),
-            };
+        let q = load(&data.input[i], half);
+        (inertia, first_moment) = if step.revolute {
+            carry_composite_tilted::<true>(step, c, s, q, inertia, first_moment)
+        } else {
+            carry_composite_tilted::<false>(step, c, s, q, inertia, first_moment)
+        };
+    }
+}
+
+/// [`carry_composite`] for the joint's kind (`REVOLUTE` or prismatic) and its tilt's.
+#[inline]
+#[target_feature(enable = "avx2,fma,avx")]
+fn carry_composite_tilted<const REVOLUTE: bool>(
+    step: &Step,
+    c: __m256d,
+    s: __m256d,
+    q: __m256d,
+    inertia: Sym,
+    first_moment: V3,
+) -> (Sym, V3) {
+    match step.tilt {
+        Tilt::None => {
+            carry_composite::<REVOLUTE>(step, c, s, q, inertia, first_moment, |v| v, |m| m)
         }
-        // I + K − p hᵀ − h pᵀ + 2 (p · h) E, and h + m p + the parent's first moment.
-        let p_dot_h = _mm256_fmadd_pd(p.x, h.x, _mm256_fmadd_pd(p.y, h.y, _mm256_mul_pd(p.z, h.z)));
-        let twice = _mm256_add_pd(p_dot_h, p_dot_h);
+        Tilt::Quarter => carry_composite::<REVOLUTE>(
+            step,
+            c,
+            s,
+            q,
+            inertia,
+            first_moment,
+            |v| tilt(Tilt::Quarter, v),
+            |m| tilt_sym(Tilt::Quarter, m),
+        ),
+        kind => carry_composite::<REVOLUTE>(
+            step,
+            c,
+            s,
+            q,
+            inertia,
+            first_moment,
+            |v| tilt(kind, v),
+            |m| tilt_sym(kind, m),
+        ),
+    }
+}
+
+/// Body i's composite (inertia about its origin, first mass moment, in its frame) carried
+/// across joint i into body i − 1's frame and origin, plus body i − 1. `REVOLUTE`: whether
+/// the joint is (`step.revolute`); `tilted`, `tilted_sym`: the joint's tilt on a vector and on
+/// a symmetric matrix.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+#[target_feature(enable = "avx2,fma,avx")]
+fn carry_composite<const REVOLUTE: bool>(
+    step: &Step,
+    c: __m256d,
+    s: __m256d,
+    q: __m256d,
+    inertia: Sym,
+    first_moment: V3,
+    tilted: impl Fn(V3) -> V3,
+    tilted_sym: impl Fn(Sym) -> Sym,
+) -> (Sym, V3) {
+    let zero = _mm256_setzero_pd();
+    let h = tilted(turn(c, s, first_moment));
+    let turned = tilted_sym(turn_sym(c, s, inertia));
+    let p = if REVOLUTE {
+        splat3(&step.lever)
+    } else {
+        lever(step, q)
+    };
+    let mut constant = splat6(&step.parent_inertia);
+    let mut carried = splat3(&step.parent_first_moment);
+    if !REVOLUTE {
+        // The lever moves with q: the mass terms of the shift, m (|p|² E − p pᵀ), and
+        // m p are computed here.
+        let m = splat(step.composite_mass);
+        let squared = _mm256_fmadd_pd(p.x, p.x, _mm256_fmadd_pd(p.y, p.y, _mm256_mul_pd(p.z, p.z)));
         let pa = [p.x, p.y, p.z];
-        let ha = [h.x, h.y, h.z];
-        let mut next = [zero; 6];
         for (index, (a, b)) in SYM_ENTRIES.into_iter().enumerate() {
-            let mut value = _mm256_add_pd(turned.0[index], constant[index]);
+            let mut term = neg(_mm256_mul_pd(pa[a], pa[b]));
             if a == b {
-                value = _mm256_add_pd(value, twice);
+                term = _mm256_add_pd(term, squared);
             }
-            next[index] = _mm256_fnmadd_pd(ha[a], pa[b], _mm256_fnmadd_pd(pa[a], ha[b], value));
+            constant[index] = _mm256_fmadd_pd(m, term, constant[index]);
         }
-        inertia = Sym(next);
-        first_moment = V3 {
+        carried = V3 {
+            x: _mm256_fmadd_pd(m, p.x, carried.x),
+            y: _mm256_fmadd_pd(m, p.y, carried.y),
+            z: _mm256_fmadd_pd(m, p.z, carried.z),
+        };
+    }
+    // I + K − p hᵀ − h pᵀ + 2 (p · h) E, and h + m p + the parent's first moment.
+    let p_dot_h = _mm256_fmadd_pd(p.x, h.x, _mm256_fmadd_pd(p.y, h.y, _mm256_mul_pd(p.z, h.z)));
+    let twice = _mm256_add_pd(p_dot_h, p_dot_h);
+    let pa = [p.x, p.y, p.z];
+    let ha = [h.x, h.y, h.z];
+    let mut next = [zero; 6];
+    for (index, (a, b)) in SYM_ENTRIES.into_iter().enumerate() {
+        let mut value = _mm256_add_pd(turned.0[index], constant[index]);
+        if a == b {
+            value = _mm256_add_pd(value, twice);
+        }
+        next[index] = _mm256_fnmadd_pd(ha[a], pa[b], _mm256_fnmadd_pd(pa[a], ha[b], value));
+    }
+    (
+        Sym(next),
+        V3 {
             x: _mm256_add_pd(h.x, carried.x),
             y: _mm256_add_pd(h.y, carried.y),
             z: _mm256_add_pd(h.z, carried.z),
-        };
-    }
+        },
+    )
 }
 
 /// The entries (a, b) of a [`Sym`], in its order.
