@@ -507,7 +507,8 @@ fn composites(k: &BlockChainConstants, data: &mut SimdData, half: usize) {
         store3(&mut body.force, half, force);
         store3(&mut body.moment, half, moment);
         // The composite into body i − 1's frame, about its origin, plus body i − 1; the
-        // tilt's kind picked once per step, so that each kind's step is straight-line code.
+        // joint's kind and the tilt's picked once per step, so that each step is straight-line
+        // code.
         let (c, s) = turn_of(data, i, half);
         let q = load(&data.input[i], half);
         (inertia, first_moment) = if step.revolute {
