@@ -530,30 +530,26 @@ fn carry_composite_tilted<const REVOLUTE: bool>(
     inertia: Sym,
     first_moment: V3,
 ) -> (Sym, V3) {
+    // One instantiation per kind: with the kind a constant, `tilt` and `tilt_sym` reduce to
+    // its own operations (none for `Tilt::None`).
+    macro_rules! with_tilt {
+        ($kind:expr) => {
+            carry_composite::<REVOLUTE>(
+                step,
+                c,
+                s,
+                q,
+                inertia,
+                first_moment,
+                |v| tilt($kind, v),
+                |m| tilt_sym($kind, m),
+            )
+        };
+    }
     match step.tilt {
-        Tilt::None => {
-            carry_composite::<REVOLUTE>(step, c, s, q, inertia, first_moment, |v| v, |m| m)
-        }
-        Tilt::Quarter => carry_composite::<REVOLUTE>(
-            step,
-            c,
-            s,
-            q,
-            inertia,
-            first_moment,
-            |v| tilt(Tilt::Quarter, v),
-            |m| tilt_sym(Tilt::Quarter, m),
-        ),
-        kind => carry_composite::<REVOLUTE>(
-            step,
-            c,
-            s,
-            q,
-            inertia,
-            first_moment,
-            |v| tilt(kind, v),
-            |m| tilt_sym(kind, m),
-        ),
+        Tilt::None => with_tilt!(Tilt::None),
+        Tilt::Quarter => with_tilt!(Tilt::Quarter),
+        kind => with_tilt!(kind),
     }
 }
 

@@ -36,12 +36,12 @@ fn horner(p: Pair, z: Pair, k: f64) -> Pair {
 /// sin x and cos x of eight values (see `sin_cos_array`) into `sin` and `cos`.
 #[inline]
 #[target_feature(enable = "avx2,fma,avx")]
-pub(crate) fn sin_cos8(x: &[f64; 8], sin: &mut [f64; 8], cos: &mut [f64; 8]) {
+pub(crate) fn sin_cos8(values: &[f64; 8], sin: &mut [f64; 8], cos: &mut [f64; 8]) {
     // SAFETY: unaligned loads of lanes 0–3 and 4–7 of an array of eight.
     let x: Pair = unsafe {
         [
-            _mm256_loadu_pd(x.as_ptr()),
-            _mm256_loadu_pd(x.as_ptr().add(4)),
+            _mm256_loadu_pd(values.as_ptr()),
+            _mm256_loadu_pd(values.as_ptr().add(4)),
         ]
     };
     let sign_bit = splat(-0.0);
@@ -106,11 +106,9 @@ pub(crate) fn sin_cos8(x: &[f64; 8], sin: &mut [f64; 8], cos: &mut [f64; 8]) {
         }
     }
     if _mm256_movemask_pd(_mm256_or_pd(over[0], over[1])) != 0 {
-        // SAFETY: as the loads above.
-        let x: [f64; 8] = unsafe { std::mem::transmute(x) };
         for i in 0..8 {
-            if x[i].abs() > REDUCTION_LIMIT {
-                (sin[i], cos[i]) = x[i].sin_cos();
+            if values[i].abs() > REDUCTION_LIMIT {
+                (sin[i], cos[i]) = values[i].sin_cos();
             }
         }
     }
