@@ -627,78 +627,101 @@ const SYM_ENTRIES: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2)
 
 /// M's off-diagonal entries: every wrench F_i carried down the chain, one joint at a time for
 /// all the wrenches that have reached it (independent of each other, so they overlap in the
-/// pipelines, where one wrench's walk to the root is a chain of dependent steps).
+/// pipelines, where one wrench's walk to the root is a chain of dependent steps), both halves
+/// of the block in the same pass.
 #[inline]
 #[target_feature(enable = "avx2,fma,avx")]
 fn columns(k: &BlockChainConstants, data: &mut SimdData) {
     let n = k.dof();
     for j in (1..n).rev() {
         let across = &k.steps[j];
-        let parent_revolute = k.steps[j - 1].revolute;
-        for half in [0, 4] {
-            let (c, s) = turn_of(data, j, half);
-            let p = lever(across, load(&data.input[j], half));
-            let carry = Carry {
-                j,
-                half,
-                cos: c,
-                sin: s,
-                lever: p,
-                parent_revolute,
-            };
-            // The tilt's kind picked once per joint rather than once per wrench.
-            match across.tilt {
-                Tilt::None => carry_across(k, data, &carry, |v| v),
-                Tilt::Quarter => carry_across(k, data, &carry, |v| tilt(Tilt::Quarter, v)),
-                tilt_kind => carry_across(k, data, &carry, |v| tilt(tilt_kind, v)),
+        let halves = [0, 4].map(|half| {
+            let (cos, sin) = turn_of(data, j, half);
+            HalfStep {
+                cos,
+                sin,
+                lever: lever(across, load(&data.input[j], half)),
             }
+        });
+        let parent_revolute = k.steps[j - 1].revolute;
+        // The joint's kind, the tilt's, and whether the wrenches go on past body j − 1,
+        // picked once per joint rather than once per wrench.
+        macro_rules! with_tilt {
+            ($tilted:expr) => {
+                match (across.revolute, j > 1) {
+                    (true, true) => {
+                        carry_across::<true, true>(k, data, j, &halves, parent_revolute, $tilted)
+                    }
+                    (true, false) => {
+                        carry_across::<true, false>(k, data, j, &halves, parent_revolute, $tilted)
+                    }
+                    (false, true) => {
+                        carry_across::<false, true>(k, data, j, &halves, parent_revolute, $tilted)
+                    }
+                    (false, false) => {
+                        carry_across::<false, false>(k, data, j, &halves, parent_revolute, $tilted)
+                    }
+                }
+            };
+        }
+        match across.tilt {
+            Tilt::None => with_tilt!(|v| v),
+            Tilt::Quarter => with_tilt!(|v| tilt(Tilt::Quarter, v)),
+            kind => with_tilt!(|v| tilt(kind, v)),
         }
     }
 }
 
-/// Joint j's step, lanes `half..half + 4`.
-struct Carry {
-    j: usize,
-    half: usize,
+/// Joint j's turn and lever for four lanes of the block.
+struct HalfStep {
     cos: __m256d,
     sin: __m256d,
     lever: V3,
-    parent_revolute: bool,
 }
 
 /// Every wrench F_i (i ≥ j) across joint j into body j − 1; M[i][j − 1] and M[j − 1][i].
+/// `REVOLUTE`: whether joint j is (then both halves have the same lever); `CARRIED_ON`:
+/// whether the wrenches are kept for the next joint (j > 1).
 #[inline]
 #[target_feature(enable = "avx2,fma,avx")]
-fn carry_across(
+fn carry_across<const REVOLUTE: bool, const CARRIED_ON: bool>(
     k: &BlockChainConstants,
     data: &mut SimdData,
-    step: &Carry,
+    j: usize,
+    halves: &[HalfStep; 2],
+    parent_revolute: bool,
     tilted: impl Fn(V3) -> V3,
 ) {
     let n = k.dof();
-    let (j, half) = (step.j, step.half);
-    for i in j..n {
-        let body = &mut data.bodies[i + 1];
-        let force = tilted(turn(step.cos, step.sin, load3(&body.force, half)));
-        let lever_moment = cross(step.lever, force);
-        let turned = tilted(turn(step.cos, step.sin, load3(&body.moment, half)));
-        let moment = V3 {
-            x: _mm256_add_pd(turned.x, lever_moment.x),
-            y: _mm256_add_pd(turned.y, lever_moment.y),
-            z: _mm256_add_pd(turned.z, lever_moment.z),
-        };
-        if j > 1 {
-            // Carried on across the next joint.
-            store3(&mut body.force, half, force);
-            store3(&mut body.moment, half, moment);
+    let column = j - 1;
+    // Row j − 1 from column j on, and rows j.. whole: M[j − 1][i] and M[i][j − 1], i = j..n.
+    let (above, below) = data.mass[..n * n].split_at_mut(j * n);
+    let row_of_parent = &mut above[column * n + j..];
+    let rows = below.chunks_exact_mut(n);
+    let wrenches = data.bodies[j + 1..=n].iter_mut();
+    for ((body, parent_entry), row) in wrenches.zip(row_of_parent).zip(rows) {
+        for (step, half) in halves.iter().zip([0, 4]) {
+            let lever = if REVOLUTE {
+                halves[0].lever
+            } else {
+                step.lever
+            };
+            let force = tilted(turn(step.cos, step.sin, load3(&body.force, half)));
+            let lever_moment = cross(lever, force);
+            let turned = tilted(turn(step.cos, step.sin, load3(&body.moment, half)));
+            let moment = V3 {
+                x: _mm256_add_pd(turned.x, lever_moment.x),
+                y: _mm256_add_pd(turned.y, lever_moment.y),
+                z: _mm256_add_pd(turned.z, lever_moment.z),
+            };
+            if CARRIED_ON {
+                store3(&mut body.force, half, force);
+                store3(&mut body.moment, half, moment);
+            }
+            let value = if parent_revolute { moment.z } else { force.z };
+            store(parent_entry, half, value);
+            store(&mut row[column], half, value);
         }
-        let value = if step.parent_revolute {
-            moment.z
-        } else {
-            force.z
-        };
-        store(&mut data.mass[i * n + (j - 1)], half, value);
-        store(&mut data.mass[(j - 1) * n + i], half, value);
     }
 }
 
