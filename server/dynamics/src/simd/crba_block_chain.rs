@@ -633,42 +633,46 @@ const SYM_ENTRIES: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2)
 #[target_feature(enable = "avx2,fma,avx")]
 fn columns(k: &BlockChainConstants, data: &mut SimdData) {
     let n = k.dof();
-    for j in (1..n).rev() {
-        let across = &k.steps[j];
-        let halves = [0, 4].map(|half| {
-            let (cos, sin) = turn_of(data, j, half);
-            HalfStep {
-                cos,
-                sin,
-                lever: lever(across, load(&data.input[j], half)),
+    for j in (2..n).rev() {
+        carry_across_joint::<true>(k, data, j);
+    }
+    if n > 1 {
+        // Into body 0: the wrenches go no further.
+        carry_across_joint::<false>(k, data, 1);
+    }
+}
+
+/// [`carry_across`] for joint j, its kind and its tilt's picked once.
+#[inline]
+#[target_feature(enable = "avx2,fma,avx")]
+fn carry_across_joint<const CARRIED_ON: bool>(
+    k: &BlockChainConstants,
+    data: &mut SimdData,
+    j: usize,
+) {
+    let across = &k.steps[j];
+    let halves = [0, 4].map(|half| {
+        let (cos, sin) = turn_of(data, j, half);
+        HalfStep {
+            cos,
+            sin,
+            lever: lever(across, load(&data.input[j], half)),
+        }
+    });
+    let parent_revolute = k.steps[j - 1].revolute;
+    macro_rules! with_tilt {
+        ($tilted:expr) => {
+            if across.revolute {
+                carry_across::<true, CARRIED_ON>(k, data, j, &halves, parent_revolute, $tilted)
+            } else {
+                carry_across::<false, CARRIED_ON>(k, data, j, &halves, parent_revolute, $tilted)
             }
-        });
-        let parent_revolute = k.steps[j - 1].revolute;
-        // The joint's kind, the tilt's, and whether the wrenches go on past body j − 1,
-        // picked once per joint rather than once per wrench.
-        macro_rules! with_tilt {
-            ($tilted:expr) => {
-                match (across.revolute, j > 1) {
-                    (true, true) => {
-                        carry_across::<true, true>(k, data, j, &halves, parent_revolute, $tilted)
-                    }
-                    (true, false) => {
-                        carry_across::<true, false>(k, data, j, &halves, parent_revolute, $tilted)
-                    }
-                    (false, true) => {
-                        carry_across::<false, true>(k, data, j, &halves, parent_revolute, $tilted)
-                    }
-                    (false, false) => {
-                        carry_across::<false, false>(k, data, j, &halves, parent_revolute, $tilted)
-                    }
-                }
-            };
-        }
-        match across.tilt {
-            Tilt::None => with_tilt!(|v| v),
-            Tilt::Quarter => with_tilt!(|v| tilt(Tilt::Quarter, v)),
-            kind => with_tilt!(|v| tilt(kind, v)),
-        }
+        };
+    }
+    match across.tilt {
+        Tilt::None => with_tilt!(|v| v),
+        Tilt::Quarter => with_tilt!(|v| tilt(Tilt::Quarter, v)),
+        kind => with_tilt!(|v| tilt(kind, v)),
     }
 }
 
