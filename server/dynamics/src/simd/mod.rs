@@ -388,17 +388,27 @@ fn load_block<const AVX512_LAYOUT: bool, const AVX2: bool>(
             data.input[f] = Lanes(std::array::from_fn(|l| block[l * stride + f]));
         }
     } else {
-        for l in 0..W {
-            let config = &input[(base + l.min(valid - 1)) * stride..][..stride];
-            for (f, &value) in config.iter().enumerate() {
-                data.input[f].0[l] = value;
-            }
-        }
+        load_partial_block(&input[base * stride..], stride, valid, &mut data.input);
     }
     for field in &data.input[..stride] {
         *poison = field.mul_add(Lanes::ZERO, *poison);
     }
     valid
+}
+
+/// The last, partial block of a batch (`valid` < W configurations of `stride` values at the
+/// start of `rows`) into lanes, the last configuration repeated in the lanes beyond them. Out
+/// of line: it runs once per batch, and inlined it would keep its own counters in the loop
+/// over the full blocks.
+#[cold]
+#[inline(never)]
+fn load_partial_block(rows: &[f64], stride: usize, valid: usize, lanes: &mut [Lanes]) {
+    for l in 0..W {
+        let config = &rows[l.min(valid - 1) * stride..][..stride];
+        for (f, &value) in config.iter().enumerate() {
+            lanes[f].0[l] = value;
+        }
+    }
 }
 
 /// Lanes → wire layout for the `valid` real configurations of the block at `base`: `results`
@@ -426,11 +436,20 @@ fn store_block<const AVX512_LAYOUT: bool, const AVX2: bool>(
         unsafe { transpose::lanes_to_rows(results, width, out, valid) };
         return marks;
     }
+    store_rows(results, out, valid);
+    marks
+}
+
+/// Lanes → rows one value at a time, for the block's first `valid` configurations. Out of
+/// line, as [`load_partial_block`] (it also stores the full blocks of the portable variant,
+/// where one call per block is small beside the block's work).
+#[inline(never)]
+fn store_rows(results: &[Lanes], out: &mut [MaybeUninit<f64>], valid: usize) {
+    let width = results.len();
     for l in 0..valid {
         let row = &mut out[l * width..][..width];
         for (value, lanes) in row.iter_mut().zip(results) {
             value.write(lanes.0[l]);
         }
     }
-    marks
 }
