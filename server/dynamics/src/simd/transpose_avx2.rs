@@ -52,33 +52,40 @@ pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes], m
     let zero = _mm256_setzero_pd();
     let full_groups = stride / 4;
     let rest = stride % 4;
+    let rest_mask = first(rest);
     let start = block.as_ptr();
     for half in [0, 4] {
         // SAFETY: lanes half..half + 4 (half ≤ 4) of a `Lanes` of eight doubles.
         let mut mark = unsafe { _mm256_loadu_pd(marks.0.as_ptr().add(half)) };
-        for g in 0..full_groups + usize::from(rest > 0) {
-            let count = if g < full_groups { 4 } else { rest };
-            let mask = first(count);
+        for (g, group) in lanes[..4 * full_groups].chunks_exact_mut(4).enumerate() {
             let rows: [__m256d; 4] = std::array::from_fn(|c| {
-                let at = (half + c) * stride + 4 * g;
-                // SAFETY: fields 4g..4g + count < stride of row half + c < 8 are values
-                // at..at + count of `block` (8 · stride values, asserted above); a full load
-                // reads exactly those, a masked one touches only the first `count`.
+                // SAFETY: fields 4g..4g + 4 ≤ stride of row half + c < 8 are values
+                // at..at + 4 of `block` (8 · stride values, asserted above).
+                unsafe { _mm256_loadu_pd(start.add((half + c) * stride + 4 * g)) }
+            });
+            for row in rows {
+                mark = _mm256_fmadd_pd(row, zero, mark);
+            }
+            for (field, column) in group.iter_mut().zip(transpose4(rows)) {
+                // SAFETY: lanes half..half + 4 of one `Lanes`.
+                unsafe { _mm256_storeu_pd(field.0.as_mut_ptr().add(half), column) };
+            }
+        }
+        if rest > 0 {
+            let rows: [__m256d; 4] = std::array::from_fn(|c| {
+                // SAFETY: the masked load touches only fields 4 · full_groups..stride of row
+                // half + c < 8, inside `block`; the other elements read as 0.
                 unsafe {
-                    if count == 4 {
-                        _mm256_loadu_pd(start.add(at))
-                    } else {
-                        _mm256_maskload_pd(start.add(at), mask)
-                    }
+                    _mm256_maskload_pd(start.add((half + c) * stride + 4 * full_groups), rest_mask)
                 }
             });
             for row in rows {
                 mark = _mm256_fmadd_pd(row, zero, mark);
             }
-            for (k, column) in transpose4(rows).into_iter().enumerate().take(count) {
-                // SAFETY: lanes half..half + 4 of `lanes[4g + k]`, with 4g + k < stride ≤
-                // lanes.len() (asserted above).
-                unsafe { _mm256_storeu_pd(lanes[4 * g + k].0.as_mut_ptr().add(half), column) };
+            let fields = &mut lanes[4 * full_groups..stride];
+            for (field, column) in fields.iter_mut().zip(transpose4(rows)) {
+                // SAFETY: as in the full groups.
+                unsafe { _mm256_storeu_pd(field.0.as_mut_ptr().add(half), column) };
             }
         }
         // SAFETY: as the load of the marks above.
