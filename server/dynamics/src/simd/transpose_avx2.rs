@@ -60,7 +60,8 @@ pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes], m
         for (g, group) in lanes[..4 * full_groups].chunks_exact_mut(4).enumerate() {
             let rows: [__m256d; 4] = std::array::from_fn(|c| {
                 // SAFETY: fields 4g..4g + 4 ≤ stride of row half + c < 8 are values
-                // at..at + 4 of `block` (8 · stride values, asserted above).
+                // (half + c) · stride + 4g and the three after it, inside `block` (8 · stride
+                // values, asserted above).
                 unsafe { _mm256_loadu_pd(start.add((half + c) * stride + 4 * g)) }
             });
             for row in rows {
@@ -122,9 +123,10 @@ pub(crate) fn lanes_to_rows(lanes: &[Lanes], width: usize, out: &mut [MaybeUnini
                 *mark = _mm256_fmadd_pd(column, zero, *mark);
             }
             for (c, row) in transpose4(columns).into_iter().enumerate() {
-                // SAFETY: values at..at + 4 are fields 4g..4g + 4 < width of row half + c < 8,
-                // inside `out` (8 · width values, asserted above); a store of initialised
-                // values into `MaybeUninit<f64>` memory is defined whatever it held.
+                // SAFETY: the four values from (half + c) · width + 4g are fields 4g..4g + 4
+                // ≤ width of row half + c < 8, inside `out` (8 · width values, asserted
+                // above); a store of initialised values into `MaybeUninit<f64>` memory is
+                // defined whatever it held.
                 unsafe { _mm256_storeu_pd(base.add((half + c) * width + 4 * g), row) };
             }
         }
@@ -137,8 +139,9 @@ pub(crate) fn lanes_to_rows(lanes: &[Lanes], width: usize, out: &mut [MaybeUnini
             }
             let mask = first(rest.len());
             for (c, row) in transpose4(columns).into_iter().enumerate() {
-                // SAFETY: the masked store touches only values at..at + rest.len(), the last
-                // fields of row half + c < 8, inside `out`.
+                // SAFETY: the masked store touches only the rest.len() values from
+                // (half + c) · width + 4 · full_groups, the last fields of row half + c < 8,
+                // inside `out`.
                 unsafe {
                     _mm256_maskstore_pd(base.add((half + c) * width + 4 * full_groups), mask, row)
                 };
