@@ -25,15 +25,59 @@ pub const ATTACHER_WAKE_EVENT_NAME: &str = "torqued/attacher-wake";
 /// Every client's own service starts with this.
 pub const CLIENT_SERVICE_PREFIX: &str = "torqued/client/";
 
-/// Clients (model handles) a server serves at once, and clients of its catalog and attach
-/// services.
-pub const MAX_CLIENTS: usize = 64;
+/// Client handles a server serves at once unless `--max-clients` says otherwise.
+pub const DEFAULT_MAX_CLIENTS: usize = 64;
 /// Model handles one client (one iceoryx2 node: a `Client` of the client library) may hold on
-/// a server at once, so that one process opening handles in a loop cannot take every one of
-/// the [`MAX_CLIENTS`] lines from the others.
-pub const MAX_HANDLES_PER_CLIENT: usize = 16;
-/// Nodes (processes) an instance is set up for.
-pub const MAX_NODES: usize = 128;
+/// a server of [`DEFAULT_MAX_CLIENTS`] at once (see [`Capacity::handles_per_process`]).
+pub const MAX_HANDLES_PER_CLIENT: usize = DEFAULT_MAX_CLIENTS / 4;
+/// Room on the catalog, attach and attacher-wake services for clients making first contact
+/// (fetching the catalog, attaching a handle) beyond one per served handle: those ports are
+/// held only for the round trip, so a full instance still answers "full" instead of nothing.
+pub const FIRST_CONTACT_SLOTS: usize = 16;
+
+/// What an instance is set up for (`torqued serve --max-clients`), and the sizes of its shared
+/// services that follow from it. Only the server uses it (it creates the services); clients
+/// open them without asking for sizes.
+///
+/// Every slot a client holds for long is one per served handle: its handle's own service, and
+/// (wait mode) a notifier on the wake event. The catalog and attach ports and the attacher
+/// notifier are held for one round trip only. So a process can hold at most
+/// [`Capacity::handles_per_process`] long-lived slots, whatever number of nodes it makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Capacity {
+    /// Client handles served at once.
+    pub max_clients: usize,
+}
+
+impl Default for Capacity {
+    fn default() -> Self {
+        Capacity {
+            max_clients: DEFAULT_MAX_CLIENTS,
+        }
+    }
+}
+
+impl Capacity {
+    /// Handles one process may hold at once: a quarter of [`Capacity::max_clients`], at least
+    /// one, so that one process opening handles in a loop leaves three quarters to the others.
+    pub fn handles_per_process(&self) -> usize {
+        (self.max_clients / 4).max(1)
+    }
+    /// Client ports of the catalog and attach services.
+    pub fn byte_clients(&self) -> usize {
+        self.max_clients + FIRST_CONTACT_SLOTS
+    }
+    /// Nodes that may open one of the instance's shared services at once.
+    pub fn nodes(&self) -> usize {
+        2 * self.max_clients + FIRST_CONTACT_SLOTS
+    }
+    /// Notifiers of the wake event (one per served handle, the server's own) and of the
+    /// attacher's wake event (first contacts, the server's own).
+    pub fn notifiers(&self) -> usize {
+        self.max_clients + FIRST_CONTACT_SLOTS + 1
+    }
+}
+
 /// Requests one client may have in flight.
 pub const MAX_ACTIVE_REQUESTS_PER_CLIENT: usize = 16;
 /// Requests one client may have in flight on the catalog and attach services.
@@ -65,13 +109,9 @@ pub fn validate_instance(instance: &str) -> Result<(), String> {
     }
 }
 
-/// Where every instance's root directory lives.
-pub const ROOT_PARENT: &str = "/tmp/torqued";
-
-/// The root directory of an instance (its iceoryx2 root path), without a trailing `/`.
-pub fn root_dir(instance: &str) -> String {
-    format!("{ROOT_PARENT}/{instance}")
-}
+/// The root directory of an instance (its iceoryx2 root path), without a trailing `/`: in
+/// `$XDG_RUNTIME_DIR/torqued` or `/tmp/torqued-<uid>` ([`crate::root_path`]).
+pub use crate::root_path::root_dir;
 
 /// Where iceoryx2 puts an instance's shared-memory files.
 pub const SHM_DIR: &str = "/dev/shm";
@@ -155,62 +195,64 @@ pub fn model_service<S: iceoryx2::service::Service>(
 /// The attach service's request-response service.
 pub type AttachServiceFactory<S> = ByteServiceFactory<S>;
 
-/// Opens the attach service (`serve`: creating it if it does not exist).
+/// Opens the attach service; `serve`: the server's sizes, creating it if it does not exist.
 pub fn attach_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
-    serve: bool,
+    serve: Option<&Capacity>,
 ) -> Result<AttachServiceFactory<S>, String> {
     byte_service(node, ATTACH_SERVICE_NAME, serve)
 }
 
-/// Opens the catalog service (`serve`: creating it if it does not exist).
+/// Opens the catalog service; `serve`: the server's sizes, creating it if it does not exist.
 pub fn catalog_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
-    serve: bool,
+    serve: Option<&Capacity>,
 ) -> Result<CatalogServiceFactory<S>, String> {
     byte_service(node, CATALOG_SERVICE_NAME, serve)
 }
 
 /// A request-response service of bytes both ways, with [`BYTE_REQUESTS_PER_CLIENT`] requests
 /// per client in flight and one answer each (the catalog's and the attach service's QoS).
+/// Clients ask for no sizes: a service of any size opens.
 fn byte_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
     name: &str,
-    serve: bool,
+    serve: Option<&Capacity>,
 ) -> Result<ByteServiceFactory<S>, String> {
     let service_name: ServiceName = name.try_into().map_err(|e| format!("{name}: {e:?}"))?;
     let builder = node
         .service_builder(&service_name)
         .request_response::<[u8], [u8]>()
-        .max_clients(MAX_CLIENTS)
-        .max_servers(1)
-        .max_nodes(MAX_NODES)
         .max_active_requests_per_client(BYTE_REQUESTS_PER_CLIENT)
         .max_loaned_requests(BYTE_REQUESTS_PER_CLIENT)
         .max_response_buffer_size(1)
         .max_borrowed_responses_per_pending_response(1)
         .enable_fire_and_forget_requests(false);
-    if serve {
-        builder
+    match serve {
+        Some(capacity) => builder
+            .max_clients(capacity.byte_clients())
+            .max_servers(1)
+            .max_nodes(capacity.nodes())
             .open_or_create()
-            .map_err(|e| format!("{name}: {e:?}"))
-    } else {
-        builder.open().map_err(|e| format!("{name}: {e:?}"))
+            .map_err(|e| format!("{name}: {e:?}")),
+        None => builder.open().map_err(|e| format!("{name}: {e:?}")),
     }
 }
 
-/// Opens the wake event of an instance (`serve`: creating it if it does not exist).
+/// Opens the wake event of an instance; `serve`: the server's sizes, creating it if it does not
+/// exist.
 pub fn wake_event_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
-    serve: bool,
+    serve: Option<&Capacity>,
 ) -> Result<event::PortFactory<S>, String> {
     event_service(node, WAKE_EVENT_NAME, serve)
 }
 
-/// Opens the attacher's wake event of an instance (`serve`: creating it if it does not exist).
+/// Opens the attacher's wake event of an instance; `serve`: the server's sizes, creating it if
+/// it does not exist.
 pub fn attacher_wake_event_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
-    serve: bool,
+    serve: Option<&Capacity>,
 ) -> Result<event::PortFactory<S>, String> {
     event_service(node, ATTACHER_WAKE_EVENT_NAME, serve)
 }
@@ -218,22 +260,17 @@ pub fn attacher_wake_event_service<S: iceoryx2::service::Service>(
 fn event_service<S: iceoryx2::service::Service>(
     node: &Node<S>,
     name: &str,
-    serve: bool,
+    serve: Option<&Capacity>,
 ) -> Result<event::PortFactory<S>, String> {
     let service_name: ServiceName = name.try_into().map_err(|e| format!("{name}: {e:?}"))?;
-    let builder = node
-        .service_builder(&service_name)
-        .event()
-        // Every client handle's (or connection's), and the server's own (it wakes its threads
-        // when it hands a client's port from one to the other).
-        .max_notifiers(MAX_CLIENTS + 1)
-        .max_listeners(2)
-        .max_nodes(MAX_NODES);
-    if serve {
-        builder
+    let builder = node.service_builder(&service_name).event();
+    match serve {
+        Some(capacity) => builder
+            .max_notifiers(capacity.notifiers())
+            .max_listeners(2)
+            .max_nodes(capacity.nodes())
             .open_or_create()
-            .map_err(|e| format!("{name}: {e:?}"))
-    } else {
-        builder.open().map_err(|e| format!("{name}: {e:?}"))
+            .map_err(|e| format!("{name}: {e:?}")),
+        None => builder.open().map_err(|e| format!("{name}: {e:?}")),
     }
 }

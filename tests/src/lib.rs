@@ -108,6 +108,46 @@ impl ServerProcess {
         }
     }
 
+    /// [`ServerProcess::start`] with extra environment variables for the server (such as
+    /// `XDG_RUNTIME_DIR`, which moves the instance's root directory; see [`set_env`]). Whether it is up is asked
+    /// by `torquectl models` run with the same variables, since this process's own environment
+    /// may differ.
+    pub fn start_with_env(tag: &str, args: &[&str], env: &[(&str, &str)]) -> ServerProcess {
+        let mut args: Vec<&str> = args.to_vec();
+        if !args.contains(&"--mode") {
+            args.extend(["--mode", "wait"]);
+        }
+        let instance = unique_instance(tag);
+        let mut command = Command::new(binary("torqued"));
+        command
+            .arg("--instance")
+            .arg(&instance)
+            .arg("serve")
+            .args(&args)
+            .env("RUST_LOG", "warn")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit());
+        set_env(&mut command, env);
+        let child = command.spawn().expect("spawn torqued");
+        let mut server = ServerProcess {
+            instance,
+            child: Some(child),
+        };
+        let deadline = Instant::now() + START_TIMEOUT;
+        loop {
+            if let Some(status) = server.child.as_mut().unwrap().try_wait().unwrap() {
+                panic!("torqued exited during start-up: {status}");
+            }
+            let probe = run_torquectl_with_env(&server.instance, &["models"], env);
+            if probe.status.success() {
+                return server;
+            }
+            assert!(Instant::now() < deadline, "torqued did not come up in time");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
     /// The server's resident set size in KiB (`VmRSS`), if it is running.
     pub fn rss_kib(&self) -> Option<u64> {
         let status = std::fs::read_to_string(format!("/proc/{}/status", self.pid())).ok()?;
@@ -158,9 +198,36 @@ impl ServerProcess {
 }
 
 impl Drop for ServerProcess {
+    /// Stops the server and removes whatever the instance left (a server or clients killed by
+    /// the test leave files that a clean exit does not find ownerless): every test leaves
+    /// nothing behind.
     fn drop(&mut self) {
         self.stop_with("TERM");
+        let _ = Command::new(binary("torqued"))
+            .args(["--instance", &self.instance, "cleanup"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status();
     }
+}
+
+/// What an instance has left on disk: its root directory (if it exists) and its files in
+/// /dev/shm. Empty once a server exited cleanly with no client left, or `torqued cleanup` ran.
+pub fn leftovers(instance: &str) -> Vec<String> {
+    let mut left = Vec::new();
+    let root = torqued_shared::services::root_dir(instance);
+    if std::fs::symlink_metadata(&root).is_ok() {
+        left.push(root);
+    }
+    if let Ok(entries) = std::fs::read_dir(torqued_shared::services::SHM_DIR) {
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if torqued_shared::services::instance_file_tail(instance, &name).is_some() {
+                left.push(format!("{}/{name}", torqued_shared::services::SHM_DIR));
+            }
+        }
+    }
+    left
 }
 
 /// Runs torquectl with a bounded wait.
@@ -168,6 +235,31 @@ pub fn run_torquectl(instance: &str, args: &[&str], stdin: Option<&str>) -> Outp
     let mut full = vec!["--instance", instance, "--timeout", "60"];
     full.extend_from_slice(args);
     run_binary("torquectl", &full, stdin)
+}
+
+/// [`run_torquectl`] (no standard input) with extra environment variables ([`set_env`]).
+pub fn run_torquectl_with_env(instance: &str, args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut command = Command::new(binary("torquectl"));
+    command
+        .args(["--instance", instance, "--timeout", "60"])
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    set_env(&mut command, env);
+    let child = command.spawn().expect("spawn torquectl");
+    wait_bounded(child, Duration::from_secs(60))
+}
+
+/// Sets `env` on `command`: each variable to its value, or, given an empty value, removed.
+pub fn set_env(command: &mut Command, env: &[(&str, &str)]) {
+    for (key, value) in env {
+        if value.is_empty() {
+            command.env_remove(key);
+        } else {
+            command.env(key, value);
+        }
+    }
 }
 
 /// Runs a binary of the workspace with `args`, feeding it `stdin` if given, with a bounded

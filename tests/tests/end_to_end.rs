@@ -125,14 +125,14 @@ struct AttachClient {
 
 impl AttachClient {
     fn open(node: &Node<ipc::Service>) -> AttachClient {
-        let port = attach_service(node, false)
+        let port = attach_service(node, None)
             .unwrap()
             .client_builder()
             .initial_max_slice_len(4096)
             .allocation_strategy(AllocationStrategy::Static)
             .create()
             .unwrap();
-        let wake = attacher_wake_event_service(node, false)
+        let wake = attacher_wake_event_service(node, None)
             .unwrap()
             .notifier_builder()
             .create()

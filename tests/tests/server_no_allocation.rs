@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use torqued_client::{Client, ModelHandle, Operation};
+use torqued_client::{Client, ModelHandle, Operation, Payload};
 use torqued_dynamics::model::source::{load_model, LoadOptions};
 use torqued_server::config::{Mode, Settings};
 use torqued_server::service::Server;
@@ -41,6 +41,7 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
         mode: Mode::Spin,
         workers: 2,
         max_batch: 1 << 16,
+        capacity: Default::default(),
         load: LoadOptions::default(),
         // Dead-client clean-up (which allocates) must not run during the measurement.
         housekeeping_period: Duration::from_secs(3600),
@@ -48,6 +49,7 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
         group: None,
         max_shared_memory: torqued_server::config::DEFAULT_MAX_SHARED_MEMORY_MIB << 20,
         realtime_priority: None,
+        shared_payloads: false,
     };
     let shutdown = Arc::new(AtomicBool::new(false));
     let stop = shutdown.clone();
@@ -71,17 +73,30 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
         }
     };
     let panda = client.model("panda").unwrap();
+    // A handle with a payload of its own: its requests are evaluated with its own version of
+    // the model, which must cost no allocation either.
+    let loaded = client.model("panda").unwrap();
+    let payload = Payload {
+        mass: 2.0,
+        com: [0.0, 0.0, 0.1],
+        inertia: [0.01, 0.0, 0.0, 0.01, 0.0, 0.005],
+    };
+    assert_eq!(loaded.set_payload("panda_hand", payload).unwrap(), 1);
     let (q, qd, qdd) = ([0.2; 7], [0.1; 7], [-0.3; 7]);
     let mut tau = [0.0; 7];
     // Warm-up: every path once, so that pools and buffers have their final size.
     for _ in 0..200 {
-        panda.echo(&q, &mut tau).unwrap();
-        panda.inverse_dynamics(&q, &qd, &qdd, &mut tau).unwrap();
-        panda.gravity(&q, &mut tau).unwrap();
+        for handle in [&panda, &loaded] {
+            handle.echo(&q, &mut tau).unwrap();
+            handle.inverse_dynamics(&q, &qd, &qdd, &mut tau).unwrap();
+            handle.gravity(&q, &mut tau).unwrap();
+        }
     }
     for count in [64, 2048] {
-        batches(&panda, Operation::Echo, count, 10);
-        batches(&panda, Operation::InverseDynamics, count, 10);
+        for handle in [&panda, &loaded] {
+            batches(handle, Operation::Echo, count, 10);
+            batches(handle, Operation::InverseDynamics, count, 10);
+        }
     }
     const SINGLES: usize = 2000;
     let echo = counted(|| (0..SINGLES).for_each(|_| panda.echo(&q, &mut tau).unwrap()));
@@ -94,15 +109,29 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
     let rnea_small = counted(|| batches(&panda, Operation::InverseDynamics, 64, 50));
     let echo_large = counted(|| batches(&panda, Operation::Echo, 2048, 50));
     let rnea_large = counted(|| batches(&panda, Operation::InverseDynamics, 2048, 50));
+    let own_echo = counted(|| (0..SINGLES).for_each(|_| loaded.echo(&q, &mut tau).unwrap()));
+    let own_rnea = counted(|| {
+        (0..SINGLES).for_each(|_| loaded.inverse_dynamics(&q, &qd, &qdd, &mut tau).unwrap())
+    });
+    let own_echo_large = counted(|| batches(&loaded, Operation::Echo, 2048, 50));
+    let own_rnea_large = counted(|| batches(&loaded, Operation::InverseDynamics, 2048, 50));
+    assert_eq!(loaded.model_version(), 1);
     eprintln!(
         "service-thread allocations: echo {echo}, rnea {rnea}, gravity {gravity} per {SINGLES} singles; \
-         batches of 64: echo {echo_small}, rnea {rnea_small}; of 2048: echo {echo_large}, rnea {rnea_large} per 50"
+         batches of 64: echo {echo_small}, rnea {rnea_small}; of 2048: echo {echo_large}, rnea {rnea_large} per 50; \
+         a handle with its own payload: echo {own_echo}, rnea {own_rnea} per {SINGLES} singles, \
+         echo {own_echo_large}, rnea {own_rnea_large} per 50 batches of 2048"
     );
     // Everything beyond iceoryx2's own share would be ours, and must be zero.
     assert_eq!(rnea, echo, "inverse dynamics allocates");
     assert_eq!(gravity, echo, "gravity allocates");
     assert_eq!(rnea_small, echo_small, "small batches allocate");
     assert_eq!(rnea_large, echo_large, "pool-shared batches allocate");
+    assert_eq!(own_rnea, own_echo, "a handle's own model version allocates");
+    assert_eq!(
+        own_rnea_large, own_echo_large,
+        "pool-shared batches with a handle's own model version allocate"
+    );
     shutdown.store(true, Ordering::SeqCst);
     thread.join().unwrap();
 }

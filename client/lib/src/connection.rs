@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::prelude::*;
 use torqued_shared::attach::{AttachAnswer, AttachRequest, MAX_ATTACH_REQUEST};
 use torqued_shared::catalog::Catalog;
+use torqued_shared::root_path::{check_for_client, Problem};
 use torqued_shared::services::{
     attach_service, attacher_wake_event_service, catalog_service, iceoryx_config, root_dir,
     wake_event_service, AttachServiceFactory,
@@ -21,22 +22,111 @@ type BytePort = iceoryx2::port::client::Client<ipc::Service, [u8], (), [u8], ()>
 type Notifier = iceoryx2::port::notifier::Notifier<ipc::Service>;
 type EventService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
 
-/// What every handle of one client shares.
+/// What every handle of one client shares. It holds no port of the instance's shared services:
+/// the catalog and attach ports and the attacher's notifier are made for each round trip
+/// ([`FirstContact`]) and a handle holds its own wake notifier, so that the slots a process
+/// keeps are one per handle it is served, never one per node it makes.
 pub(crate) struct Connection {
     pub(crate) instance: String,
     pub(crate) node: Node<ipc::Service>,
     pub(crate) catalog: Catalog,
     pub(crate) options: ClientOptions,
-    pub(crate) wake: Option<Notifier>,
-    /// Wakes the server's attacher thread after a catalog or attach request.
-    attacher_wake: Notifier,
     /// Unique to this connection among all on the machine: it names the handles' services.
     pub(crate) client_id: String,
     next_handle: Cell<u64>,
-    attach_port: BytePort,
-    _attach_service: AttachServiceFactory<ipc::Service>,
+}
+
+/// Opens the catalog or the attach service (as a client: `None`).
+type OpenByteService = fn(
+    &Node<ipc::Service>,
+    Option<&torqued_shared::services::Capacity>,
+) -> Result<AttachServiceFactory<ipc::Service>, String>;
+
+/// The ports of one round trip with the attacher: its wake event's notifier and a client port
+/// on the catalog or attach service.
+struct FirstContact {
+    port: BytePort,
+    attacher_wake: Notifier,
+    _service: AttachServiceFactory<ipc::Service>,
     _attacher_wake_service: EventService,
-    _wake_service: Option<EventService>,
+}
+
+impl FirstContact {
+    /// Opens the service `open` returns and the attacher's wake event, for requests of at most
+    /// `capacity` bytes. Ports the instance has no room for are asked for again (dead
+    /// processes' are cleaned up meanwhile) until `deadline`, then reported as a full instance.
+    fn open(
+        connection_node: &Node<ipc::Service>,
+        instance: &str,
+        service: &str,
+        open: OpenByteService,
+        capacity: usize,
+        deadline: Instant,
+    ) -> Result<FirstContact, ClientError> {
+        let unavailable = |reason: String| ClientError::ServerUnavailable {
+            instance: instance.to_string(),
+            reason,
+        };
+        loop {
+            let attempt = (|| {
+                let attacher_wake_service = attacher_wake_event_service(connection_node, None)
+                    .map_err(|e| full_or(e, "its attacher's wake event does not exist"))?;
+                let attacher_wake = attacher_wake_service
+                    .notifier_builder()
+                    .create()
+                    .map_err(|e| full_or(format!("{e:?}"), "attacher notifier"))?;
+                let service = open(connection_node, None)
+                    .map_err(|e| full_or(e, &format!("its {service} service does not exist")))?;
+                let port = service
+                    .client_builder()
+                    .initial_max_slice_len(capacity)
+                    .allocation_strategy(AllocationStrategy::Static)
+                    .create()
+                    .map_err(|e| full_or(format!("{e:?}"), "client port"))?;
+                Ok::<_, Attempt>(FirstContact {
+                    port,
+                    attacher_wake,
+                    _service: service,
+                    _attacher_wake_service: attacher_wake_service,
+                })
+            })();
+            match attempt {
+                Ok(contact) => return Ok(contact),
+                Err(Attempt::Missing(reason)) => return Err(unavailable(reason)),
+                Err(Attempt::Full(what)) if Instant::now() >= deadline => {
+                    return Err(ClientError::InstanceFull {
+                        instance: instance.to_string(),
+                        reason: format!(
+                            "no room for another client on its {what} (every slot is taken by \
+                             other processes)"
+                        ),
+                    })
+                }
+                Err(Attempt::Full(_)) => {
+                    connection_node.try_cleanup_dead_nodes();
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+            }
+        }
+    }
+}
+
+/// Why opening a first contact's ports failed.
+enum Attempt {
+    /// The service is not there: no server.
+    Missing(String),
+    /// The service has no room for one more port or node (its name in the message).
+    Full(String),
+}
+
+/// iceoryx2's refusals for lack of room (`ExceedsMaxSupported…`) as [`Attempt::Full`], any
+/// other as [`Attempt::Missing`] with `otherwise` as the reason.
+fn full_or(error: String, otherwise: &str) -> Attempt {
+    if error.contains("ExceedsMax") {
+        Attempt::Full(otherwise.to_string())
+    } else {
+        Attempt::Missing(otherwise.to_string())
+    }
 }
 
 /// Why a round trip on a bytes service brought no answer.
@@ -49,8 +139,7 @@ enum NoAnswer {
 }
 
 impl Connection {
-    /// Opens the instance's node, fetches its catalog and, for a wait-mode server, its wake-up
-    /// event.
+    /// Opens the instance's node and fetches its catalog.
     pub(crate) fn open(instance: &str, options: ClientOptions) -> Result<Connection, ClientError> {
         // iceoryx2 would log a failed open on stderr; the error returned here says it all.
         set_log_level(LogLevel::Fatal);
@@ -60,42 +149,27 @@ impl Connection {
         };
         let config = iceoryx_config(instance).map_err(unavailable)?;
         // No server has set this instance up: say so, and create nothing (the server makes the
-        // root directory, private, when it starts).
-        if !std::path::Path::new(&root_dir(instance)).is_dir() {
-            return Err(unavailable("no server has run on this instance".into()));
+        // root directory, private, when it starts). A root directory on a path that another
+        // user could have planted or could swap (see `torqued_shared::root_path`) is not used.
+        match check_for_client(std::path::Path::new(&root_dir(instance))) {
+            Ok(()) => {}
+            Err(e) if e.problem == Problem::Missing => {
+                return Err(unavailable("no server has run on this instance".into()))
+            }
+            Err(e) => return Err(unavailable(format!("{e}; not used"))),
         }
         let node = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| transport("node", e))?;
-        let attacher_wake_service = attacher_wake_event_service(&node, false)
-            .map_err(|_| unavailable("its attacher's wake event does not exist".into()))?;
-        let attacher_wake = attacher_wake_service
-            .notifier_builder()
-            .create()
-            .map_err(|e| transport("attacher notifier", e))?;
-        let catalog = fetch_catalog(instance, &node, &attacher_wake, options.timeout)?;
+        let catalog = fetch_catalog(instance, &node, options.timeout)?;
         if catalog.protocol_version != PROTOCOL_VERSION {
             return Err(ClientError::ProtocolMismatch {
                 server: catalog.protocol_version,
                 client: PROTOCOL_VERSION,
             });
         }
-        let attach_service = attach_service(&node, false)
-            .map_err(|_| unavailable("its attach service does not exist".into()))?;
-        let attach_port = byte_port(&attach_service, MAX_ATTACH_REQUEST)?;
-        let (wake_service, wake) = if catalog.mode == "wait" {
-            let service =
-                wake_event_service(&node, false).map_err(|e| transport("wake event", e))?;
-            let notifier = service
-                .notifier_builder()
-                .create()
-                .map_err(|e| transport("wake notifier", e))?;
-            (Some(service), Some(notifier))
-        } else {
-            (None, None)
-        };
         let started = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .unwrap_or_default();
@@ -104,15 +178,32 @@ impl Connection {
             node,
             catalog,
             options,
-            wake,
-            attacher_wake,
             client_id: format!("{}-{}", std::process::id(), started.as_nanos()),
             next_handle: Cell::new(0),
-            attach_port,
-            _attach_service: attach_service,
-            _attacher_wake_service: attacher_wake_service,
-            _wake_service: wake_service,
         })
+    }
+
+    /// Whether the server sleeps between requests, so that each request must wake it.
+    pub(crate) fn wait_mode(&self) -> bool {
+        self.catalog.mode == "wait"
+    }
+
+    /// A notifier on the server's wake event (a handle's own, held while it lives).
+    pub(crate) fn wake_notifier(&self) -> Result<(EventService, Notifier), ClientError> {
+        let service =
+            wake_event_service(&self.node, None).map_err(|e| transport("wake event", e))?;
+        let notifier = service.notifier_builder().create().map_err(|e| {
+            let text = format!("{e:?}");
+            if text.contains("ExceedsMax") {
+                ClientError::InstanceFull {
+                    instance: self.instance.clone(),
+                    reason: "no room for another notifier on its wake event".into(),
+                }
+            } else {
+                transport("wake notifier", text)
+            }
+        })?;
+        Ok((service, notifier))
     }
 
     /// A number for a new handle's service, never used before by this connection.
@@ -138,13 +229,20 @@ impl Connection {
             service: service.to_string(),
         };
         let bytes = serde_json::to_vec(&request).map_err(|e| transport("attach request", e))?;
-        let answer = match round_trip(
+        let contact = match FirstContact::open(
             &self.node,
-            &self.attach_port,
-            &self.attacher_wake,
-            &bytes,
+            &self.instance,
+            "attach",
+            attach_service,
+            MAX_ATTACH_REQUEST,
             deadline,
         ) {
+            Ok(contact) => contact,
+            // The server has gone (its services with it): as if it did not answer.
+            Err(ClientError::ServerUnavailable { .. }) => return Ok(false),
+            Err(e) => return Err(e),
+        };
+        let answer = match round_trip(&self.node, &contact, &bytes, deadline) {
             Ok(answer) => answer,
             Err(NoAnswer::NoServer | NoAnswer::Late) => return Ok(false),
             Err(NoAnswer::Failed(e)) => return Err(e),
@@ -162,31 +260,14 @@ impl Connection {
     }
 }
 
-/// A client port on a bytes service, for requests of at most `capacity` bytes.
-fn byte_port(
-    service: &AttachServiceFactory<ipc::Service>,
-    capacity: usize,
-) -> Result<BytePort, ClientError> {
-    service
-        .client_builder()
-        .initial_max_slice_len(capacity)
-        .allocation_strategy(AllocationStrategy::Static)
-        .create()
-        .map_err(|e| transport("client port", e))
-}
-
 fn fetch_catalog(
     instance: &str,
     node: &Node<ipc::Service>,
-    attacher_wake: &Notifier,
     timeout: Duration,
 ) -> Result<Catalog, ClientError> {
-    let service = catalog_service(node, false).map_err(|_| ClientError::ServerUnavailable {
-        instance: instance.to_string(),
-        reason: "its catalog service does not exist".into(),
-    })?;
-    let port = byte_port(&service, 1)?;
-    match round_trip(node, &port, attacher_wake, &[0], Instant::now() + timeout) {
+    let deadline = Instant::now() + timeout;
+    let contact = FirstContact::open(node, instance, "catalog", catalog_service, 1, deadline)?;
+    match round_trip(node, &contact, &[0], deadline) {
         Ok(json) => serde_json::from_slice(&json).map_err(|e| transport("catalog JSON", e)),
         Err(NoAnswer::Late) => Err(ClientError::ServerNotAnswering {
             instance: instance.to_string(),
@@ -200,14 +281,15 @@ fn fetch_catalog(
     }
 }
 
-/// Sends `request` on `port`, wakes the attacher, and waits for the answer until `deadline`.
+/// Sends `request` on the contact's port, wakes the attacher, and waits for the answer until
+/// `deadline`.
 fn round_trip(
     node: &Node<ipc::Service>,
-    port: &BytePort,
-    attacher_wake: &Notifier,
+    contact: &FirstContact,
     request: &[u8],
     deadline: Instant,
 ) -> Result<Vec<u8>, NoAnswer> {
+    let (port, attacher_wake) = (&contact.port, &contact.attacher_wake);
     let failed = |what: &str, e: &dyn std::fmt::Debug| NoAnswer::Failed(transport(what, e));
     let loaned = port
         .loan_slice_uninit(request.len())

@@ -1,7 +1,7 @@
 //! [`ClientError`]: everything that can go wrong talking to torqued, and the server's
 //! rejections described with the configuration, field and index at fault.
 
-use torqued_shared::protocol::{ResponseHeader, Status, FIELD_NAMES};
+use torqued_shared::protocol::{PayloadRefusal, ResponseHeader, Status, FIELD_NAMES};
 
 /// Everything that can go wrong talking to torqued. Never a panic.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -12,6 +12,15 @@ pub enum ClientError {
         /// The instance asked for.
         instance: String,
         /// Why it is taken to be absent.
+        reason: String,
+    },
+    /// The instance has no room for one more client: its shared services' ports or the
+    /// server's handles (`torqued serve --max-clients`) are all taken.
+    #[error("instance '{instance}' full: {reason}")]
+    InstanceFull {
+        /// The instance.
+        instance: String,
+        /// What is full (the server's words when it refused a handle).
         reason: String,
     },
     /// The server died (or was killed) while a request was waiting for its answer.
@@ -116,6 +125,16 @@ pub enum ClientError {
         /// The link asked for.
         link: String,
     },
+    /// /dev/shm has too little free space for a request about to be written into shared
+    /// memory (a write into a page it cannot back would kill this process with SIGBUS), so it
+    /// was not loaned.
+    #[error("/dev/shm has {free_mib} MiB free, too little for this request's {needed_mib} MiB and a margin: not written (free shared memory, or send smaller batches)")]
+    SharedMemoryFull {
+        /// The request's size, in MiB (rounded up).
+        needed_mib: u64,
+        /// What /dev/shm had free, in MiB.
+        free_mib: u64,
+    },
     /// A batch sent before every value was written (never sent: no request carries memory it
     /// did not write).
     #[error("only {written} of the batch's {count} configurations were written; a batch is sent only when every value was written")]
@@ -189,7 +208,38 @@ fn describe(status: Status, header: &ResponseHeader) -> String {
             status.name(),
             header.detail_expected
         ),
+        Status::InvalidPayload => format!(
+            "{}: {}",
+            status.name(),
+            describe_payload_refusal(header)
+        ),
         _ => status.name().to_string(),
+    }
+}
+
+/// Why the server refused a payload, with the bound it broke.
+fn describe_payload_refusal(header: &ResponseHeader) -> String {
+    match PayloadRefusal::from_u32(header.detail_config) {
+        PayloadRefusal::MassNotPositive => {
+            "its mass is not positive (clear the payload to remove it)".to_string()
+        }
+        PayloadRefusal::MassAboveBound => format!(
+            "its mass is above the bound of {} kg (100 × the model's mass as loaded, at most \
+             10000 kg)",
+            f64::from(header.detail_expected) / 1e3
+        ),
+        PayloadRefusal::ComTooFar => format!(
+            "its centre of mass is farther than the bound of {} m from the link's origin",
+            f64::from(header.detail_expected) / 1e3
+        ),
+        PayloadRefusal::InertiaNotSymmetric => "its inertia is not symmetric".to_string(),
+        PayloadRefusal::InertiaNotPositive => {
+            "its inertia is not positive semi-definite (a principal moment is negative)".to_string()
+        }
+        PayloadRefusal::InertiaTriangle => "its inertia breaks the triangle inequality (the two \
+             smaller principal moments add up to less than the largest)"
+            .to_string(),
+        PayloadRefusal::Other => "the model refused it (the server's log says why)".to_string(),
     }
 }
 

@@ -26,6 +26,12 @@ pub struct ModelHandle {
     /// The handle's own service (one client: this handle; one server).
     service: ModelServiceFactory<ipc::Service>,
     service_name: String,
+    /// For a server in wait mode: this handle's notifier on its wake event (made once the
+    /// handle is attached, so that only served handles hold one).
+    wake: Option<(
+        iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+        iceoryx2::port::notifier::Notifier<ipc::Service>,
+    )>,
 }
 
 impl std::fmt::Debug for ModelHandle {
@@ -54,7 +60,7 @@ impl ModelHandle {
             .create()
             .map_err(|e| transport("client port", e))?;
         let version = info.version;
-        let handle = ModelHandle {
+        let mut handle = ModelHandle {
             connection,
             info,
             port,
@@ -62,6 +68,7 @@ impl ModelHandle {
             model_version: Cell::new(version),
             service,
             service_name,
+            wake: None,
         };
         let deadline = Instant::now() + handle.connection.options.timeout;
         if !handle.connection.attach(
@@ -74,6 +81,9 @@ impl ModelHandle {
                 instance: handle.connection.instance.clone(),
                 timeout_ms: handle.connection.options.timeout.as_millis(),
             });
+        }
+        if handle.connection.wait_mode() {
+            handle.wake = Some(handle.connection.wake_notifier()?);
         }
         let q = vec![0.0; handle.dof()];
         let mut tau = vec![0.0; handle.dof()];
@@ -105,7 +115,8 @@ impl ModelHandle {
     }
 
     /// The version of the model the last answer was computed with: the catalog's at opening,
-    /// then each answer's (one more after each payload change on the server).
+    /// then each answer's (one more after each of this handle's own payload changes, and
+    /// after each change for every client on a server with `--shared-payloads`).
     pub fn model_version(&self) -> u32 {
         self.model_version.get()
     }
@@ -324,7 +335,7 @@ impl ModelHandle {
     }
 
     pub(crate) fn wake_server(&self) {
-        if let Some(notifier) = &self.connection.wake {
+        if let Some((_, notifier)) = &self.wake {
             let _ = notifier.notify();
         }
     }

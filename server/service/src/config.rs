@@ -16,6 +16,11 @@ pub const DEFAULT_MAX_BATCH: usize = 1 << 20;
 
 /// Default of `--max-shared-memory-mib`.
 pub const DEFAULT_MAX_SHARED_MEMORY_MIB: u64 = 4096;
+/// Largest `--max-clients`: each handle's response segment is sized for the largest batch
+/// (sparse: only pages written are memory), and iceoryx2 walks every port of a service when a
+/// client comes or goes.
+pub const MAX_MAX_CLIENTS: usize = 1024;
+
 /// Default of [`Settings::housekeeping_period`].
 pub const DEFAULT_HOUSEKEEPING: Duration = Duration::from_millis(200);
 
@@ -71,6 +76,8 @@ pub struct ConfigFile {
     pub workers: Option<usize>,
     /// Largest batch a request may carry.
     pub max_batch: Option<usize>,
+    /// Client handles served at once.
+    pub max_clients: Option<usize>,
     /// Treat URDF mimic joints as independent dofs.
     pub mimic_independent: Option<bool>,
     /// "pinocchio" (default) or "file": the order of URDF models' degrees of freedom.
@@ -91,6 +98,8 @@ pub struct ConfigFile {
     pub max_shared_memory_mib: Option<u64>,
     /// SCHED_FIFO priority (1–99) of the service thread.
     pub realtime_priority: Option<u8>,
+    /// A payload change applies to every client, not only to the handle that made it.
+    pub shared_payloads: Option<bool>,
 }
 
 impl ConfigFile {
@@ -116,6 +125,8 @@ pub struct Overrides {
     pub workers: Option<usize>,
     /// `--max-batch`.
     pub max_batch: Option<usize>,
+    /// `--max-clients`.
+    pub max_clients: Option<usize>,
     /// `--pin-cores`.
     pub pin_cores: bool,
     /// `--mimic-independent`.
@@ -134,6 +145,8 @@ pub struct Overrides {
     pub max_shared_memory_mib: Option<u64>,
     /// `--realtime-priority`.
     pub realtime_priority: Option<u8>,
+    /// `--shared-payloads`.
+    pub shared_payloads: bool,
 }
 
 /// Resolved settings of `torqued serve`.
@@ -147,6 +160,8 @@ pub struct Settings {
     pub workers: usize,
     /// Largest batch a request may carry.
     pub max_batch: usize,
+    /// Client handles served at once, and the sizes of the services that follow.
+    pub capacity: torqued_shared::services::Capacity,
     /// How model files are read and built.
     pub load: LoadOptions,
     /// How often the idle server cleans up resources of crashed clients.
@@ -160,6 +175,9 @@ pub struct Settings {
     pub max_shared_memory: u64,
     /// SCHED_FIFO priority of the service thread (ordinary scheduling without).
     pub realtime_priority: Option<u8>,
+    /// Whether a payload change applies to every client of the model (replacing the served
+    /// model and bumping its version) instead of to the handle that made it only.
+    pub shared_payloads: bool,
 }
 
 impl Settings {
@@ -195,6 +213,14 @@ impl Settings {
             "--max-batch must be between 1 and {}",
             u32::MAX
         );
+        let max_clients = choices
+            .max_clients
+            .or(file.max_clients)
+            .unwrap_or(torqued_shared::services::DEFAULT_MAX_CLIENTS);
+        anyhow::ensure!(
+            (1..=MAX_MAX_CLIENTS).contains(&max_clients),
+            "--max-clients must be between 1 and {MAX_MAX_CLIENTS} (got {max_clients})"
+        );
         let max_shared_memory_mib = choices
             .max_shared_memory_mib
             .or(file.max_shared_memory_mib)
@@ -211,6 +237,7 @@ impl Settings {
             mode: choices.mode.or(file.mode).unwrap_or_default(),
             workers,
             max_batch,
+            capacity: torqued_shared::services::Capacity { max_clients },
             load: LoadOptions {
                 urdf: UrdfOptions {
                     mimic_as_independent: choices.mimic_independent
@@ -243,6 +270,7 @@ impl Settings {
                 .transpose()?,
             max_shared_memory: max_shared_memory_mib << 20,
             realtime_priority: choices.realtime_priority.or(file.realtime_priority),
+            shared_payloads: choices.shared_payloads || file.shared_payloads.unwrap_or(false),
         })
     }
 }

@@ -1,38 +1,57 @@
 //! What an instance leaves on disk and in shared memory once no process uses it: its root
-//! directory (`/tmp/torqued/<instance>`, with iceoryx2's `nodes/` and `services/`) and
-//! iceoryx2's global management segment in `/dev/shm`. A clean exit removes them when no other
-//! node (a client still holding a handle) is alive; `torqued cleanup` does the same after
-//! cleaning up the nodes of dead processes.
+//! directory (`$XDG_RUNTIME_DIR/torqued/<instance>` or `/tmp/torqued-<uid>/<instance>`, with
+//! iceoryx2's `nodes/` and `services/`) and
+//! iceoryx2's files in `/dev/shm` (its global management segment among them). A clean exit
+//! and `torqued cleanup` clean up the nodes of dead processes, then remove all of it when no
+//! other process's node (a client still holding a handle) is alive.
 
 use std::path::Path;
+use std::time::Duration;
 
+use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use torqued_shared::services::{iceoryx_config, root_dir};
 
 /// What [`remove_if_unused`] found and did.
 #[derive(Debug, Default, PartialEq, Eq)]
 pub struct Removal {
-    /// Nodes (processes) still using the instance; nothing was removed if there are any.
+    /// Nodes of other processes still alive on the instance (as iceoryx2's node state says);
+    /// nothing was removed if there are any.
     pub live_nodes: usize,
     /// Paths removed.
     pub removed: Vec<String>,
 }
 
-/// Removes the instance's leftovers if no node of it is alive.
+/// Nodes of the instance whose process is alive, other than this process's own (which are
+/// going: this is asked on the way out). A node whose state cannot be read for lack of
+/// permission counts as alive; one in an undefined state (its files half made or half
+/// removed) does not.
+pub fn live_nodes(instance: &str) -> usize {
+    let Ok(config) = iceoryx_config(instance) else {
+        return 0;
+    };
+    let me = std::process::id();
+    let mut live = 0;
+    let _ = Node::<ipc::Service>::list(&config, |state| {
+        match state {
+            NodeState::Alive(view) => {
+                let pid = view.id().pid::<ipc::Service>().map(|p| p.value() as u32);
+                if pid.is_err() || pid.is_ok_and(|pid| pid != me) {
+                    live += 1;
+                }
+            }
+            NodeState::Inaccessible(_) => live += 1,
+            NodeState::Dead(_) | NodeState::Undefined(_) => {}
+        }
+        CallbackProgression::Continue
+    });
+    live
+}
+
+/// Removes everything the instance left, its root directory and its files in /dev/shm, if no
+/// node of another process is alive on it.
 pub fn remove_if_unused(instance: &str) -> Removal {
-    let dir = root_dir(instance);
-    let nodes = Path::new(&dir).join("nodes");
-    // iceoryx2 keeps a directory per node there (beside its monitor and lock files): a node is
-    // a directory; any other entry left means something is still there too.
-    let (node_dirs, entries) = std::fs::read_dir(&nodes)
-        .map(|dir| {
-            dir.flatten().fold((0, 0), |(dirs, all), entry| {
-                let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
-                (dirs + usize::from(is_dir), all + 1)
-            })
-        })
-        .unwrap_or((0, 0));
-    let live_nodes = if entries > 0 { node_dirs.max(1) } else { 0 };
+    let live_nodes = live_nodes(instance);
     let mut removal = Removal {
         live_nodes,
         removed: Vec::new(),
@@ -40,16 +59,12 @@ pub fn remove_if_unused(instance: &str) -> Removal {
     if live_nodes > 0 {
         return removal;
     }
-    for sub in ["services", "nodes"] {
-        let path = Path::new(&dir).join(sub);
-        if std::fs::remove_dir(&path).is_ok() {
-            removal.removed.push(path.display().to_string());
-        }
-    }
-    if std::fs::remove_dir(&dir).is_ok() {
+    let dir = root_dir(instance);
+    // Not followed if it is a link: `remove_dir_all` removes links, never what they point to.
+    if Path::new(&dir).is_dir() && std::fs::remove_dir_all(&dir).is_ok() {
         removal.removed.push(dir.clone());
     }
-    for path in management_segments(instance) {
+    for (path, _) in crate::shm_files::instance_files(instance) {
         if std::fs::remove_file(&path).is_ok() {
             removal.removed.push(path);
         }
@@ -57,27 +72,16 @@ pub fn remove_if_unused(instance: &str) -> Removal {
     removal
 }
 
-/// iceoryx2's global management segments of this instance in /dev/shm
-/// (`tqd_<instance>_<hash>_node.….global_mgmt`).
-fn management_segments(instance: &str) -> Vec<String> {
-    crate::shm_files::instance_files(instance)
-        .into_iter()
-        .filter(|(_, tail)| tail.starts_with("_node.") && tail.ends_with(".global_mgmt"))
-        .map(|(path, _)| path)
-        .collect()
-}
-
-/// `torqued cleanup`: cleans up the nodes of dead processes on the instance, then removes its
-/// leftovers if nothing is alive there any more.
-pub fn cleanup(instance: &str) -> anyhow::Result<Removal> {
+/// `torqued cleanup` (and a server's clean exit): removes the nodes of dead processes from the
+/// instance's services, waiting for that at most `within` (see [`crate::dead_processes`]),
+/// then removes its leftovers if nothing else is alive there.
+pub fn cleanup(instance: &str, within: Duration) -> anyhow::Result<Removal> {
     if Path::new(&root_dir(instance)).is_dir() {
-        let config = iceoryx_config(instance).map_err(|e| anyhow::anyhow!(e))?;
-        let node = NodeBuilder::new()
-            .config(&config)
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| anyhow::anyhow!("cannot open the instance's node: {e:?}"))?;
-        node.try_cleanup_dead_nodes();
+        let housekeeping = crate::dead_processes::Housekeeping::start(instance, within)?;
+        if !housekeeping.wait_for_cleanup(within) {
+            tracing::warn!("the clean-up of dead nodes did not finish within {within:?}");
+        }
+        housekeeping.stop(Duration::from_millis(100));
     }
     Ok(remove_if_unused(instance))
 }

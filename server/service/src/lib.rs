@@ -3,6 +3,7 @@
 //!
 //! - [`config`]: settings from the command line, a TOML file and defaults (plain data).
 //! - [`service`]: the service — ports, the loop, answering requests, large batches.
+//! - [`dead_processes`]: what dead processes leave, cleared without waiting on it for good.
 //! - [`leftovers`]: removing what an unused instance left (clean exit, `torqued cleanup`).
 //! - [`realtime`]: SCHED_FIFO for the service thread (`--realtime-priority`).
 //! - [`logging`]: the server's log; [`root_dir`]: the instance's private root directory;
@@ -11,6 +12,7 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod dead_processes;
 pub mod leftovers;
 pub mod logging;
 pub mod realtime;

@@ -94,6 +94,8 @@ fn main() {
     let options = ClientOptions {
         timeout: Duration::from_millis(args.timeout_ms),
         polling: args.polling.into(),
+        // A restarted server is waited for as long as an answer is.
+        reattach_timeout: Duration::from_millis(args.timeout_ms),
         ..ClientOptions::default()
     };
     let client = Client::connect_with(&args.instance, options).expect("connect");

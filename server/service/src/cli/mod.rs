@@ -35,7 +35,11 @@ pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
 )]
 pub struct Cli {
     /// Isolated iceoryx2 instance to serve on (services, shared memory and sockets are
-    /// prefixed by it), so that several servers or test runs never collide.
+    /// prefixed by it), so that several servers or test runs never collide. Its root
+    /// directory is `$XDG_RUNTIME_DIR/torqued/<instance>`, or `/tmp/torqued-<uid>/<instance>`
+    /// without XDG_RUNTIME_DIR (clients look in the same place); every directory on that path
+    /// must be owned by root or this user, writable by no one else unless sticky, and no
+    /// symbolic link, or the server refuses to start, naming it.
     #[arg(long, global = true, env = INSTANCE_ENV, default_value = "torqued")]
     pub instance: String,
 
@@ -95,11 +99,18 @@ pub struct ServeArgs {
     /// Largest batch (configurations per request) the server accepts (default 1048576).
     #[arg(long, value_name = "N")]
     pub max_batch: Option<usize>,
+    /// Client handles served at once (default 64, at most 1024); one process may hold a
+    /// quarter of them. Each handle costs the server a response segment of 16 slots of the
+    /// largest response (`--max-batch` × the model's largest answer): address space in
+    /// /dev/shm, of which only the pages written become memory. A client past the limit is
+    /// refused with "instance full: N of N clients".
+    #[arg(long, value_name = "N")]
+    pub max_clients: Option<usize>,
     /// Pin the service thread to core 0 and worker w to core w.
     #[arg(long)]
     pub pin_cores: bool,
-    /// Let this group (name or id) into the instance's root directory
-    /// (`/tmp/torqued/<instance>`, mode 770); without it the directory is owner-only (700).
+    /// Let this group (name or id) into the instance's root directory and the directory of
+    /// instances above it (mode 770, see --instance); without it they are owner-only (700).
     #[arg(long, value_name = "GROUP")]
     pub group: Option<String>,
     /// Shared memory (MiB) the instance may hold in /dev/shm, every request, response and
@@ -118,6 +129,13 @@ pub struct ServeArgs {
     /// of every second by default).
     #[arg(long, value_name = "PRIORITY", value_parser = clap::value_parser!(u8).range(1..=99))]
     pub realtime_priority: Option<u8>,
+    /// Let a payload change (a client's set-payload request, `torquectl payload`) apply to
+    /// every client of the model: the served model is replaced and its version in the catalog
+    /// bumped, and each change is logged with the client that made it. Without it (the
+    /// default) a payload applies to the requests of the handle that set it only, and no
+    /// other client's answers change. Config key `shared_payloads = true`.
+    #[arg(long)]
+    pub shared_payloads: bool,
     #[command(flatten)]
     pub load: ModelLoadArgs,
 }
@@ -266,6 +284,7 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         mode: args.mode.map(Mode::from),
         workers: args.workers,
         max_batch: args.max_batch,
+        max_clients: args.max_clients,
         pin_cores: args.pin_cores,
         mimic_independent: args.load.mimic_independent,
         dof_order: args.load.dof_order.map(DofOrder::from),
@@ -275,13 +294,16 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         group: args.group.clone(),
         max_shared_memory_mib: args.max_shared_memory_mib,
         realtime_priority: args.realtime_priority,
+        shared_payloads: args.shared_payloads,
     })?;
     torqued_server::service::run(instance, &settings)
 }
 
 /// `torqued cleanup`.
 pub fn cleanup(instance: &str) -> anyhow::Result<()> {
-    let removal = torqued_server::leftovers::cleanup(instance)?;
+    // Bounded: iceoryx2's clean-up of a dead node can wait on a half-made file, which the
+    // sweeper removes within about 1.2 s; past 4 s what is left is reported, never waited on.
+    let removal = torqued_server::leftovers::cleanup(instance, std::time::Duration::from_secs(4))?;
     if removal.live_nodes > 0 {
         crate::out!(
             "instance '{instance}': {} live process(es) use it; dead ones cleaned up, nothing removed",

@@ -18,8 +18,8 @@ use iceoryx2::identifiers::UniqueNodeId;
 use iceoryx2::prelude::*;
 use torqued_shared::attach::{AttachAnswer, AttachRequest, MAX_ATTACH_ANSWER, MAX_ATTACH_REQUEST};
 use torqued_shared::services::{
-    model_service, AttachServiceFactory, CatalogServiceFactory, CLIENT_SERVICE_PREFIX,
-    MAX_ACTIVE_REQUESTS_PER_CLIENT, MAX_CLIENTS, MAX_HANDLES_PER_CLIENT,
+    model_service, AttachServiceFactory, Capacity, CatalogServiceFactory, CLIENT_SERVICE_PREFIX,
+    MAX_ACTIVE_REQUESTS_PER_CLIENT,
 };
 use tracing::{debug, info, warn};
 
@@ -43,6 +43,8 @@ pub(crate) struct Attacher {
     pub(crate) models: Vec<ServedModel>,
     /// The largest batch: it sizes every response slot.
     pub(crate) max_batch: usize,
+    /// Client handles served at once, and per process.
+    pub(crate) capacity: Capacity,
     pub(crate) arriving: Sender<ClientLine>,
     pub(crate) leaving: Receiver<ClientLine>,
     /// Wakes the service thread (wait mode) when a line was handed over.
@@ -55,9 +57,10 @@ pub(crate) struct Attacher {
     pub(crate) housekeeping_period: Duration,
     /// The service thread's SCHED_FIFO priority, if any ([`crate::realtime`]).
     pub(crate) realtime_priority: Option<u8>,
-    /// Lines held by each client node (at most [`MAX_HANDLES_PER_CLIENT`]); together, every
-    /// line handed to the service thread and not yet given back.
-    pub(crate) lines_per_client: HashMap<UniqueNodeId, usize>,
+    /// Lines held by each client process (at most [`Capacity::handles_per_process`]: counted
+    /// per process, not per node, since a process can make any number of nodes); together,
+    /// every line handed to the service thread and not yet given back.
+    pub(crate) lines_per_client: HashMap<u32, usize>,
     // Kept alive as long as the ports.
     pub(crate) _attach: AttachServiceFactory<Ipc>,
     pub(crate) _catalog: CatalogServiceFactory<Ipc>,
@@ -83,7 +86,6 @@ impl Attacher {
             }
         }
         let mut next_line_id = 0u64;
-        let mut last_housekeeping = Instant::now();
         while !stop.load(Ordering::Relaxed) {
             // Drain the wake-ups first, then work: a request sent after the drain comes with a
             // notification that ends the next wait.
@@ -114,16 +116,11 @@ impl Attacher {
                 };
                 answer_bytes(&active, &answer_json(answer));
             }
-            let since_housekeeping = last_housekeeping.elapsed();
-            if since_housekeeping >= self.housekeeping_period {
-                // Ports of processes that died: removed from every service, so that their
-                // lines are seen to have no client and go.
-                self.node.try_cleanup_dead_nodes();
-                last_housekeeping = Instant::now();
-            } else if !busy {
-                let _ = self
-                    .listener
-                    .timed_wait(|_| {}, self.housekeeping_period - since_housekeeping);
+            // Dead processes' ports are removed by the cleaner thread
+            // ([`crate::dead_processes`]), never here: iceoryx2's clean-up can wait on a dead
+            // process's half-made file, and attaching must not wait with it.
+            if !busy {
+                let _ = self.listener.timed_wait(|_| {}, self.housekeeping_period);
             }
         }
         debug!("attacher stopped");
@@ -161,21 +158,19 @@ impl Attacher {
         }
     }
 
-    /// Lines of the client with node `client_node`.
-    fn lines_held_by(&self, client_node: UniqueNodeId) -> usize {
-        self.lines_per_client
-            .get(&client_node)
-            .copied()
-            .unwrap_or(0)
+    /// Lines of the client process `pid`.
+    fn lines_held_by(&self, pid: u32) -> usize {
+        self.lines_per_client.get(&pid).copied().unwrap_or(0)
     }
 
     /// Drops a line the service thread gave back (its client has gone).
     fn let_go(&mut self, line: ClientLine) {
         debug!(line = line.id, "dropping a client line");
-        if let Some(held) = self.lines_per_client.get_mut(&line.client_node) {
+        let pid = process_of(line.client_node);
+        if let Some(held) = self.lines_per_client.get_mut(&pid) {
             *held -= 1;
             if *held == 0 {
-                self.lines_per_client.remove(&line.client_node);
+                self.lines_per_client.remove(&pid);
             }
         }
     }
@@ -237,8 +232,10 @@ impl Attacher {
                 echoed(&request.service)
             ));
         };
-        let mut held = self.lines_held_by(client_node);
-        if held >= MAX_HANDLES_PER_CLIENT {
+        let pid = process_of(client_node);
+        let per_process = self.capacity.handles_per_process();
+        let mut held = self.lines_held_by(pid);
+        if held >= per_process {
             // Some of them may have gone without the service thread having looked yet (a
             // handle dropped just before this one was opened): wake it, and take back what
             // it gives back for a moment.
@@ -246,7 +243,7 @@ impl Attacher {
                 let _ = wake.notify();
             }
             let deadline = Instant::now() + DEPARTURE_GRACE;
-            while held >= MAX_HANDLES_PER_CLIENT {
+            while held >= per_process {
                 let Some(left) = deadline.checked_duration_since(Instant::now()) else {
                     break;
                 };
@@ -254,18 +251,21 @@ impl Attacher {
                     break;
                 };
                 self.let_go(line);
-                held = self.lines_held_by(client_node);
+                held = self.lines_held_by(pid);
             }
         }
-        if held >= MAX_HANDLES_PER_CLIENT {
+        if held >= per_process {
             return Err(format!(
-                "this client holds {held} model handles already, the most one client may \
-                 ({MAX_HANDLES_PER_CLIENT}): drop some, or share one handle"
+                "this client process holds {held} model handles already, the most one process \
+                 may ({per_process}): drop some, or share one handle"
             ));
         }
-        if self.lines_per_client.values().sum::<usize>() >= MAX_CLIENTS {
+        let served = self.lines_per_client.values().sum::<usize>();
+        let max_clients = self.capacity.max_clients;
+        if served >= max_clients {
             return Err(format!(
-                "the server serves {MAX_CLIENTS} client handles already: close some"
+                "instance full: {served} of {max_clients} clients (handles) are served; close \
+                 some, or start the server with a larger --max-clients"
             ));
         }
         let port = service
@@ -292,11 +292,13 @@ impl Attacher {
             port,
             service,
             client_node,
+            own_model: None,
+            own_changes: 0,
         };
         self.arriving
             .send(line)
             .map_err(|_| "the server is stopping".to_string())?;
-        *self.lines_per_client.entry(client_node).or_default() += 1;
+        *self.lines_per_client.entry(pid).or_default() += 1;
         if let Some(wake) = &self.wake {
             let _ = wake.notify();
         }
@@ -305,20 +307,25 @@ impl Attacher {
     }
 }
 
-/// How long an attach request from a client at [`MAX_HANDLES_PER_CLIENT`] waits for lines
+/// How long an attach request from a process at its handle limit waits for lines
 /// of its that have gone to come back from the service thread before it is refused.
 const DEPARTURE_GRACE: Duration = Duration::from_millis(20);
 
-/// Stops the attacher thread (sets `stop`, wakes it) and waits for it.
+/// Stops the attacher thread (sets `stop`, wakes it) and waits for it, at most `within`: an
+/// attacher still inside an iceoryx2 call then is left to end with the process, so that a
+/// stop request is carried out whatever it is doing.
 pub(crate) fn stop(
     attacher: JoinHandle<()>,
     stop: &AtomicBool,
     wake: &iceoryx2::port::notifier::Notifier<Ipc>,
+    within: Duration,
 ) {
     stop.store(true, Ordering::Relaxed);
     let _ = wake.notify();
-    if attacher.join().is_err() {
-        warn!("the attacher thread panicked");
+    match crate::dead_processes::join_until(attacher, Instant::now() + within) {
+        Some(Ok(())) => {}
+        Some(Err(_)) => warn!("the attacher thread panicked"),
+        None => warn!("the attacher thread is still busy after {within:?}; not waiting for it"),
     }
 }
 
@@ -363,4 +370,10 @@ fn answer_bytes(active: &ByteActive, bytes: &[u8]) {
         }
         Err(e) => warn!("answer not loaned: {e:?}"),
     }
+}
+
+/// The process of a client node (its id says; 0 if it cannot be read, which then counts all
+/// such nodes as one process).
+fn process_of(node: UniqueNodeId) -> u32 {
+    node.pid::<Ipc>().map_or(0, |pid| pid.value() as u32)
 }

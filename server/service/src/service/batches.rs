@@ -1,9 +1,11 @@
 //! Large batches in progress: evaluated on the pool or by the service thread in bites, while
 //! the service thread keeps answering other requests; sent once complete.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use torqued_dynamics::loads::{Loads, NO_LOADS};
+use torqued_dynamics::model::Model;
 use torqued_dynamics::operation::Operation;
 use torqued_dynamics::pool::{Pool, Ticket, MAX_RUNNING};
 use torqued_dynamics::routing::{service_bite, service_shares_from, SERVICE_BITE};
@@ -16,10 +18,6 @@ use super::Server;
 /// A real-time service thread still evaluates batches up to this size at once (a few
 /// microseconds); larger ones go to the workers.
 const REALTIME_INLINE_BATCH: usize = 16;
-/// How many batches a real-time service thread keeps in progress or queued for the pool
-/// (one per client handle at most, usually); beyond it a batch is evaluated as without
-/// real-time priority.
-const MAX_QUEUED: usize = torqued_shared::services::MAX_CLIENTS;
 /// How a large batch is being evaluated.
 pub(crate) enum Progress {
     /// Published to the pool; its workers and the service thread claim parts of it.
@@ -40,6 +38,10 @@ pub(crate) enum Progress {
 pub(crate) struct InFlight {
     /// The client line it came on (which stays until the batch is answered).
     pub(crate) line: u64,
+    /// The line's own version of the model when the batch came (its payloads), if it had one:
+    /// the whole batch is evaluated with it, whatever the line changes meanwhile. `None`: the
+    /// served model, which changes only between batches (`--shared-payloads`).
+    pub(crate) version: Option<Arc<Model>>,
     pub(crate) progress: Progress,
     pub(crate) header: ResponseHeader,
     pub(crate) response: LoanedResponse,
@@ -65,8 +67,19 @@ impl InFlight {
         // SAFETY: the request and the response, which own `input` (count · input stride
         // values, checked with the request) and `output` (loaned with count · output stride
         // values), and the boxed loads stay in this record, untouched by the service thread,
-        // until `finish_batches` sees the pool report the ticket done.
-        match unsafe { pool.submit(model, self.op, loads, input, count, output) } {
+        // until `finish_batches` sees the pool report the ticket done (the pool holds the
+        // model version itself).
+        match unsafe {
+            pool.submit_as(
+                model,
+                self.version.as_ref(),
+                self.op,
+                loads,
+                input,
+                count,
+                output,
+            )
+        } {
             Some(ticket) => {
                 self.progress = Progress::Shared(ticket);
                 true
@@ -97,7 +110,8 @@ impl InFlight {
         let out_stride = op.output_stride(dof);
         let out = &mut self.response.payload_mut()[*next * out_stride..(*next + len) * out_stride];
         let loads = self.loads.as_deref().unwrap_or(&NO_LOADS);
-        *finite &= pool.evaluate_here_loaded(*model, op, loads, input, out);
+        *finite &=
+            pool.evaluate_here_loaded_as(*model, self.version.as_deref(), op, loads, input, out);
         *next += len;
         true
     }
@@ -111,10 +125,13 @@ impl Server {
     /// `MAX_RUNNING` batches in progress). With the progress comes the batch's own copy of the request's
     /// loads (`self.loads`), if it has any: the workers read it while the batch runs. The
     /// caller keeps the request and the response, which own `input` and `output`, and the
-    /// loads in `in_flight` until the batch is done.
+    /// loads in `in_flight` until the batch is done. `version`: the line's own version of the
+    /// model, if it has one (the caller keeps it with the batch, for its bites and its queued
+    /// submission).
     pub(crate) fn start_batch(
         &mut self,
         model: usize,
+        version: Option<&Arc<Model>>,
         op: Operation,
         count: usize,
         input: &[f64],
@@ -122,7 +139,9 @@ impl Server {
     ) -> Option<(Progress, Option<Box<Loads>>)> {
         if self.batches_on_workers
             && count > REALTIME_INLINE_BATCH
-            && self.in_flight.len() < MAX_QUEUED
+            // At most one per client handle, usually; beyond it a batch is evaluated as
+            // without real-time priority.
+            && self.in_flight.len() < self.max_clients
         {
             // A real-time service thread that computed the large batches itself would, under
             // a steady stream of them, use its core beyond the kernel's real-time share
@@ -140,8 +159,9 @@ impl Server {
             // SAFETY: both buffers and the loads stay alive and untouched until the pool reports
             // the batch done (see above; the loads are boxed in the batch's `InFlight`).
             let ticket = unsafe {
-                self.pool.submit(
+                self.pool.submit_as(
                     model,
+                    version,
                     op,
                     loads.as_deref().unwrap_or(&NO_LOADS),
                     input.as_ptr(),

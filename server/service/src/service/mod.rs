@@ -48,6 +48,16 @@ use ports::{ByteServer, Ipc};
 /// (each adds its link, mass and inertia: a few hundred bytes).
 const CATALOG_HEADROOM: usize = 16 * 1024;
 
+/// How long start-up waits for the first clean-up of dead processes' nodes.
+const FIRST_CLEANUP_WAIT: std::time::Duration = std::time::Duration::from_secs(3);
+
+/// How long stopping waits for each of the attacher and the housekeeping threads: a stop
+/// request (SIGTERM, SIGINT, SIGHUP) is carried out within a second whatever they are doing.
+pub(crate) const STOP_WAIT: std::time::Duration = std::time::Duration::from_millis(300);
+
+/// How long a clean exit waits for the clean-up of dead clients' nodes.
+const EXIT_CLEANUP_WAIT: std::time::Duration = std::time::Duration::from_millis(300);
+
 /// Longest model name (bytes): it becomes part of a service name and of file names.
 pub const MAX_MODEL_NAME: usize = 64;
 
@@ -116,13 +126,19 @@ pub fn run(instance: &str, settings: &Settings) -> anyhow::Result<()> {
         }
     }
     let shutdown = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+    // A closed terminal (SIGHUP) stops the server as SIGTERM does: cleanly, files removed.
+    for signal in [
+        signal_hook::consts::SIGINT,
+        signal_hook::consts::SIGTERM,
+        signal_hook::consts::SIGHUP,
+    ] {
         signal_hook::flag::register(signal, shutdown.clone())?;
     }
     let server = Server::new(instance, models, settings)?;
     server.serve(&shutdown)?;
-    // The server's node is gone: leave nothing behind unless clients still hold handles.
-    let removal = crate::leftovers::remove_if_unused(instance);
+    // The server's node is gone: leave nothing behind unless clients still hold handles (the
+    // nodes of clients that died are cleaned up first, within the second a stop is given).
+    let removal = crate::leftovers::cleanup(instance, EXIT_CLEANUP_WAIT)?;
     if removal.live_nodes > 0 {
         info!(
             live_nodes = removal.live_nodes,
@@ -153,10 +169,17 @@ pub struct Server {
     /// Under `--realtime-priority` with workers: large batches are evaluated by the workers
     /// only, never by the service thread (see `start_batch`).
     batches_on_workers: bool,
+    /// `--shared-payloads`: a payload change replaces the served model for every client
+    /// (otherwise it is the handle's own: see `payload`).
+    shared_payloads: bool,
     mode: Mode,
     max_batch: usize,
+    /// Client handles served at once (`--max-clients`).
+    max_clients: usize,
     attacher: Option<JoinHandle<()>>,
     stop_attacher: Arc<AtomicBool>,
+    /// The sweeper and cleaner threads ([`crate::dead_processes`]).
+    housekeeping: Option<crate::dead_processes::Housekeeping>,
     _wake: Option<iceoryx2::service::port_factory::event::PortFactory<Ipc>>,
 }
 
@@ -190,32 +213,45 @@ impl Server {
             .create::<Ipc>()
             .map_err(|e| anyhow!("cannot create the iceoryx2 node: {e:?}"))?;
         // Leftovers of a server or clients that crashed on this instance: a killed server's
-        // ports are removed from the services, so that this server can take them over.
-        node.try_cleanup_dead_nodes();
+        // ports are removed from the services, so that this server can take them over. The
+        // clean-up runs on the cleaner thread from now on; the first is waited for here, but
+        // never without a bound (see `crate::dead_processes`).
+        crate::dead_processes::remove_half_made_files(instance);
+        let housekeeping =
+            crate::dead_processes::Housekeeping::start(instance, settings.housekeeping_period)
+                .context("cannot start the housekeeping threads")?;
+        if !housekeeping.wait_for_cleanup(FIRST_CLEANUP_WAIT) {
+            warn!(
+                "the clean-up of dead processes' nodes has not finished after \
+                 {FIRST_CLEANUP_WAIT:?}; starting without it"
+            );
+        }
 
         let catalog_document = Catalog {
             protocol_version: torqued_shared::PROTOCOL_VERSION,
             mode: settings.mode.name().to_string(),
             max_batch: settings.max_batch,
             workers: settings.workers,
+            shared_payloads: settings.shared_payloads,
             models: models.iter().map(|m| catalog_entry(m, 0)).collect(),
         };
         let catalog_json = serde_json::to_vec(&catalog_document)?;
         let catalog_capacity = catalog_json.len() + CATALOG_HEADROOM;
-        let catalog = catalog_service(&node, true)
+        let catalog = catalog_service(&node, Some(&settings.capacity))
             .map_err(|e| anyhow!("cannot open the catalog service: {e}"))?;
         // Every answer is the same JSON: one fixed-size segment (a growable one is 255
         // segments, and iceoryx2 walks every slot of every segment when a client leaves).
-        let catalog_server = byte_server(&catalog, catalog_capacity)
+        let catalog_server = byte_server(&catalog, catalog_capacity, &settings.capacity)
             .map_err(|e| server_port_error(instance, "catalog", e))?;
-        let attach = attach_service(&node, true)
+        let attach = attach_service(&node, Some(&settings.capacity))
             .map_err(|e| anyhow!("cannot open the attach service: {e}"))?;
-        let attach_server = byte_server(&attach, MAX_ATTACH_ANSWER)
+        let attach_server = byte_server(&attach, MAX_ATTACH_ANSWER, &settings.capacity)
             .map_err(|e| server_port_error(instance, ATTACH_SERVICE_NAME, e))?;
         let (wake, wake_listener) = match settings.mode {
             Mode::Spin => (None, None),
             Mode::Wait => {
-                let wake = wake_event_service(&node, true).map_err(|e| anyhow!(e))?;
+                let wake =
+                    wake_event_service(&node, Some(&settings.capacity)).map_err(|e| anyhow!(e))?;
                 let listener = wake
                     .listener_builder()
                     .create()
@@ -231,7 +267,8 @@ impl Server {
             ),
             None => None,
         };
-        let attacher_wake = attacher_wake_event_service(&node, true).map_err(|e| anyhow!(e))?;
+        let attacher_wake =
+            attacher_wake_event_service(&node, Some(&settings.capacity)).map_err(|e| anyhow!(e))?;
         let attacher_listener = attacher_wake
             .listener_builder()
             .create()
@@ -262,6 +299,7 @@ impl Server {
                 })
                 .collect(),
             max_batch: settings.max_batch,
+            capacity: settings.capacity,
             arriving: arriving_tx,
             leaving: leaving_rx,
             wake: wake_notifier,
@@ -293,7 +331,8 @@ impl Server {
             if let Err(refused) =
                 allowed.and_then(|()| crate::realtime::make_current_thread_realtime(priority))
             {
-                attacher::stop(attacher, &stop_attacher, &attacher_notifier);
+                attacher::stop(attacher, &stop_attacher, &attacher_notifier, STOP_WAIT);
+                housekeeping.stop(STOP_WAIT);
                 return Err(refused);
             }
             if pool.threads() < 2 {
@@ -312,13 +351,14 @@ impl Server {
             mode = settings.mode.name(),
             workers = settings.workers,
             max_batch = settings.max_batch,
+            shared_payloads = settings.shared_payloads,
             "torqued serving"
         );
         for model in &models {
             info!(model = %model.name(), dof = model.dof(), "model");
         }
         Ok(Server {
-            lines: Vec::with_capacity(torqued_shared::services::MAX_CLIENTS),
+            lines: Vec::with_capacity(settings.capacity.max_clients),
             line_channels: LineChannels {
                 arriving,
                 leaving,
@@ -331,12 +371,15 @@ impl Server {
             wake_listener,
             pool,
             memory: memory::MemoryGuard::new(instance, settings.max_shared_memory),
-            in_flight: Vec::with_capacity(torqued_shared::services::MAX_CLIENTS),
+            in_flight: Vec::with_capacity(settings.capacity.max_clients),
             batches_on_workers,
+            shared_payloads: settings.shared_payloads,
             mode: settings.mode,
             max_batch: settings.max_batch,
+            max_clients: settings.capacity.max_clients,
             attacher: Some(attacher),
             stop_attacher,
+            housekeeping: Some(housekeeping),
             _wake: wake,
         })
     }
@@ -346,16 +389,17 @@ impl Server {
 /// `capacity` bytes: one fixed-size segment.
 fn byte_server(
     service: &torqued_shared::services::ByteServiceFactory<Ipc>,
-    capacity: usize,
+    slot_len: usize,
+    capacity: &torqued_shared::services::Capacity,
 ) -> Result<ByteServer, iceoryx2::service::port_factory::server::ServerCreateError> {
+    let byte_clients = capacity.byte_clients();
     service
         .server_builder()
-        .initial_max_slice_len(capacity)
+        .initial_max_slice_len(slot_len)
         .allocation_strategy(AllocationStrategy::Static)
         .max_loaned_responses_per_request(1)
-        .override_response_preallocation(|_| {
-            torqued_shared::services::MAX_CLIENTS
-                * torqued_shared::services::BYTE_REQUESTS_PER_CLIENT
+        .override_response_preallocation(move |_| {
+            byte_clients * torqued_shared::services::BYTE_REQUESTS_PER_CLIENT
         })
         .create()
 }

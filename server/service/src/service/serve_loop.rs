@@ -90,7 +90,11 @@ impl Server {
                 attacher,
                 &self.stop_attacher,
                 &self.line_channels.wake_attacher,
+                super::STOP_WAIT,
             );
+        }
+        if let Some(housekeeping) = self.housekeeping.take() {
+            housekeeping.stop(super::STOP_WAIT);
         }
         anyhow::ensure!(
             !attacher_ended,
