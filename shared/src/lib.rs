@@ -20,6 +20,7 @@
 pub mod attach;
 pub mod catalog;
 pub mod protocol;
+pub mod root_path;
 pub mod services;
 
 pub use catalog::{Catalog, CatalogJoint, CatalogModel};
