@@ -4,12 +4,13 @@
 use std::mem::MaybeUninit;
 use std::time::Duration;
 
-use torqued_shared::protocol::Operation;
+use torqued_shared::protocol::{Operation, WRENCH_VALUES};
 
 use crate::error::{transport, ClientError};
 use crate::loads::Loads;
 use crate::model::ModelHandle;
 use crate::ports::{Pending, RequestUninit, Response};
+use crate::shm_space::check_room;
 use crate::wait::{wait_for, BATCH_SPIN_BEFORE_YIELD, SPIN_BEFORE_YIELD};
 
 impl ModelHandle {
@@ -47,6 +48,10 @@ impl ModelHandle {
         }
         // An echo carries an inverse-dynamics-sized payload: the same bytes, no computation.
         let stride = operation.input_stride(self.dof()).unwrap_or(3 * self.dof());
+        // Every value of a large request is about to be written into pages that /dev/shm may
+        // not be able to back (`shm_space` says what this cannot rule out).
+        let wrench_values = loads.map_or(0, |l| l.wrenches.len() * WRENCH_VALUES);
+        check_room((count * stride + wrench_values) * std::mem::size_of::<f64>())?;
         // The wrenches after the configurations are written with the loan.
         let request = self.loan_with_loads(operation, count, count * stride, loads)?;
         Ok(BatchRequest {

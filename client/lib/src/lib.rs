@@ -29,6 +29,7 @@ pub mod loads;
 pub mod model;
 pub mod options;
 mod ports;
+mod shm_space;
 mod wait;
 
 pub use batch::{BatchRequest, BatchResponse, PendingBatch};

@@ -31,6 +31,7 @@ pub(crate) fn to_py(py: Python<'_>, error: ClientError) -> PyErr {
             raise(py, "Timeout", message)
         }
         ClientError::ModelNotFound { .. } => raise(py, "ModelNotFound", message),
+        ClientError::SharedMemoryFull { .. } => raise(py, "OutOfMemory", message),
         ClientError::WrongLength { .. }
         | ClientError::UnknownLink { .. }
         | ClientError::BatchSize { .. }

@@ -59,4 +59,5 @@ class BatchTooLarge(Rejected, ValueError):
 
 
 class OutOfMemory(Rejected, MemoryError):
-    """The server's shared-memory limit is reached: retry later or with a smaller batch."""
+    """The server's shared-memory limit is reached, or /dev/shm has too little room for this
+    client to write its request (then ``status`` is None): retry later or with a smaller batch."""
