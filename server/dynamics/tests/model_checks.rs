@@ -161,6 +161,55 @@ fn urdf_errors_say_where() {
     assert!(err.contains("3:"), "{err}");
 }
 
+/// A model in which nothing moves has no degree of freedom and nothing to compute: refused at
+/// load, saying so, instead of loading as a 0-dof model.
+#[test]
+fn a_model_without_a_moving_joint_is_refused() {
+    let single_link = r#"<robot name="x"><link name="a"/></robot>"#;
+    let err = error_of(single_link);
+    assert!(
+        err.contains("no joints") && err.contains("'a'") && err.contains("at least one"),
+        "{err}"
+    );
+    let all_fixed = r#"<robot name="x"><link name="a"/><link name="b"/><link name="c"/>
+        <joint name="f1" type="fixed"><parent link="a"/><child link="b"/></joint>
+        <joint name="f2" type="fixed"><parent link="b"/><child link="c"/></joint></robot>"#;
+    let err = error_of(all_fixed);
+    assert!(
+        err.contains("no moving joint") && err.contains("2 joint(s) are all fixed"),
+        "{err}"
+    );
+    // A DH table without rows.
+    let err = dh("joints = []", &[]).unwrap_err().to_string();
+    assert!(err.contains("no joints"), "{err}");
+    // One moving joint is enough.
+    let one = r#"<robot name="x"><link name="a"/><link name="b"><inertial><mass value="1"/>
+        <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+        <joint name="j" type="continuous"><parent link="a"/><child link="b"/>
+        <axis xyz="0 0 1"/></joint></robot>"#;
+    assert_eq!(build(one).unwrap().dof(), 1);
+}
+
+/// A document whose root element is not `<robot>` is not a URDF (urdf-rs would read the
+/// children of any root element).
+#[test]
+fn a_document_that_is_not_a_robot_is_refused() {
+    for text in [
+        "<notarobot/>",
+        r#"<notarobot name="x"><link name="a"/><link name="b"/>
+            <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></notarobot>"#,
+    ] {
+        let err = error_of(text);
+        assert!(
+            err.contains("<notarobot>") && err.contains("not a URDF"),
+            "{err}"
+        );
+    }
+    let err = error_of("<robot name=\"x\"><link name=\"a\">");
+    assert!(err.contains("XML syntax"), "{err}");
+}
+
 #[test]
 fn a_missing_file_gives_its_reason_once() {
     let err = load_model("/nonexistent/robot.urdf", LoadOptions::default()).unwrap_err();

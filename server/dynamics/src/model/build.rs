@@ -156,6 +156,23 @@ impl Model {
         }
 
         let dof = joints.len();
+        if dof == 0 {
+            let fixed = desc.joints.len();
+            return Err(ModelError::Invalid(if fixed == 0 {
+                format!(
+                    "the robot has no joints (only the link '{}'): nothing moves, so there \
+                     is nothing to compute; a model needs at least one revolute, continuous or \
+                     prismatic joint",
+                    desc.links[root].name
+                )
+            } else {
+                format!(
+                    "the robot has no moving joint (its {fixed} joint(s) are all fixed): \
+                     nothing moves, so there is nothing to compute; a model needs at least one \
+                     revolute, continuous or prismatic joint"
+                )
+            }));
+        }
         // Mass and (a measure of) inertia carried by each body, its subtree included; parents
         // come before children, so one backward pass sums them.
         let mut subtree_mass: Vec<f64> = body_inertial.iter().map(|b| b.mass).collect();

@@ -18,6 +18,18 @@ pub struct UrdfOptions {
 
 /// Reads a URDF document into a description (errors say where).
 pub fn parse_urdf(text: &str, options: UrdfOptions) -> Result<RobotDescription, ModelError> {
+    // urdf-rs reads the children of whatever the root element is: `<notarobot>` would load as
+    // a robot (or as one without links).
+    if let Ok(document) = roxmltree::Document::parse(text) {
+        let root = document.root_element();
+        let tag = root.tag_name().name();
+        if tag != "robot" {
+            return Err(ModelError::Urdf(format!(
+                "line {}: the root element is <{tag}>, not <robot>: not a URDF document",
+                document.text_pos_at(root.range().start).row
+            )));
+        }
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| locate_error(text, e))?;
     from_urdf_robot(&robot, options)
 }
