@@ -127,3 +127,90 @@ fn concurrent_batches_on_many_threads_are_complete_and_separate() {
         }
     }
 }
+
+/// Batches of one model evaluated with different versions of it (the model with a payload,
+/// given by the caller) side by side: each batch gets its version's results, the pool's own
+/// model is unchanged, and a submitted batch keeps its version alive after the caller drops
+/// it.
+#[test]
+fn batches_are_evaluated_with_the_version_given() {
+    use std::mem::MaybeUninit;
+
+    use glam::{DMat3, DVec3};
+    use torqued_dynamics::algorithm::batch::evaluate_scalar;
+    use torqued_dynamics::loads::Loads;
+    use torqued_dynamics::model::Inertial;
+    use torqued_dynamics::pool::Pool;
+    use torqued_dynamics::Data;
+
+    let rigid = Arc::new(builtin("panda", Default::default()).unwrap().unwrap());
+    let payload = Inertial {
+        mass: 5.0,
+        com: DVec3::new(0.0, 0.02, 0.1),
+        inertia_about_com: DMat3::from_diagonal(DVec3::new(0.02, 0.02, 0.01)),
+    };
+    let loaded = Arc::new(rigid.with_payload("panda_hand", Some(payload)).unwrap());
+    let mut pool = Pool::new(vec![rigid.clone()], 3, KernelChoice::Auto);
+    let op = Operation::Gravity;
+    let expected = |model: &torqued_dynamics::model::Model, input: &[f64]| {
+        let mut out = vec![0.0; input.len()];
+        evaluate_scalar(model, &mut Data::new(model), op, input, &mut out);
+        out
+    };
+    let close = |a: &[f64], b: &[f64], what: &str| {
+        let scale = b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-12 * scale,
+                "{what} value {i}: {x} vs {y}"
+            );
+        }
+    };
+    for count in [3usize, 64, 4099] {
+        let input = random_wire_batch(&rigid, op, count, count as u64);
+        let (want_rigid, want_loaded) = (expected(&rigid, &input), expected(&loaded, &input));
+        assert!(want_rigid != want_loaded);
+        let mut out = vec![MaybeUninit::new(f64::NAN); want_rigid.len()];
+        let read = |out: &[MaybeUninit<f64>]| -> Vec<f64> {
+            out.iter().map(|v| unsafe { v.assume_init() }).collect()
+        };
+        assert!(pool.evaluate_loaded_as(0, Some(&loaded), op, &Loads::NONE, &input, &mut out));
+        close(&read(&out), &want_loaded, "evaluate_loaded_as");
+        assert!(pool.evaluate_loaded(0, op, &Loads::NONE, &input, &mut out));
+        close(&read(&out), &want_rigid, "the pool's own model");
+        assert!(pool.evaluate_here_loaded_as(0, Some(&loaded), op, &Loads::NONE, &input, &mut out));
+        close(&read(&out), &want_loaded, "evaluate_here_loaded_as");
+        // Two batches at once, one per version; the caller's reference to the loaded one
+        // dropped while they run.
+        let version = Arc::new(rigid.with_payload("panda_hand", Some(payload)).unwrap());
+        let mut a = vec![f64::NAN; want_rigid.len()];
+        let mut b = vec![f64::NAN; want_rigid.len()];
+        // SAFETY: the inputs and outputs outlive the batches, waited for below before any is
+        // read.
+        let tickets = unsafe {
+            [
+                pool.submit_as(
+                    0,
+                    Some(&version),
+                    op,
+                    &Loads::NONE,
+                    input.as_ptr(),
+                    count,
+                    a.as_mut_ptr(),
+                ),
+                pool.submit(0, op, &Loads::NONE, input.as_ptr(), count, b.as_mut_ptr()),
+            ]
+        }
+        .map(|t| t.expect("a free slot"));
+        let weak = Arc::downgrade(&version);
+        drop(version);
+        while tickets.iter().any(|&t| !pool.is_done(t)) {
+            pool.help(64);
+        }
+        // The pool let it go once done.
+        assert!(weak.upgrade().is_none());
+        close(&a, &want_loaded, "submit_as");
+        close(&b, &want_rigid, "submit");
+    }
+    assert!(pool.models()[0].payloads().is_empty());
+}

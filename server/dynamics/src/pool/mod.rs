@@ -6,6 +6,10 @@
 //! batch running ([`Pool::submit`]) and keep doing other work (the server answers small
 //! requests meanwhile), checking back with [`Pool::is_done`]. No thread is spawned and nothing
 //! is allocated per batch.
+//!
+//! A batch is evaluated with the pool's own version of its model, or with another version of
+//! it that the caller gives (`*_as`: the same model with a payload, of the same dof, say), so
+//! that callers with different versions of one model share the pool and its workspaces.
 
 mod kernel;
 mod pinning;
@@ -54,6 +58,9 @@ pub struct Pool {
     models: Vec<Arc<Model>>,
     local: Vec<Workspace>,
     running: [Option<Running>; MAX_RUNNING],
+    /// The model version each running batch is evaluated with, held until it is done (so that
+    /// the caller may drop its own reference meanwhile; a clone moves no memory).
+    holding: [Option<Arc<Model>>; MAX_RUNNING],
     /// Whether the inputs and results the owner evaluated itself were finite, per slot, since
     /// its last submission there.
     finite_here: [bool; MAX_RUNNING],
@@ -123,6 +130,7 @@ impl Pool {
             shared,
             local,
             running: [None; MAX_RUNNING],
+            holding: std::array::from_fn(|_| None),
             finite_here: [true; MAX_RUNNING],
             generation: 0,
             workers,
@@ -143,6 +151,8 @@ impl Pool {
     /// Evaluates model `index` as `model` from now on (the same model with a payload changed,
     /// say). Only while no batch runs, and only for a model of the same dof (the threads'
     /// workspaces are sized by it): otherwise nothing changes and the reason is returned.
+    /// (A caller that wants another version for some batches only passes it to the `*_as`
+    /// methods instead.)
     pub fn replace_model(&mut self, index: usize, model: Arc<Model>) -> Result<(), &'static str> {
         if self.busy() {
             return Err("batches are running");
@@ -199,7 +209,26 @@ impl Pool {
         input: &[f64],
         output: &mut [MaybeUninit<f64>],
     ) -> bool {
+        self.evaluate_loaded_as(model, None, op, loads, input, output)
+    }
+
+    /// [`Pool::evaluate_loaded`] with `version` instead of the pool's model `model`, if given:
+    /// another version of that model (the same model with a payload, say). Panics if its dof
+    /// is not the model's (the threads' workspaces are sized by it).
+    pub fn evaluate_loaded_as(
+        &mut self,
+        model: usize,
+        version: Option<&Model>,
+        op: Operation,
+        loads: &Loads,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
         let n = self.models[model].dof();
+        assert!(
+            version.is_none_or(|v| v.dof() == n),
+            "a version of another dof"
+        );
         let stride = op.input_stride(n).max(1);
         assert!(
             input.len().is_multiple_of(stride)
@@ -211,14 +240,21 @@ impl Pool {
         }
         let count = input.len() / stride;
         if !self.shares(count) {
-            return self.evaluate_here_loaded(model, op, loads, input, output);
+            return self.evaluate_here_loaded_as(model, version, op, loads, input, output);
         }
-        // SAFETY: both buffers outlive the batch and are not touched by this thread outside the
-        // pool until it is done: this function returns only then. Their lengths are asserted
-        // above.
+        let version: *const Model = match version {
+            Some(version) => version,
+            None => Arc::as_ptr(&self.models[model]),
+        };
+        // SAFETY: both buffers and `version` (borrowed by this call, or the pool's own, which
+        // `&mut self` keeps from being replaced) outlive the batch and are not touched by this
+        // thread outside the pool until it is done: this function returns only then. Their
+        // lengths are asserted above.
         let ticket = unsafe {
-            self.submit(
+            self.publish(
                 model,
+                version,
+                None,
                 op,
                 loads,
                 input.as_ptr(),
@@ -235,7 +271,12 @@ impl Pool {
                 }
                 self.values_finite(ticket)
             }
-            None => self.evaluate_here_loaded(model, op, loads, input, output),
+            // SAFETY: `version` points at the caller's borrowed model or the pool's own (see
+            // above), both alive for this call.
+            None => {
+                let version = unsafe { &*version };
+                self.evaluate_here_loaded_as(model, Some(version), op, loads, input, output)
+            }
         }
     }
 
@@ -261,12 +302,31 @@ impl Pool {
         input: &[f64],
         output: &mut [MaybeUninit<f64>],
     ) -> bool {
+        self.evaluate_here_loaded_as(model, None, op, loads, input, output)
+    }
+
+    /// [`Pool::evaluate_here_loaded`] with `version` instead of the pool's model `model`, if
+    /// given (see [`Pool::evaluate_loaded_as`]).
+    pub fn evaluate_here_loaded_as(
+        &mut self,
+        model: usize,
+        version: Option<&Model>,
+        op: Operation,
+        loads: &Loads,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
         let n = self.models[model].dof();
+        assert!(
+            version.is_none_or(|v| v.dof() == n),
+            "a version of another dof"
+        );
         if n == 0 || input.is_empty() {
             return true;
         }
         let kernel = self.kernel_for(input.len() / op.input_stride(n));
-        self.local[model].run(&self.models[model], kernel, op, loads, input, output)
+        let version = version.unwrap_or(&self.models[model]);
+        self.local[model].run(version, kernel, op, loads, input, output)
     }
 
     /// Whether every input and every result of a batch was finite; meaningful once
@@ -296,6 +356,68 @@ impl Pool {
         count: usize,
         output: *mut f64,
     ) -> Option<Ticket> {
+        // SAFETY: the caller's promise (see above).
+        unsafe { self.submit_as(model, None, op, loads, input, count, output) }
+    }
+
+    /// [`Pool::submit`] with `version` instead of the pool's model `model`, if given (another
+    /// version of that model, see [`Pool::evaluate_loaded_as`]). The pool holds a reference to
+    /// the version the batch runs with until it is done: the caller may drop its own. Panics
+    /// if its dof is not the model's.
+    ///
+    /// # Safety
+    /// As [`Pool::submit`].
+    pub unsafe fn submit_as(
+        &mut self,
+        model: usize,
+        version: Option<&Arc<Model>>,
+        op: Operation,
+        loads: &Loads,
+        input: *const f64,
+        count: usize,
+        output: *mut f64,
+    ) -> Option<Ticket> {
+        let version = version.unwrap_or(&self.models[model]);
+        assert_eq!(
+            version.dof(),
+            self.models[model].dof(),
+            "a version of another dof"
+        );
+        // A reference count, no allocation.
+        let held = version.clone();
+        // SAFETY: `held` keeps the version alive until the batch is done (`is_done` drops it);
+        // the rest is the caller's promise.
+        unsafe {
+            self.publish(
+                model,
+                Arc::as_ptr(&held),
+                Some(held),
+                op,
+                loads,
+                input,
+                count,
+                output,
+            )
+        }
+    }
+
+    /// Publishes a batch evaluated with `version` (a version of model `model`), holding `held`
+    /// until it is done.
+    ///
+    /// # Safety
+    /// As [`Pool::submit`]; besides, `version` must stay alive and unchanged until the batch
+    /// is done (`held` may be what keeps it alive).
+    unsafe fn publish(
+        &mut self,
+        model: usize,
+        version: *const Model,
+        held: Option<Arc<Model>>,
+        op: Operation,
+        loads: &Loads,
+        input: *const f64,
+        count: usize,
+        output: *mut f64,
+    ) -> Option<Ticket> {
         let index = self.running.iter().position(|r| r.is_none())?;
         if count as u64 >= CLOSED {
             return None;
@@ -308,12 +430,8 @@ impl Pool {
         let batch = &slot.batch;
         batch.count.store(count, Ordering::Relaxed);
         batch.model.store(model, Ordering::Relaxed);
-        // Alive while the batch runs: `self.models` keeps the Arc, and it is replaced only
-        // while no batch runs.
-        batch.model_ptr.store(
-            Arc::as_ptr(&self.models[model]).cast_mut(),
-            Ordering::Relaxed,
-        );
+        // Alive while the batch runs (the caller's promise).
+        batch.model_ptr.store(version.cast_mut(), Ordering::Relaxed);
         let loads: *const Loads = if loads.is_none() {
             std::ptr::null()
         } else {
@@ -338,6 +456,7 @@ impl Pool {
             count,
             done_here: 0,
         });
+        self.holding[index] = held;
         self.finite_here[index] = true;
         self.shared.announce();
         Some(Ticket { slot: index })
@@ -354,6 +473,8 @@ impl Pool {
         }
         slot.close(self.generation);
         self.running[ticket.slot] = None;
+        // The last reference to a version given up meanwhile frees it here.
+        self.holding[ticket.slot] = None;
         true
     }
 
