@@ -34,10 +34,12 @@ pub struct CatalogModel {
     pub joints: Vec<CatalogJoint>,
     /// The links, by the index wrenches and payloads name them with.
     pub links: Vec<String>,
-    /// 0 as loaded, one more after each payload change (every answer carries the version it
-    /// was computed with).
+    /// 0 as loaded, one more after each payload change for every client (`--shared-payloads`;
+    /// every answer carries the version it was computed with, which a handle's own payload
+    /// changes add to).
     pub version: u32,
-    /// Payloads attached at run time.
+    /// Payloads attached at run time for every client (`--shared-payloads`; a handle's own
+    /// are not listed).
     pub payloads: Vec<CatalogPayload>,
     /// Whether the model file gives joint friction (which requests may switch on or off).
     pub friction_available: bool,
@@ -68,6 +70,10 @@ pub struct Catalog {
     pub max_batch: usize,
     /// Threads that evaluate large batches, the service thread included.
     pub workers: usize,
+    /// Whether a payload change applies to every client (`torqued serve --shared-payloads`)
+    /// rather than to the handle that made it only (the default).
+    #[serde(default)]
+    pub shared_payloads: bool,
     /// The served models.
     pub models: Vec<CatalogModel>,
 }

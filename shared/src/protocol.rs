@@ -29,7 +29,9 @@ pub enum Operation {
     /// [`PAYLOAD_VALUES`] values `[link, m, cx, cy, cz, ixx, ixy, ixz, iyy, iyz, izz]` — the
     /// link's index in the catalog's `links`, mass (kg), centre of mass in the link frame (m),
     /// inertia about the centre of mass in the link's axes (kg·m²). All-zero mass properties
-    /// remove the link's payload. The reply has no values; its `model_version` is the new one.
+    /// remove the link's payload. It applies to the requests of the handle that sends it only
+    /// (every client's when the server runs with `--shared-payloads`). The reply has no
+    /// values; its `model_version` is the new one.
     SetPayload = 7,
 }
 
@@ -156,8 +158,10 @@ pub enum Status {
     /// A wrench or payload names a link the model does not have: `detail_config` the wrench
     /// (0 for a payload), `detail_expected` the number of links in the catalog.
     UnknownLink = 11,
-    /// The model refused the payload (negative mass, an inertia that is not positive
-    /// semi-definite or breaks the triangle inequality); the model is unchanged.
+    /// The payload is implausible and refused; the model is unchanged. `detail_config` says
+    /// why ([`PayloadRefusal`]), `detail_field` is 5 (payload), `detail_index` the value at
+    /// fault (1 the mass, 2 the centre of mass, 5 the inertia), `detail_expected` the bound
+    /// where there is one.
     InvalidPayload = 12,
     /// The request's loads do not fit it: wrenches or a friction switch on an operation that
     /// takes none (gravity, mass matrix, echo, set-payload), or an unknown friction code. (A
@@ -204,6 +208,58 @@ impl Status {
             Status::UnknownLink => "unknown link",
             Status::InvalidPayload => "invalid payload",
             Status::InvalidLoads => "invalid loads",
+        }
+    }
+}
+
+/// Why a payload was refused: the `detail_config` of an [`Status::InvalidPayload`] answer.
+/// (Values that are not finite are answered [`Status::NonFiniteInput`], field 5.)
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PayloadRefusal {
+    /// Refused by the model for another reason (the server's log says which).
+    Other = 0,
+    /// The mass is zero or negative (all-zero mass properties remove a payload instead).
+    MassNotPositive = 1,
+    /// The mass is above the model's bound, 100 × its mass as loaded and at most 10,000 kg:
+    /// `detail_expected` holds the bound in grams.
+    MassAboveBound = 2,
+    /// The centre of mass is farther from the link's origin than the bound, 10 m:
+    /// `detail_expected` holds it in millimetres.
+    ComTooFar = 3,
+    /// The inertia tensor is not symmetric.
+    InertiaNotSymmetric = 4,
+    /// The inertia tensor has a negative principal moment.
+    InertiaNotPositive = 5,
+    /// The principal moments break the triangle inequality (the two smaller do not add up to
+    /// the largest).
+    InertiaTriangle = 6,
+}
+
+impl PayloadRefusal {
+    /// The reason a header's code names (unknown codes read as `Other`).
+    pub fn from_u32(value: u32) -> PayloadRefusal {
+        match value {
+            1 => PayloadRefusal::MassNotPositive,
+            2 => PayloadRefusal::MassAboveBound,
+            3 => PayloadRefusal::ComTooFar,
+            4 => PayloadRefusal::InertiaNotSymmetric,
+            5 => PayloadRefusal::InertiaNotPositive,
+            6 => PayloadRefusal::InertiaTriangle,
+            _ => PayloadRefusal::Other,
+        }
+    }
+
+    /// The `detail_index` of the value at fault (1 the mass, 2 the centre of mass, 5 the
+    /// inertia; 0 for `Other`).
+    pub fn value_index(self) -> u32 {
+        match self {
+            PayloadRefusal::Other => 0,
+            PayloadRefusal::MassNotPositive | PayloadRefusal::MassAboveBound => 1,
+            PayloadRefusal::ComTooFar => 2,
+            PayloadRefusal::InertiaNotSymmetric
+            | PayloadRefusal::InertiaNotPositive
+            | PayloadRefusal::InertiaTriangle => 5,
         }
     }
 }

@@ -151,28 +151,36 @@ fn wrenches_and_payloads_through_the_server_match_pinocchio() {
             "batch with wrenches, configuration {k}: rel {e:e}"
         );
     }
-    // A tool change: every client sees the new model and its version from its next answer.
+    // A tool change: the handle that made it sees the new model and its version from its
+    // next answer; the other client's answers and version stay as they were.
     let (link, payload) = payload_of(&data);
     assert_eq!(panda.set_payload(&link, payload).unwrap(), 1);
     let mut mass = [0.0; 49];
+    let mut rigid = [0.0; 7];
     for k in 0..10 {
-        watcher
+        panda
             .inverse_dynamics(&qs[k], &vs[k], &accs[k], &mut out)
             .unwrap();
-        assert_eq!(watcher.model_version(), 1);
+        assert_eq!(panda.model_version(), 1);
         let e = relative_error(&out, &rows(&data, "tau_payload")[k]);
         assert!(e <= 1e-9, "sample {k}: tau with payload rel {e:e}");
-        watcher.mass_matrix(&qs[k], &mut mass).unwrap();
+        panda.mass_matrix(&qs[k], &mut mass).unwrap();
         let e = relative_error(&mass, &rows(&data, "M_payload")[k]);
         assert!(e <= 1e-9, "sample {k}: M with payload rel {e:e}");
-        watcher
+        panda
             .forward_dynamics(&qs[k], &vs[k], &taus[k], &mut out)
             .unwrap();
         let e = relative_error(&out, &rows(&data, "qdd_payload")[k]);
         assert!(e <= 1e-9, "sample {k}: qdd with payload rel {e:e}");
+        watcher
+            .inverse_dynamics(&qs[k], &vs[k], &accs[k], &mut rigid)
+            .unwrap();
+        assert_eq!(watcher.model_version(), 0);
+        let e = relative_error(&rigid, &rows(&data, "tau_payload")[k]);
+        assert!(e > 1e-6, "sample {k}: the other client sees the payload");
     }
-    // A batch says its version too, and a fresh catalog lists the payload.
-    let mut batch = watcher
+    // A batch says its version too; the catalog lists no handle's own payload.
+    let mut batch = panda
         .batch(torqued_client::Operation::InverseDynamics, 300)
         .unwrap();
     for k in 0..300 {
@@ -184,14 +192,7 @@ fn wrenches_and_payloads_through_the_server_match_pinocchio() {
     let e = relative_error(answer.result(7), &rows(&data, "tau_payload")[7]);
     assert!(e <= 1e-9, "batch with payload rel {e:e}");
     let listed = server.client().model("panda").unwrap().info().clone();
-    assert_eq!(
-        (
-            listed.version,
-            listed.payloads.len(),
-            listed.payloads[0].link.as_str()
-        ),
-        (1, 1, link.as_str())
-    );
+    assert_eq!((listed.version, listed.payloads.len()), (0, 0));
     // A refused payload changes nothing.
     let negative = Payload {
         mass: -1.0,
@@ -223,11 +224,13 @@ fn wrenches_and_payloads_through_the_server_match_pinocchio() {
     assert!(relative_error(&out, &expected) <= 1e-12);
 }
 
-/// torquectl's `--wrench`, `--friction` and `payload`, and a wrench on a link the model lacks
-/// refused in one line (loads on operations that take none: the hostile-request test).
+/// torquectl's `--wrench`, `--friction` and `payload` (on a server with `--shared-payloads`),
+/// and a wrench on a link the model lacks refused in one line (loads on operations that take
+/// none: the hostile-request test).
 #[test]
 fn torquectl_sends_wrenches_and_changes_payloads() {
-    let server = ServerProcess::start("loads_cli", &["--model", "panda"]);
+    // `torquectl payload` changes every client's model: a server decision.
+    let server = ServerProcess::start("loads_cli", &["--model", "panda", "--shared-payloads"]);
     let q = "0,0.1,0,-1,0,1,0";
     let json = |args: &[&str]| -> Value {
         let output = run_torquectl(&server.instance, args, None);
@@ -304,9 +307,9 @@ fn torquectl_sends_wrenches_and_changes_payloads() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("no link 'nowhere'"));
 }
 
-/// A payload change while a large batch is in progress: the batch's answer says which version
-/// it was computed with, and its values are that version's (never a mix); later answers carry
-/// the new version.
+/// A payload change for every client (`--shared-payloads`) while a large batch is in
+/// progress: the batch's answer says which version it was computed with, and its values are
+/// that version's (never a mix); later answers carry the new version.
 #[test]
 fn a_batch_in_progress_during_a_payload_change_is_one_version() {
     let urdf = concat!(
@@ -314,7 +317,7 @@ fn a_batch_in_progress_during_a_payload_change_is_one_version() {
         "/../server/dynamics/models/panda_arm.urdf"
     );
     let spec = format!("panda={urdf}");
-    let server = ServerProcess::start("loads_race", &["--model", &spec]);
+    let server = ServerProcess::start("loads_race", &["--model", &spec, "--shared-payloads"]);
     let data = reference("panda_loads.json");
     let (qs, vs, accs) = (rows(&data, "q"), rows(&data, "v"), rows(&data, "a"));
     let (link, payload) = payload_of(&data);

@@ -173,9 +173,15 @@ impl ModelHandle {
         )
     }
 
-    /// Fixes `payload` to `link` on the server (replacing the payload the link had), for every
-    /// client of the model from its next request on; returns the model's new version, which
-    /// every later answer carries ([`ModelHandle::model_version`]).
+    /// Fixes `payload` to `link` (replacing the payload the link had) for this handle's
+    /// requests from the next one on; no other handle's answers change (unless the server runs
+    /// with `--shared-payloads`, where the change is every client's). Returns the version of
+    /// the model this handle's later answers carry ([`ModelHandle::model_version`]), one more
+    /// than before. The server refuses implausible payloads (`Status::InvalidPayload`, the
+    /// message naming the bound): mass not positive or above 100 × the model's mass (at most
+    /// 10,000 kg), centre of mass beyond 10 m of the link's origin, a non-physical inertia;
+    /// values that are not finite are `Status::NonFiniteInput`. The payload lasts as long as
+    /// the handle's line on the server: a restarted server has none.
     pub fn set_payload(&self, link: &str, payload: Payload) -> Result<u32, ClientError> {
         let mut values = [0.0; PAYLOAD_VALUES];
         values[0] = self.link_index(link)? as f64;
@@ -185,7 +191,8 @@ impl ModelHandle {
         self.send_payload(&values)
     }
 
-    /// Removes the payload of `link`; returns the model's new version.
+    /// Removes the payload of `link` (for this handle, as [`ModelHandle::set_payload`]); returns
+    /// the model's new version.
     pub fn clear_payload(&self, link: &str) -> Result<u32, ClientError> {
         let mut values = [0.0; PAYLOAD_VALUES];
         values[0] = self.link_index(link)? as f64;

@@ -303,17 +303,23 @@ impl Model {
     }
 
     /// The version of the model this thread's last answer was computed with: 0 as loaded, one
-    /// more after each payload change on the server.
+    /// more after each of this thread's payload changes on the model (and after each change
+    /// of any client's on a server started with ``--shared-payloads``).
     #[getter]
     fn model_version(&self, py: Python<'_>) -> PyResult<u32> {
         with_handle(&self.target, &self.info.name, |h| Ok(h.model_version()))
             .map_err(|e| to_py(py, e))
     }
 
-    /// Fixes a payload to ``link`` on the server (a tool change, for every client of the
-    /// model), replacing the one it had: ``mass`` (kg), ``com`` the centre of mass in the link
-    /// frame (m), ``inertia`` about the centre of mass in the link's axes, ``(ixx, ixy, ixz,
-    /// iyy, iyz, izz)`` (kg·m²). Returns the model's new version.
+    /// Fixes a payload to ``link`` (a tool change), replacing the one it had: ``mass`` (kg),
+    /// ``com`` the centre of mass in the link frame (m), ``inertia`` about the centre of mass
+    /// in the link's axes, ``(ixx, ixy, ixz, iyy, iyz, izz)`` (kg·m²). Returns the model's new
+    /// version. The payload belongs to this thread's handle on the model (each thread has its
+    /// own; a new ``Client`` on the thread opens new ones, without it): only its calls see it,
+    /// no other client's, unless the server was started with ``--shared-payloads``, where it
+    /// is every client's. Implausible payloads are refused (``Rejected``, the message naming
+    /// the bound): mass not positive or above 100 × the model's mass (at most 10,000 kg), the
+    /// centre of mass beyond 10 m of the link's origin, a non-physical inertia.
     #[pyo3(signature = (link, mass, com=(0.0, 0.0, 0.0), inertia=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)))]
     fn set_payload(
         &self,
@@ -335,7 +341,8 @@ impl Model {
             .map_err(|e| to_py(py, e))
     }
 
-    /// Removes the payload of ``link``; returns the model's new version.
+    /// Removes the payload of ``link`` (this thread's, as ``set_payload``); returns the model's
+    /// new version.
     fn clear_payload(&self, py: Python<'_>, link: &str) -> PyResult<u32> {
         let (target, name) = (&self.target, self.info.name.as_str());
         py.allow_threads(|| with_handle(target, name, |h| h.clear_payload(link)))

@@ -193,8 +193,9 @@ def test_zero_copy_batches_write_and_read_shared_memory(panda, samples):
 
 
 def test_wrenches_friction_and_payloads_match_pinocchio(fresh_server):
-    """External wrenches (per call) and a payload change (for every client) against Pinocchio's
-    fext and appendBodyToJoint values; the model version follows each change."""
+    """External wrenches (per call) and a payload change (this thread's handle's) against
+    Pinocchio's fext and appendBodyToJoint values; the model version follows each change, and
+    another thread's calls (another handle) see neither."""
     data = reference("panda_loads.json")
     s = {k: np.array(v, dtype=np.float64) for k, v in data["samples"].items()}
     links = data["wrench_links"]
@@ -224,10 +225,23 @@ def test_wrenches_friction_and_payloads_match_pinocchio(fresh_server):
         (inertia[0, 0], inertia[0, 1], inertia[0, 2], inertia[1, 1], inertia[1, 2], inertia[2, 2]),
     )
     assert version == 1
-    other = torqued.Client(instance=fresh_server.instance).model("panda")
-    tau = other.rnea(s["q"][:10], s["v"][:10], s["a"][:10])
+    tau = model.rnea(s["q"][:10], s["v"][:10], s["a"][:10])
     assert relative(tau, s["tau_payload"][:10]) <= TOLERANCE
-    assert other.model_version == 1
+    assert model.model_version == 1
+    seen = {}
+
+    def other_thread():
+        seen["tau"] = model.rnea(s["q"][:10], s["v"][:10], s["a"][:10])
+        seen["version"] = model.model_version
+
+    thread = threading.Thread(target=other_thread)
+    thread.start()
+    thread.join()
+    assert seen["version"] == 0
+    assert relative(seen["tau"], s["tau_payload"][:10]) > 1e-6
     with pytest.raises(torqued.Rejected, match="invalid payload"):
         model.set_payload(payload["link"], -1.0)
+    with pytest.raises(torqued.Rejected, match="above the bound"):
+        model.set_payload(payload["link"], 1e300)
+    assert model.model_version == 1
     assert model.clear_payload(payload["link"]) == 2

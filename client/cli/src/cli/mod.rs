@@ -60,7 +60,9 @@ pub enum Command {
     /// m/s²).
     Forward(ForwardArgs),
     /// Attach, replace or remove the payload of a link on the server (a tool change), for every
-    /// client of the model; prints the model's new version.
+    /// client of the model; prints the model's new version. Only on a server started with
+    /// `--shared-payloads`: otherwise a payload belongs to the handle that set it, and would
+    /// end with this command (clients set their own with the client library).
     Payload(PayloadArgs),
     /// Evaluate a JSON batch on the server (same format as `torqued eval`).
     Eval(EvalArgs),
@@ -479,6 +481,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Payload(args) => {
             let client = connect(&cli)?;
+            anyhow::ensure!(
+                client.catalog().shared_payloads,
+                "the server keeps each payload for the client handle that set it, and this \
+                 command's handle ends with it: start torqued with --shared-payloads for a \
+                 payload every client sees, or set it from the client that uses it \
+                 (ModelHandle::set_payload)"
+            );
             let model = client.model(&args.model)?;
             let version = if args.clear {
                 model.clear_payload(&args.link)?

@@ -71,9 +71,10 @@ class Model:
         com: Tuple[float, float, float] = (0.0, 0.0, 0.0),
         inertia: Tuple[float, float, float, float, float, float] = (0.0,) * 6,
     ) -> int:
-        """Fix a payload to a link on the server (kg, m, kg·m²); returns the new model version."""
+        """Fix a payload to a link (kg, m, kg·m²) for this thread's calls on the model (every
+        client's under the server's --shared-payloads); returns the new model version."""
     def clear_payload(self, link: str) -> int:
-        """Remove a link's payload; returns the new model version."""
+        """Remove a link's payload (this thread's); returns the new model version."""
     def batch(self, op: str, n: int) -> "Batch":
         """A zero-copy batch of n configurations: op rnea, gravity, mass_matrix, nle, forward."""
 

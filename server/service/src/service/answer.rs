@@ -39,8 +39,7 @@ impl Server {
                     }
                 };
                 served += 1;
-                let (model, line) = (self.lines[k].model, self.lines[k].id);
-                self.answer(model, line, active);
+                self.answer(k, active);
             }
         }
         if departed {
@@ -49,10 +48,13 @@ impl Server {
         served
     }
 
-    fn answer(&mut self, index: usize, line: u64, active: ActiveRequest) {
+    /// Answers one request of line `k` (an index into `self.lines`), evaluated with the line's
+    /// version of its model: the served model with the handle's own payloads, if it set any.
+    fn answer(&mut self, k: usize, active: ActiveRequest) {
         let header = *active.user_header();
+        let (index, line) = (self.lines[k].model, self.lines[k].id);
         let dof = self.pool.models()[index].dof();
-        let model_version = self.catalog.models[index].version;
+        let model_version = self.lines[k].model_version(self.catalog.models[index].version);
         // Every answer says which version of the model it comes from.
         let stamp = |header: ResponseHeader| ResponseHeader {
             model_version,
@@ -85,14 +87,15 @@ impl Server {
             return;
         };
         if operation == torqued_shared::protocol::Operation::SetPayload {
-            let answer = self.set_payload(index, &header, payload);
+            let answer = self.set_payload(k, &header, payload);
             send_header_only(&active, answer);
             return;
         }
+        let own_model = self.lines[k].own_model.as_deref();
         if let Err(rejected) = read_loads(
             &header,
             &payload[configs_len..],
-            &self.pool.models()[index],
+            own_model.unwrap_or(&self.pool.models()[index]),
             &mut self.loads,
         ) {
             send_header_only(&active, stamp(rejected));
@@ -143,9 +146,15 @@ impl Server {
                 write_values(out, &payload[..out.len()]);
             }
             Some(op) => {
-                if let Some((progress, loads)) = self.start_batch(index, op, count, payload, out) {
+                // A reference count where the line has a version of its own (none otherwise):
+                // the batch finishes with it whatever the line changes meanwhile.
+                let version = self.lines[k].own_model.clone();
+                if let Some((progress, loads)) =
+                    self.start_batch(index, version.as_ref(), op, count, payload, out)
+                {
                     self.in_flight.push(InFlight {
                         line,
+                        version,
                         progress,
                         header: response_header,
                         response,
@@ -158,10 +167,14 @@ impl Server {
                     return;
                 }
                 // Writes every one of the `len` values (or reports a non-finite input).
-                if !self
-                    .pool
-                    .evaluate_loaded(index, op, &self.loads, payload, out)
-                {
+                if !self.pool.evaluate_loaded_as(
+                    index,
+                    self.lines[k].own_model.as_deref(),
+                    op,
+                    &self.loads,
+                    payload,
+                    out,
+                ) {
                     // SAFETY: `Pool::evaluate` has returned, having written every value.
                     unsafe { reject_non_finite(&active, response, op, dof, model_version) };
                     return;

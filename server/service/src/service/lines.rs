@@ -5,6 +5,7 @@
 //! than a channel operation.
 
 use std::sync::mpsc::{Receiver, Sender};
+use std::sync::Arc;
 
 use iceoryx2::service::port_factory::PortFactory;
 
@@ -12,6 +13,7 @@ use tracing::debug;
 
 use super::ports::{Ipc, ModelServer};
 use super::Server;
+use torqued_dynamics::model::Model;
 use torqued_shared::services::ModelServiceFactory;
 
 /// One client handle's service and the server's port on it.
@@ -24,12 +26,25 @@ pub(crate) struct ClientLine {
     pub(crate) service: ModelServiceFactory<Ipc>,
     /// The node of the client's port (the attacher counts each client's lines).
     pub(crate) client_node: iceoryx2::identifiers::UniqueNodeId,
+    /// The handle's own payloads: the served model with them, which this line's requests are
+    /// evaluated with (`None`: the served model as it is). No other line sees them.
+    pub(crate) own_model: Option<Arc<Model>>,
+    /// The handle's own payload changes: its answers carry the served model's version plus
+    /// these.
+    pub(crate) own_changes: u32,
 }
 
 impl ClientLine {
     /// Whether the client's port is still on the service (one atomic load in shared memory).
     pub(crate) fn has_client(&self) -> bool {
         self.service.dynamic_config().number_of_clients() > 0
+    }
+
+    /// The model version this line's answers are computed with: the served model's
+    /// (`served`, which changes for every client only under `--shared-payloads`) plus the
+    /// line's own changes.
+    pub(crate) fn model_version(&self, served: u32) -> u32 {
+        served.wrapping_add(self.own_changes)
     }
 }
 

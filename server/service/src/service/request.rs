@@ -17,7 +17,7 @@ use torqued_shared::protocol::{
 /// `FIELD_NAMES` index of a wrench's values.
 const WRENCH_FIELD: u32 = 4;
 /// `FIELD_NAMES` index of a set-payload request's values.
-const PAYLOAD_FIELD: u32 = 5;
+pub(crate) const PAYLOAD_FIELD: u32 = 5;
 
 /// The computation a protocol operation asks for (`None` for echo and set-payload, which
 /// compute nothing).
