@@ -371,9 +371,10 @@ fn bad_attach_requests_are_refused_and_departed_handles_free_their_lines() {
     assert!(tau.iter().any(|t| t.abs() > 1.0), "{tau:?}");
 }
 
-/// One client (one `Client`, one iceoryx2 node) holds at most `MAX_HANDLES_PER_CLIENT` model
-/// handles, so that a process opening handles in a loop cannot take every line from the
-/// others: the next is refused with the reason, another client still attaches, and a handle
+/// One process holds at most `MAX_HANDLES_PER_CLIENT` model handles (a quarter of the default
+/// `--max-clients`), however many connections it makes, so that a process opening handles in
+/// a loop cannot take every line from the others: the next is refused with the reason, a
+/// second connection of the same process too, another process still attaches, and a handle
 /// dropped makes room at once.
 #[test]
 fn one_client_holds_at_most_its_share_of_handles_and_others_still_attach() {
@@ -395,12 +396,22 @@ fn one_client_holds_at_most_its_share_of_handles_and_others_still_attach() {
         Err(other) => panic!("refused for another reason: {other}"),
         Ok(_) => panic!("handle {} was attached", MAX_HANDLES_PER_CLIENT + 1),
     }
-    let other = server.client();
-    other
-        .model("panda")
-        .unwrap()
-        .gravity(&[0.1; 7], &mut tau)
-        .unwrap();
+    match server.client().model("panda") {
+        Err(ClientError::AttachRefused { reason, .. }) => {
+            assert!(reason.contains("one process may"), "{reason}")
+        }
+        Err(other) => panic!("refused for another reason: {other}"),
+        Ok(_) => panic!("a second connection of the process got more handles"),
+    }
+    let other = server.torquectl(
+        &["gravity", "--model", "panda", "--q", "0,0,0,0,0,0,0"],
+        None,
+    );
+    assert!(
+        other.status.success(),
+        "{}",
+        String::from_utf8_lossy(&other.stderr)
+    );
     drop(handles.pop());
     let replacement = client
         .model("panda")

@@ -150,6 +150,25 @@ fn clients_killed_while_connecting_never_freeze_the_instance() {
         served.stdout, known.stdout,
         "a different answer after the kills"
     );
+    // What the dead left is cleared while the server runs, not kept until it exits: a few
+    // seconds after the kills, the nodes left are the live ones (the server's, its cleaner's)
+    // and those of the last clients killed.
+    let nodes = std::path::Path::new(&torqued_shared::services::root_dir(&instance)).join("nodes");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let node_dirs = loop {
+        let count = std::fs::read_dir(&nodes)
+            .map(|dir| dir.flatten().filter(|e| e.path().is_dir()).count())
+            .unwrap_or(0);
+        if count <= 12 || Instant::now() >= deadline {
+            break count;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    println!("node directories left after the kills: {node_dirs}");
+    assert!(
+        node_dirs <= 12,
+        "{node_dirs} node directories kept after {kills} kills"
+    );
 
     let signalled = Instant::now();
     let status = server.stop_with("TERM").expect("the server stopped");

@@ -134,4 +134,9 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
     );
     shutdown.store(true, Ordering::SeqCst);
     thread.join().unwrap();
+    drop((panda, loaded, client));
+    // The server ran in this process, whose nodes were still alive when it stopped.
+    let removal = torqued_server::leftovers::cleanup(&instance, Duration::from_secs(2)).unwrap();
+    assert_eq!(removal.live_nodes, 0, "{removal:?}");
+    assert_eq!(torqued_tests::leftovers(&instance), Vec::<String>::new());
 }

@@ -26,7 +26,9 @@ pub(crate) fn to_py(py: Python<'_>, error: ClientError) -> PyErr {
             raise(py, "ServerUnavailable", message)
         }
         ClientError::ServerGone { .. } => raise(py, "ServerGone", message),
-        ClientError::AttachRefused { .. } => raise(py, "AttachRefused", message),
+        ClientError::AttachRefused { .. } | ClientError::InstanceFull { .. } => {
+            raise(py, "AttachRefused", message)
+        }
         ClientError::Timeout { .. } | ClientError::ServerNotAnswering { .. } => {
             raise(py, "Timeout", message)
         }

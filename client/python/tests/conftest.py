@@ -1,9 +1,11 @@
 """A real torqued server for the tests, on a private instance, stopped afterwards.
 
-The server binary is ``$TORQUED_BIN`` or the workspace's ``target/release/torqued`` (build it
+The server binary is ``$TORQUED_BIN`` or the workspace's ``target/release/torqued`` or
+``target/ci/torqued`` (build it
 with ``cargo build --release`` first).
 """
 
+import gc
 import os
 import pathlib
 import subprocess
@@ -17,7 +19,11 @@ REPO = pathlib.Path(__file__).resolve().parents[3]
 
 
 def torqued_binary():
-    path = pathlib.Path(os.environ.get("TORQUED_BIN", REPO / "target" / "release" / "torqued"))
+    if "TORQUED_BIN" in os.environ:
+        path = pathlib.Path(os.environ["TORQUED_BIN"])
+    else:
+        built = [REPO / "target" / profile / "torqued" for profile in ("release", "ci")]
+        path = next((p for p in built if p.exists()), built[0])
     if not path.exists():
         raise RuntimeError(f"{path} is missing: run `cargo build --release` first (or set TORQUED_BIN)")
     return path
@@ -58,6 +64,19 @@ class Server:
                 self.process.wait(10)
             except subprocess.TimeoutExpired:
                 self.kill()
+        self.cleanup()
+
+    def cleanup(self):
+        """Removes what the instance left (a killed server, clients of this process that were
+        still alive when it stopped): no test leaves files behind."""
+        gc.collect()
+        subprocess.run(
+            [str(torqued_binary()), "--instance", self.instance, "cleanup"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            timeout=30,
+            check=False,
+        )
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,12 @@
 //!   system calls apart), so a file still empty after that long belongs to a dead (or stopped)
 //!   process. Removing it ends every wait on it: the retried open finds no file and fails.
 //!   This is plain file-system work: nothing in it can wait on another process.
-//! - [`Housekeeping`]: a sweeper thread that does only that, every [`SWEEP_PERIOD`], and a
+//! - [`remove_half_made_nodes`]: what is left of nodes of processes killed while they made
+//!   them, which iceoryx2 never removes (no monitor token: never listed; no details file: its
+//!   clean-up fails at the last step every time). File-system work and iceoryx2's node listing,
+//!   which reads the monitor tokens and details files of the root directory, never shared
+//!   memory.
+//! - [`Housekeeping`]: a sweeper thread that does only those, every [`SWEEP_PERIOD`], and a
 //!   cleaner thread with a node of its own that removes dead nodes' ports from the services
 //!   (iceoryx2's clean-up). The cleaner may wait on a half-made file, but for at most
 //!   [`HALF_MADE_AGE`] + [`SWEEP_PERIOD`] (the sweeper removes it), and it holds nothing any
@@ -27,6 +32,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
+use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::prelude::*;
 use torqued_shared::services::iceoryx_config;
 use tracing::{debug, info, warn};
@@ -66,6 +72,131 @@ pub fn remove_half_made_files(instance: &str) -> usize {
     removed
 }
 
+/// Removes the instance's node directories (`<root>/nodes/<id>/`) that have had no complete
+/// monitor token (`<root>/nodes/<prefix><id>.node_monitor`, readable once complete) for at
+/// least [`HALF_MADE_AGE`]: a process killed while it made its node. iceoryx2 lists nodes by their tokens, so it never sees such a
+/// directory (it counts as neither alive nor dead) and never removes it; without this they pile
+/// up, one per process killed at that moment. Returns how many it removed.
+pub fn remove_half_made_nodes(instance: &str) -> usize {
+    let nodes = std::path::Path::new(&torqued_shared::services::root_dir(instance)).join("nodes");
+    let Ok(entries) = std::fs::read_dir(&nodes) else {
+        return 0;
+    };
+    let prefix = torqued_shared::services::file_prefix(instance);
+    let now = SystemTime::now();
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.is_empty() || !name.bytes().all(|b| b.is_ascii_digit()) {
+            continue;
+        }
+        let Ok(meta) = std::fs::symlink_metadata(entry.path()) else {
+            continue;
+        };
+        if !meta.is_dir() {
+            continue;
+        }
+        let age = now
+            .duration_since(meta.modified().unwrap_or(now))
+            .unwrap_or(Duration::ZERO);
+        // iceoryx2 creates the token write-only and makes it readable once it is complete.
+        let monitor = nodes.join(format!("{prefix}{name}.node_monitor"));
+        let monitor_complete = std::fs::symlink_metadata(&monitor).is_ok_and(|meta| {
+            std::os::unix::fs::PermissionsExt::mode(&meta.permissions()) & 0o400 != 0
+        });
+        if age < HALF_MADE_AGE || monitor_complete {
+            continue;
+        }
+        for suffix in [
+            ".node_monitor",
+            ".node_monitor_context",
+            ".node_monitor_owner_lock",
+        ] {
+            let _ = std::fs::remove_file(nodes.join(format!("{prefix}{name}{suffix}")));
+        }
+        if std::fs::remove_dir_all(entry.path()).is_ok() {
+            debug!(node = %name, "removed a half-made node directory of a dead process");
+            removed += 1;
+        }
+    }
+    // Dead nodes without details: iceoryx2's clean-up removes them from their services and
+    // their ports, then fails to remove their directory (it still holds a file of the half-made
+    // node) and leaves the node listed as dead, to fail again at every clean-up. After
+    // [`HALF_MADE_AGE`] (several clean-ups) what is left of them goes.
+    let Ok(config) = iceoryx_config(instance) else {
+        return removed;
+    };
+    // Nodes in an undefined state (a monitor token whose state cannot be read: the process
+    // was killed while it made it) that belong to no service (no service tag) go the same way.
+    let mut half_made = Vec::new();
+    let _ = Node::<ipc::Service>::list(&config, |state| {
+        match state {
+            NodeState::Dead(view) if view.details().is_none() => {
+                half_made.push(view.id().value().to_string())
+            }
+            NodeState::Undefined(id) => {
+                let id = id.value().to_string();
+                let in_a_service = std::fs::read_dir(nodes.join(&id)).is_ok_and(|dir| {
+                    dir.flatten()
+                        .any(|e| e.file_name().to_string_lossy().ends_with(".service_tag"))
+                });
+                if !in_a_service {
+                    half_made.push(id);
+                }
+            }
+            _ => {}
+        }
+        CallbackProgression::Continue
+    });
+    for id in half_made {
+        let dir = nodes.join(&id);
+        let age = std::fs::symlink_metadata(&dir)
+            .and_then(|meta| meta.modified())
+            .map(|changed| now.duration_since(changed).unwrap_or(Duration::ZERO))
+            .unwrap_or(HALF_MADE_AGE);
+        if age < HALF_MADE_AGE {
+            continue;
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        for suffix in [
+            ".node_monitor",
+            ".node_monitor_context",
+            ".node_monitor_owner_lock",
+        ] {
+            let _ = std::fs::remove_file(nodes.join(format!("{prefix}{id}{suffix}")));
+        }
+        debug!(node = %id, "removed what iceoryx2 left of a half-made node");
+        removed += 1;
+    }
+    removed
+}
+
+/// Makes the instance's iceoryx2 configuration this process's global one. iceoryx2 0.10 cleans
+/// up a dead node whose details file is missing (a process killed before it wrote it) with the
+/// global configuration instead of the node's own: with the default one it looks under
+/// another root path and prefix, finds nothing, and reports the node removed, which then stays
+/// and is "removed" again at every clean-up. A server (or `torqued cleanup`) works on one
+/// instance, so its global configuration is that instance's. Must run before the process makes
+/// its first node (which fixes the global configuration); a process whose global configuration
+/// is already another is told so.
+pub fn make_instance_config_global(instance: &str) -> anyhow::Result<()> {
+    let config = iceoryx_config(instance).map_err(|e| anyhow::anyhow!(e))?;
+    let path = format!(
+        "{}/iceoryx2.toml",
+        torqued_shared::services::root_dir(instance)
+    );
+    let text = toml::to_string(&config)?;
+    std::fs::write(&path, text)?;
+    let file = FilePath::new(path.as_bytes()).map_err(|e| anyhow::anyhow!("{path}: {e:?}"))?;
+    let global = iceoryx2::config::Config::setup_global_config_from_file(&file)
+        .map_err(|e| anyhow::anyhow!("cannot read back {path}: {e:?}"))?;
+    anyhow::ensure!(
+        *global == config,
+        "this process's iceoryx2 configuration was set before the instance's"
+    );
+    Ok(())
+}
+
 /// The sweeper and cleaner threads of one instance.
 #[derive(Debug)]
 pub struct Housekeeping {
@@ -89,6 +220,7 @@ impl Housekeeping {
                 .spawn(move || {
                     while !stop.load(Ordering::Relaxed) {
                         remove_half_made_files(&instance);
+                        remove_half_made_nodes(&instance);
                         std::thread::park_timeout(SWEEP_PERIOD);
                     }
                 })?

@@ -76,12 +76,23 @@ pub fn remove_if_unused(instance: &str) -> Removal {
 /// instance's services, waiting for that at most `within` (see [`crate::dead_processes`]),
 /// then removes its leftovers if nothing else is alive there.
 pub fn cleanup(instance: &str, within: Duration) -> anyhow::Result<Removal> {
-    if Path::new(&root_dir(instance)).is_dir() {
+    let dir = root_dir(instance);
+    if std::fs::symlink_metadata(&dir).is_ok() {
+        // Nothing on a path another user could have planted or can change is opened or
+        // removed: the same check as a client's.
+        torqued_shared::root_path::check_for_client(Path::new(&dir))
+            .map_err(|unsafe_path| anyhow::anyhow!("not cleaned up: {unsafe_path}"))?;
+    }
+    if Path::new(&dir).is_dir() {
+        if let Err(e) = crate::dead_processes::make_instance_config_global(instance) {
+            tracing::warn!("dead nodes without details will not be cleaned up: {e:#}");
+        }
         let housekeeping = crate::dead_processes::Housekeeping::start(instance, within)?;
         if !housekeeping.wait_for_cleanup(within) {
             tracing::warn!("the clean-up of dead nodes did not finish within {within:?}");
         }
-        housekeeping.stop(Duration::from_millis(100));
+        housekeeping.stop(Duration::from_millis(50));
+        crate::dead_processes::remove_half_made_nodes(instance);
     }
     Ok(remove_if_unused(instance))
 }

@@ -51,12 +51,13 @@ const CATALOG_HEADROOM: usize = 16 * 1024;
 /// How long start-up waits for the first clean-up of dead processes' nodes.
 const FIRST_CLEANUP_WAIT: std::time::Duration = std::time::Duration::from_secs(3);
 
-/// How long stopping waits for each of the attacher and the housekeeping threads: a stop
-/// request (SIGTERM, SIGINT, SIGHUP) is carried out within a second whatever they are doing.
-pub(crate) const STOP_WAIT: std::time::Duration = std::time::Duration::from_millis(300);
+/// How long stopping waits for the attacher and the housekeeping threads together: with the
+/// exit's clean-up ([`EXIT_CLEANUP_WAIT`]) a stop request (SIGTERM, SIGINT, SIGHUP) is carried
+/// out within a second whatever they are doing.
+pub(crate) const STOP_WAIT: std::time::Duration = std::time::Duration::from_millis(250);
 
 /// How long a clean exit waits for the clean-up of dead clients' nodes.
-const EXIT_CLEANUP_WAIT: std::time::Duration = std::time::Duration::from_millis(300);
+const EXIT_CLEANUP_WAIT: std::time::Duration = std::time::Duration::from_millis(250);
 
 /// Longest model name (bytes): it becomes part of a service name and of file names.
 pub const MAX_MODEL_NAME: usize = 64;
@@ -88,6 +89,23 @@ fn check_model_names(models: &[Arc<Model>]) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// A listener that cannot be created. Its socket's path holds the instance's name twice, under
+/// the root directory, and must fit the 107 bytes of a Unix socket address: with a long root
+/// (`$XDG_RUNTIME_DIR`) or instance name it does not, and iceoryx2 only says "failed".
+fn listener_error(
+    what: &str,
+    instance: &str,
+    error: iceoryx2::port::listener::ListenerCreateError,
+) -> anyhow::Error {
+    let root = torqued_shared::services::root_dir(instance);
+    anyhow!(
+        "cannot create {what}: {error:?} (its socket lives under {root}: if the instance name \
+         ({} characters) or that directory is long, the socket's path may exceed the 107 bytes \
+         Unix allows; try a shorter --instance)",
+        instance.len()
+    )
 }
 
 /// A server port that cannot be created: a live server already has one (each service takes
@@ -134,7 +152,14 @@ pub fn run(instance: &str, settings: &Settings) -> anyhow::Result<()> {
     ] {
         signal_hook::flag::register(signal, shutdown.clone())?;
     }
-    let server = Server::new(instance, models, settings)?;
+    let server = match Server::new(instance, models, settings) {
+        Ok(server) => server,
+        Err(refused) => {
+            // What the attempt made goes, unless another process uses the instance.
+            let _ = crate::leftovers::cleanup(instance, EXIT_CLEANUP_WAIT);
+            return Err(refused);
+        }
+    };
     server.serve(&shutdown)?;
     // The server's node is gone: leave nothing behind unless clients still hold handles (the
     // nodes of clients that died are cleaned up first, within the second a stop is given).
@@ -207,6 +232,9 @@ impl Server {
         crate::root_dir::prepare(instance, settings.group)?;
         // Files of this instance planted by another user are refused before any is opened.
         crate::shm_files::make_private(instance, settings.group)?;
+        if let Err(e) = crate::dead_processes::make_instance_config_global(instance) {
+            warn!("dead nodes without details will not be cleaned up: {e:#}");
+        }
         let node = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -255,7 +283,7 @@ impl Server {
                 let listener = wake
                     .listener_builder()
                     .create()
-                    .map_err(|e| anyhow!("cannot create the wake listener: {e:?}"))?;
+                    .map_err(|e| listener_error("the wake listener", instance, e))?;
                 (Some(wake), Some(listener))
             }
         };
@@ -272,7 +300,7 @@ impl Server {
         let attacher_listener = attacher_wake
             .listener_builder()
             .create()
-            .map_err(|e| anyhow!("cannot create the attacher's listener: {e:?}"))?;
+            .map_err(|e| listener_error("the attacher's listener", instance, e))?;
         let attacher_notifier = attacher_wake
             .notifier_builder()
             .create()

@@ -85,6 +85,8 @@ impl Server {
             self.advance_batches();
             self.finish_batches();
         }
+        // The attacher and the housekeeping threads get STOP_WAIT together.
+        let stopping = Instant::now();
         if let Some(attacher) = self.attacher.take() {
             super::attacher::stop(
                 attacher,
@@ -94,7 +96,7 @@ impl Server {
             );
         }
         if let Some(housekeeping) = self.housekeeping.take() {
-            housekeeping.stop(super::STOP_WAIT);
+            housekeeping.stop(super::STOP_WAIT.saturating_sub(stopping.elapsed()));
         }
         anyhow::ensure!(
             !attacher_ended,
