@@ -3,7 +3,7 @@
 # server, in alternating rounds, each with its echo floor and in-process call measured in the
 # same run. Prints one JSON line per measurement.
 #
-#   docs/full_dynamics_latency.sh ROUNDS INSTANCE [N] [BINDIR]
+#   bench/history/full_dynamics_latency.sh ROUNDS INSTANCE [N] [BINDIR]
 #
 # Start the server first, e.g. `target/release/torqued --instance I --model panda`.
 set -euo pipefail

@@ -3,7 +3,7 @@
 # request latency and batch throughput through a spin-mode server, each build's server queried
 # by its own torquectl. Prints one JSON line per measurement; medians are taken afterwards.
 #
-#   docs/compare_builds.sh ROUNDS NAME=BINDIR [NAME=BINDIR ...]
+#   bench/history/compare_builds.sh ROUNDS NAME=BINDIR [NAME=BINDIR ...]
 #
 # BINDIR holds `torqued` and `torquectl` of one build (e.g. target/release).
 set -euo pipefail

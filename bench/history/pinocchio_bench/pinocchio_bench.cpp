@@ -1,7 +1,8 @@
 // Pinocchio's C++ algorithms timed on one thread, for same-run comparisons with
-// `torqued bench` (see BENCHMARKS.md): RNEA, gravity, CRBA (with the lower triangle filled, as
-// torqued returns the whole matrix), nonlinear effects and ABA on a URDF model, over 64
-// distinct random configurations, median of timed rounds. Prints one JSON line.
+// `torqued bench` (see bench/history/journal.md): RNEA, gravity, CRBA (with the lower
+// triangle filled, as torqued returns the whole matrix), nonlinear effects and ABA on a URDF
+// model, over 64 distinct random configurations, median of timed rounds. Prints one JSON
+// line.
 //
 //   pinocchio_bench MODEL.urdf [SECONDS]
 #include <pinocchio/algorithm/aba.hpp>

@@ -2,10 +2,10 @@
 # Batched M and forward dynamics of builds of torqued against the same round's Pinocchio, on
 # one and on two threads, in alternating rounds. Prints one JSON line per measurement.
 #
-#   docs/batch_builds.sh ROUNDS BINDIR... [-- MODEL_URDF]
+#   bench/history/batch_builds.sh ROUNDS BINDIR... [-- MODEL_URDF]
 #
 # Each BINDIR holds a `torqued` binary. Per round: Pinocchio's C++ algorithms
-# (docs/pinocchio_bench/pinocchio_bench, built by docs/pinocchio_bench/build.sh VENV after
+# (bench/history/pinocchio_bench/pinocchio_bench, built by bench/history/pinocchio_bench/build.sh VENV after
 # `pip install pin`), then for every build `torqued bench --op mass-matrix|forward --batch 4096
 # --threads 1|2 --seconds 1`; the builds' order is reversed in every other round, so that no
 # build always runs right after another.
@@ -23,7 +23,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 for round in $(seq 1 "$rounds"); do
-  echo "{\"round\": $round, \"pinocchio\": $(docs/pinocchio_bench/pinocchio_bench "$urdf" 0.5)}"
+  echo "{\"round\": $round, \"pinocchio\": $(bench/history/pinocchio_bench/pinocchio_bench "$urdf" 0.5)}"
   order=("${bindirs[@]}")
   if [ $((round % 2)) -eq 0 ]; then
     order=()

@@ -1,10 +1,10 @@
 #!/bin/bash
-# The 50 clients of docs/fifty_clients.sh against a server under --realtime-priority 50, with
+# The 50 clients of bench/history/fifty_clients.sh against a server under --realtime-priority 50, with
 # no control loop but tests/src/bin/gap_probe.rs under `chrt -f 60` on each core in turn (60:
-# the control loop's priority in docs/fifty_clients_fifo.sh): the gaps a thread that nothing on
+# the control loop's priority in bench/history/fifty_clients_fifo.sh): the gaps a thread that nothing on
 # the machine outranks still sees during the burst. Then the same probe on an idle machine.
 # Needs root or CAP_SYS_NICE and `cargo build --release`. One JSON line per run.
-#   ROUNDS="1 2" docs/fifty_clients_probe.sh   (from the repository root)
+#   ROUNDS="1 2" bench/history/fifty_clients_probe.sh   (from the repository root)
 ROUNDS=${ROUNDS:-1 2}
 for round in $ROUNDS; do
   for cpu in 0 1; do

@@ -1,7 +1,7 @@
 #!/bin/bash
 # 50 clients connecting at once, running briefly and leaving, while a 1 kHz control loop runs.
 # Needs the test binaries (cargo build --release) and a server on INSTANCE serving panda and ur5.
-# usage: docs/fifty_clients.sh INSTANCE   (run from the repository root)
+# usage: bench/history/fifty_clients.sh INSTANCE   (run from the repository root)
 # CONTROL_PREFIX runs the control loop under another command, e.g. CONTROL_PREFIX="chrt -f 60"
 # for SCHED_FIFO (with a server started with --realtime-priority). BIN: where load_client is
 # (default ./target/release). CONTROL_ARGS: more load_client arguments for the control loop,

@@ -2,16 +2,16 @@
 # Same-run comparison of torqued's engine with Pinocchio's C++ algorithms on one core, in
 # alternating rounds (the median is taken afterwards). Prints one JSON line per measurement.
 #
-#   docs/full_dynamics_bench.sh ROUNDS [MODEL_URDF] [BINDIR]
+#   bench/history/full_dynamics_bench.sh ROUNDS [MODEL_URDF] [BINDIR]
 #
-# Needs docs/pinocchio_bench/pinocchio_bench (docs/pinocchio_bench/build.sh VENV, after
+# Needs bench/history/pinocchio_bench/pinocchio_bench (bench/history/pinocchio_bench/build.sh VENV, after
 # `pip install pin` in VENV). MODEL_URDF defaults to the built-in Panda's file.
 set -euo pipefail
 rounds=$1
 urdf=${2:-server/dynamics/models/panda_arm.urdf}
 bin=${3:-target/release}
 for round in $(seq 1 "$rounds"); do
-  echo "{\"round\": $round, \"pinocchio\": $(docs/pinocchio_bench/pinocchio_bench "$urdf" 1)}"
+  echo "{\"round\": $round, \"pinocchio\": $(bench/history/pinocchio_bench/pinocchio_bench "$urdf" 1)}"
   for op in rnea gravity mass-matrix nle forward; do
     for batch in 1 4096; do
       echo "{\"round\": $round, \"torqued\": $("$bin/torqued" bench --model "$urdf" --op "$op" --batch "$batch" --threads 1 --seconds 1 --json)}"

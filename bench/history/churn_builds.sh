@@ -1,8 +1,8 @@
 #!/bin/bash
-# A 1 kHz Panda control loop (3000 calls) while docs/churn.sh brings 20 ur5 clients in and out
+# A 1 kHz Panda control loop (3000 calls) while bench/history/churn.sh brings 20 ur5 clients in and out
 # (every third SIGKILLed mid-batch), against several builds in alternating rounds; spin-mode
 # server, ordinary scheduling (the scenario of tests/tests/faults.rs). One JSON line per run.
-#   MODE=spin|wait ROUNDS="1 2 3" docs/churn_builds.sh NAME=BINDIR ...   (from the repository root)
+#   MODE=spin|wait ROUNDS="1 2 3" bench/history/churn_builds.sh NAME=BINDIR ...   (from the repository root)
 # BINDIR holds `torqued`, `load_client` and `crash_client` of one build.
 MODE=${MODE:-spin}
 ROUNDS=${ROUNDS:-1 2 3}
@@ -17,7 +17,7 @@ for round in $ROUNDS; do
     ctl=$!
     sleep 0.3
     out=$(mktemp -d)
-    BIN="$dir" OUT="$out" docs/churn.sh $I 20
+    BIN="$dir" OUT="$out" bench/history/churn.sh $I 20
     wait $ctl
     others=$(cat "$out"/*.json | python3 -c "import json,sys; rs=[json.loads(l) for l in sys.stdin if l.strip()]; print(json.dumps({'clients': len(rs), 'calls': sum(r['calls'] for r in rs), 'configs': sum(r['configs'] for r in rs), 'errors': sum(sum(r['errors'].values()) for r in rs), 'mismatches': sum(r['mismatches'] for r in rs)}))")
     rm -r "$out"

@@ -2,7 +2,7 @@
 # What 50 clients coming and going cost a real-time control loop, against the same 50 clients
 # staying connected, and what the machine itself allows in each case. Alternating rounds of
 # five variants, server at --realtime-priority 50 (--mode wait unless said), one JSON line per run:
-#   churn:       docs/fifty_clients.sh: the control loop (1 kHz, `chrt -f 60`, 4 s) runs while
+#   churn:       bench/history/fifty_clients.sh: the control loop (1 kHz, `chrt -f 60`, 4 s) runs while
 #                50 clients connect at once, run 300 ms (ur5, a batch of 500 every 4th call)
 #                and exit
 #   steady:      the same 50 clients, started 1.5 s before the control loop and running past
@@ -18,7 +18,7 @@
 # Each build (NAME=BINDIR: a directory with `torqued` and `load_client`, e.g.
 # target/release) in turn within a round. Needs root (or CAP_SYS_NICE), cyclictest
 # (`apt-get install rt-tests`) and `cargo build --release`. From the repository root:
-#   ROUNDS="1 2 3" docs/churn_cost.sh before=OTHER/target/release now=target/release
+#   ROUNDS="1 2 3" bench/history/churn_cost.sh before=OTHER/target/release now=target/release
 ROUNDS=${ROUNDS:-1 2 3}
 VARIANTS=${VARIANTS:-churn steady churn-cyc steady-cyc}
 [ $# -gt 0 ] || set -- now=./target/release
@@ -51,7 +51,7 @@ for round in $ROUNDS; do
     case $variant in
       churn|churn-spin)
         control=""; [ $variant = churn-spin ] && control="--polling busy"
-        out=$(BIN=$BIN CONTROL_PREFIX="chrt -f 60" CONTROL_ARGS="$control" docs/fifty_clients.sh $I 2>&1)
+        out=$(BIN=$BIN CONTROL_PREFIX="chrt -f 60" CONTROL_ARGS="$control" bench/history/fifty_clients.sh $I 2>&1)
         result="\"control\": $(echo "$out" | head -1), \"others\": \"$(echo "$out" | tail -1)\"" ;;
       steady)
         others $I 5000
