@@ -14,7 +14,7 @@ pub enum Polling {
     /// Busy-poll until the answer or the timeout, never yielding nor sleeping: for a real-time
     /// control loop under SCHED_FIFO on a core it may keep. A sleeping waiter's answer
     /// waits for the kernel to wake it again, which under load can take milliseconds (the
-    /// kernel's own scheduling latency; see README, Faults); a busy one sees the answer as
+    /// kernel's own scheduling latency; see docs/faults.md); a busy one sees the answer as
     /// it lands. It takes its core for the whole wait: on a machine with few cores, and
     /// with a server computing a batch on every core, it slows the server down.
     Busy,

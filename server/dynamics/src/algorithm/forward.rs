@@ -94,7 +94,8 @@ pub fn forward_dynamics_loaded_unchecked(
 /// (its lower triangle holds the factor afterwards). Returns false if M is not positive
 /// definite (then `b` is zeroed). For n ≤ 8 with nalgebra's fixed-size factorisation
 /// (unrolled; with the dynamic-size one, the scalar batch loop it was inlined into took about a
-/// quarter of a Panda forward dynamics, BENCHMARKS.md §8e), the dynamic-size one above.
+/// quarter of a Panda forward dynamics, bench/history/journal.md §8e), the dynamic-size one
+/// above.
 pub fn solve_mass_matrix(mass: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
     if mass.is_square() && b.len() == mass.nrows() {
         macro_rules! fixed {

@@ -695,7 +695,7 @@ mod avx2 {
     /// diagonal. Rows whose eight lanes end inside `rows` are stored whole (the lanes past the
     /// row land on the start of row j + 1, which the next row's store overwrites), the others
     /// with masked stores (masked stores for every row measured no faster than a copy through
-    /// memory, BENCHMARKS.md §8e).
+    /// memory, bench/history/journal.md §8e).
     #[inline]
     #[target_feature(enable = "avx")]
     fn store_row(rows: &mut [f64], n: usize, j: usize, values: V, armature: V) {
