@@ -1,11 +1,12 @@
 //! The attacher thread: everything about clients coming and going, off the service thread.
 //!
 //! It owns the instance's node and the catalog's and the attach service's server ports (every
-//! new client connects to those), cleans up after dead processes, and for each attach request
+//! new client connects to those) and, for each attach request,
 //! opens the client's own service and creates the server's port on it — iceoryx2 connects a
 //! new server port to the clients already there, so the connection is made here — then hands
 //! the port to the service thread ([`super::lines`]). Lines the service thread gives back
 //! (their client gone) are dropped here, which is where iceoryx2 tears their connections down.
+//! Dead processes are cleaned up elsewhere ([`crate::dead_processes`]), never on this thread.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -4,7 +4,7 @@
 //! shared memory and writing the loaned response's shared memory in place.
 //!
 //! - `ports`: the port and sample types; `serve_loop`: the loop; `answer`: one request;
-//! - `attacher`: clients coming and going (catalog, attach requests, dead-process clean-up);
+//! - `attacher`: clients coming and going (catalog, attach requests);
 //! - `lines`: the client ports as the service thread holds them;
 //! - `batches`: large batches in progress; [`request`]: checks; `catalog`: the catalog;
 //! - `memory`: the shared-memory limit checked before a large response is written.
