@@ -1,12 +1,11 @@
-//! The README's first steps, run as written against a real server: each `torqued … &` line
-//! starts a server (on a private instance, which every later line reaches through
-//! `TORQUED_INSTANCE`), every other `torqued`/`torquectl` line must succeed and print.
+//! The README's first steps, run as written against a real server: the block pasted into a
+//! shell (on a private instance, `TORQUED_INSTANCE`) must succeed and print.
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use torqued_tests::{binary, wait_bounded, ServerProcess};
+use torqued_tests::{binary, leftovers, unique_instance, wait_bounded, ServerProcess};
 
 fn repository_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -34,59 +33,61 @@ fn readme_commands() -> Vec<String> {
         .collect()
 }
 
+/// The block is run as one shell script, as a user pasting it would: `torqued &` starts the
+/// server and the next line's client waits for it (torquectl's `--wait-for-server`), with no
+/// readiness wait of the test's own. The instance is a private one (`TORQUED_INSTANCE`), and
+/// the server is stopped (SIGTERM) when the script ends, leaving nothing behind.
 #[test]
 fn the_readme_first_steps_work_as_written() {
     let commands = readme_commands();
     assert!(commands.len() >= 5, "{commands:?}");
-    let bin_dir = binary("torqued").parent().unwrap().to_path_buf();
-    let path = format!(
-        "{}:{}",
-        bin_dir.display(),
-        std::env::var("PATH").unwrap_or_default()
+    assert!(
+        commands.iter().any(|line| line.ends_with('&')),
+        "the README starts a server"
     );
-    let mut server: Option<ServerProcess> = None;
-    let mut ran = 0;
+    let bin_dir = binary("torqued").parent().unwrap().to_path_buf();
+    let instance = unique_instance("readme");
+    // `jobs -p` is empty in a trap of a non-interactive sh: the servers' pids are kept.
+    let mut script =
+        String::from("set -e\nservers=\ntrap 'kill -TERM $servers 2>/dev/null; wait' EXIT\n");
     for line in &commands {
         if line.starts_with("export PATH=") {
-            continue;
+            // The binaries of this build, wherever the README puts them.
+            script.push_str(&format!("export PATH=\"{}:$PATH\"\n", bin_dir.display()));
+        } else {
+            assert!(
+                line.starts_with("torqued") || line.starts_with("torquectl "),
+                "unexpected README command: {line}"
+            );
+            script.push_str(line);
+            script.push('\n');
+            if line.ends_with('&') {
+                script.push_str("servers=\"$servers $!\"\n");
+            }
         }
-        if let Some(serve) = line.strip_suffix('&') {
-            let words: Vec<&str> = serve.split_whitespace().collect();
-            assert_eq!(words[0], "torqued", "{line}");
-            server = Some(ServerProcess::start_in(
-                "readme",
-                &words[1..],
-                &repository_root(),
-            ));
-            continue;
-        }
-        assert!(
-            line.starts_with("torqued ") || line.starts_with("torquectl "),
-            "unexpected README command: {line}"
-        );
-        let instance = server.as_ref().map(|s| s.instance.clone());
-        let mut command = Command::new("sh");
-        command
-            .args(["-c", line])
-            .current_dir(repository_root())
-            .env("PATH", &path)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped());
-        if let Some(instance) = &instance {
-            command.env("TORQUED_INSTANCE", instance);
-        }
-        let out = wait_bounded(command.spawn().unwrap(), Duration::from_secs(60));
-        assert!(
-            out.status.success() && !out.stdout.is_empty(),
-            "README command failed: {line}\nstdout: {}\nstderr: {}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
-        ran += 1;
     }
-    assert!(server.is_some(), "the README starts a server");
-    assert!(ran >= 5, "ran {ran} commands");
+    let child = Command::new("sh")
+        .args(["-c", &script])
+        .current_dir(repository_root())
+        .env("TORQUED_INSTANCE", &instance)
+        .env("RUST_LOG", "warn")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = wait_bounded(child, Duration::from_secs(120));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "the README's first steps failed\nscript:\n{script}\nstdout: {stdout}\nstderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Every client line printed something: the tables' units and the JSON keys are there.
+    for expected in ["panda", "N·m", "\"tau\"", "qdd"] {
+        assert!(stdout.contains(expected), "no {expected} in: {stdout}");
+    }
+    assert_eq!(leftovers(&instance), Vec::<String>::new());
 }
 
 /// `torquectl … | head -1` and `torqued … | head -1`: the writer meets a closed pipe and ends

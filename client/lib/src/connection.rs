@@ -70,7 +70,13 @@ impl FirstContact {
         loop {
             let attempt = (|| {
                 let attacher_wake_service = attacher_wake_event_service(connection_node, None)
-                    .map_err(|e| full_or(e, "its attacher's wake event does not exist"))?;
+                    .map_err(|e| {
+                        full_or(
+                            e,
+                            "its services are gone: no server is running on it (stopped, or \
+                             killed: `torqued cleanup` removes what a killed one left); start one",
+                        )
+                    })?;
                 let attacher_wake = attacher_wake_service
                     .notifier_builder()
                     .create()
@@ -139,8 +145,21 @@ enum NoAnswer {
 }
 
 impl Connection {
-    /// Opens the instance's node and fetches its catalog.
+    /// Opens the instance's node and fetches its catalog, waiting up to `options.start_wait`
+    /// for a server that is not there yet.
     pub(crate) fn open(instance: &str, options: ClientOptions) -> Result<Connection, ClientError> {
+        let deadline = Instant::now() + options.start_wait;
+        loop {
+            match Self::open_once(instance, options) {
+                Err(ClientError::ServerUnavailable { .. }) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+                result => return result,
+            }
+        }
+    }
+
+    fn open_once(instance: &str, options: ClientOptions) -> Result<Connection, ClientError> {
         // iceoryx2 would log a failed open on stderr; the error returned here says it all.
         set_log_level(LogLevel::Fatal);
         let unavailable = |reason: String| ClientError::ServerUnavailable {

@@ -36,6 +36,11 @@ pub struct ClientOptions {
     /// server started again on the same instance attaches the existing handles when they ask,
     /// with no reconnecting; the call during which a server dies still fails.
     pub reattach_timeout: Duration,
+    /// How long connecting waits for a server that is not there yet (one starting: no
+    /// instance directory, no services, or services with no server yet) before it fails with
+    /// [`ClientError::ServerUnavailable`](crate::ClientError::ServerUnavailable). Zero (the
+    /// default): fail at once. `torquectl` waits 3 s (`--wait-for-server`).
+    pub start_wait: Duration,
 }
 
 impl Default for ClientOptions {
@@ -45,6 +50,7 @@ impl Default for ClientOptions {
             timeout: Duration::from_secs(5),
             warmup_round_trips: 8,
             reattach_timeout: Duration::from_secs(2),
+            start_wait: Duration::ZERO,
         }
     }
 }
