@@ -447,3 +447,56 @@ pub fn undocumented_arguments(command: &clap::Command) -> Vec<String> {
     walk(command, command.get_name(), &mut undocumented);
     undocumented
 }
+
+/// The example command lines of a command's help and of every subcommand's (the `after_help`
+/// lines that start with the program's name), as words, cut at the first shell operator
+/// (`>`, `|`, `&&`, `&`) or comment (two spaces): what a test parses with the command to keep the examples true.
+pub fn help_examples(command: &clap::Command) -> Vec<Vec<String>> {
+    fn walk(command: &clap::Command, program: &str, examples: &mut Vec<Vec<String>>) {
+        if let Some(text) = command.get_after_help() {
+            for line in text.to_string().lines() {
+                let line = line.trim();
+                // A command after `cmd &` (a server started in the background) counts too.
+                for part in line.split(" & ") {
+                    // A comment follows the command after two spaces or more.
+                    let part = part.trim().split("  ").next().unwrap_or("");
+                    if !part.starts_with(&format!("{program} ")) {
+                        continue;
+                    }
+                    let words: Vec<String> = part
+                        .split_whitespace()
+                        .take_while(|w| {
+                            !matches!(*w, ">" | "|" | "&&" | "&") && !w.starts_with('(')
+                        })
+                        .map(str::to_string)
+                        .collect();
+                    examples.push(words);
+                }
+            }
+        }
+        for sub in command.get_subcommands() {
+            walk(sub, program, examples);
+        }
+    }
+    let mut examples = Vec::new();
+    walk(command, command.get_name(), &mut examples);
+    examples
+}
+
+/// An example of the workspace (`target/<profile>/examples/<name>`), found like [`binary`].
+/// `cargo test --workspace` builds the examples; a run of one test target does not, so build
+/// them first then (`cargo build --profile ci --workspace --examples`).
+pub fn example(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let profile_dir = exe
+        .parent()
+        .and_then(|deps| deps.parent())
+        .expect("target/<profile>/deps layout");
+    let path = profile_dir.join("examples").join(name);
+    assert!(
+        path.exists(),
+        "{} is missing: run the tests with `cargo test --workspace` so the examples are built",
+        path.display()
+    );
+    path
+}

@@ -118,12 +118,14 @@ pub enum ClientError {
         count: usize,
     },
     /// A wrench or payload names a link the model does not have.
-    #[error("model '{model}' has no link '{link}' (its links are in the catalog)")]
+    #[error("model '{model}' has no link '{link}' (its links: {links})")]
     UnknownLink {
         /// The model.
         model: String,
         /// The link asked for.
         link: String,
+        /// The model's links, comma-separated.
+        links: String,
     },
     /// /dev/shm has too little free space for a request about to be written into shared
     /// memory (a write into a page it cannot back would kill this process with SIGBUS), so it

@@ -77,6 +77,7 @@ impl ModelHandle {
             .ok_or_else(|| ClientError::UnknownLink {
                 model: self.info.name.clone(),
                 link: link.to_string(),
+                links: self.info.links.join(", "),
             })
     }
 

@@ -350,7 +350,8 @@ impl Model {
     }
 
     /// A batch of ``n`` configurations written in place: ``op`` is ``"rnea"``, ``"gravity"``,
-    /// ``"mass_matrix"``, ``"nle"`` or ``"forward"``; fill ``batch.q`` (and ``qd``, ``qdd`` or
+    /// ``"mass_matrix"`` (or ``"mass-matrix"``, as torquectl spells it), ``"nle"`` or
+    /// ``"forward"``; fill ``batch.q`` (and ``qd``, ``qdd`` or
     /// ``tau``, the operation's inputs), writeable (n, dof) views onto shared memory, then
     /// ``result = batch.send()``: ``result.values`` (also ``tau``, ``qdd``, ``M``) is a
     /// read-only view onto the answer in shared memory, valid while ``result`` lives.
@@ -358,7 +359,7 @@ impl Model {
         let (operation, fields): (Operation, &'static [&'static str]) = match op {
             "rnea" => (Operation::InverseDynamics, &["q", "qd", "qdd"]),
             "gravity" => (Operation::Gravity, &["q"]),
-            "mass_matrix" => (Operation::MassMatrix, &["q"]),
+            "mass_matrix" | "mass-matrix" => (Operation::MassMatrix, &["q"]),
             "nle" => (Operation::NonlinearEffects, &["q", "qd"]),
             "forward" => (Operation::ForwardDynamics, &["q", "qd", "tau"]),
             _ => {

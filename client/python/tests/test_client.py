@@ -186,6 +186,8 @@ def test_zero_copy_batches_write_and_read_shared_memory(panda, samples):
     mass = panda.batch("mass_matrix", 2)
     mass.q[:] = q[:2]
     assert mass.send().M.shape == (2, 7, 7)
+    # torquectl's spelling of the operation is accepted too.
+    assert panda.batch("mass-matrix", 1).send().M.shape == (1, 7, 7)
     with pytest.raises(ValueError, match="no field 'qd'"):
         panda.batch("gravity", 1).qd
     with pytest.raises(ValueError, match="unknown operation"):

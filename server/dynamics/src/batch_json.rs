@@ -11,7 +11,7 @@
 //! kg·m², kg·m or kg), in the order of `joints`: the input's when it named its joints, the
 //! model's otherwise.
 
-use serde_json::{Map, Value};
+use serde_json::Value;
 
 use crate::operation::Operation;
 
@@ -186,6 +186,7 @@ pub fn parse_batch(text: &str, op: Operation, joints: &[&str]) -> Result<BatchIn
 /// operation's output key (`tau`, `qdd`: one row of dof values per configuration; `M`: one
 /// dof × dof matrix, as rows, per configuration). Columns (and M's rows) are in the model's dof
 /// order (`joints`); with `columns` (the input named its joints) in the input's order instead.
+/// One line per configuration, or per row of M.
 pub fn format_output(
     model: &str,
     joints: Vec<&str>,
@@ -199,30 +200,38 @@ pub fn format_output(
         None => (0..dof).collect(),
     };
     let stride = op.output_stride(dof);
-    let rows: Vec<Value> = if dof == 0 {
+    let number = |v: f64| Value::from(v).to_string();
+    let vector = |values: Vec<f64>| {
+        let values: Vec<String> = values.into_iter().map(number).collect();
+        format!("[{}]", values.join(", "))
+    };
+    // One line per configuration (τ, q̈) or per matrix row (M), so that a person can read it;
+    // still one JSON object.
+    let rows: Vec<String> = if dof == 0 {
         Vec::new()
     } else {
         results
             .chunks(stride)
             .map(|result| match op {
-                Operation::MassMatrix => Value::from(
-                    order
+                Operation::MassMatrix => {
+                    let rows: Vec<String> = order
                         .iter()
-                        .map(|&r| order.iter().map(|&c| result[r * dof + c]).collect())
-                        .collect::<Vec<Vec<f64>>>(),
-                ),
-                _ => Value::from(order.iter().map(|&i| result[i]).collect::<Vec<f64>>()),
+                        .map(|&r| vector(order.iter().map(|&c| result[r * dof + c]).collect()))
+                        .collect();
+                    format!("  [\n    {}\n  ]", rows.join(",\n    "))
+                }
+                _ => format!("  {}", vector(order.iter().map(|&i| result[i]).collect())),
             })
             .collect()
     };
-    let mut out = Map::new();
-    out.insert("model".into(), Value::from(model));
-    out.insert(
-        "joints".into(),
-        Value::from(order.iter().map(|&i| joints[i]).collect::<Vec<&str>>()),
-    );
-    out.insert(op.output_key().into(), Value::Array(rows));
-    serde_json::to_string(&Value::Object(out)).expect("plain data serializes")
+    let names: Vec<&str> = order.iter().map(|&i| joints[i]).collect();
+    format!(
+        "{{\"model\": {}, \"joints\": {},\n\"{}\": [\n{}\n]}}",
+        Value::from(model),
+        Value::from(names),
+        op.output_key(),
+        rows.join(",\n")
+    )
 }
 
 /// Reads a file, or standard input for `-`.

@@ -28,10 +28,12 @@ pub const DEFAULT_HOUSEKEEPING: Duration = Duration::from_millis(200);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
-    /// Busy-poll for requests: lowest latency, one core at 100%.
-    #[default]
+    /// Busy-poll for requests: lowest latency, one core at 100% even when idle (for control
+    /// loops; ask for it).
     Spin,
     /// Sleep on iceoryx2 events between requests: ~0% CPU when idle, a wake-up per request.
+    /// The default, so that a server left running takes no core from anything else.
+    #[default]
     Wait,
 }
 

@@ -25,6 +25,10 @@ pub struct Cli {
     /// Seconds to wait for any answer.
     #[arg(long, global = true, default_value_t = 5.0, value_name = "SECONDS")]
     pub timeout: f64,
+    /// Seconds to wait for a server that is not there yet (one just started with `torqued &`)
+    /// before saying there is none; 0 fails at once.
+    #[arg(long, global = true, default_value_t = 3.0, value_name = "SECONDS")]
+    pub wait_for_server: f64,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -42,34 +46,69 @@ const EXAMPLES: &str = "Examples (with `torqued` serving the built-in models):
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// List the models the server holds: dof, mass, joints.
+    #[command(after_help = "Examples:\n  torquectl models\n  torquectl models --json")]
     Models {
         /// Print the server's whole catalog as JSON (joint names, types, limits, gravity).
         #[arg(long)]
         json: bool,
     },
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) for one configuration (N·m / N).
+    #[command(
+        after_help = "Examples:\n  torquectl rnea --model panda --q 0,0.1,0.2,-1,0,1,0.3 --qdd 0,0,0,0,0,0,1\n  torquectl rnea --model panda --q 0,0,0,0,0,0,0 --qd 1,0,0,0,0,0,0 --json"
+    )]
     Rnea(RneaArgs),
     /// Gravity torques g(q) for one configuration (N·m / N).
+    #[command(
+        after_help = "Examples:\n  torquectl gravity --model ur5 --q 0,-1.57,0,0,0,0\n  torquectl gravity --model panda --q 0,0.1,0.2,-1,0,1,0.3 --json"
+    )]
     Gravity(GravityArgs),
     /// The joint-space mass matrix M(q) for one configuration (dof × dof, row by row; kg·m²
     /// between revolute joints, kg between prismatic ones, kg·m across).
+    #[command(
+        after_help = "Examples:\n  torquectl mass-matrix --model panda --q 0,0.1,0.2,-1,0,1,0.3\n  torquectl mass-matrix --model solo12 --q 0,0,0,0,0,0,0,0,0,0,0,0 --json"
+    )]
     MassMatrix(MassMatrixArgs),
     /// Nonlinear effects C(q, q̇) q̇ + g(q) for one configuration (N·m / N).
+    #[command(
+        after_help = "Example:\n  torquectl nle --model panda --q 0,0.1,0.2,-1,0,1,0.3 --qd 0.5,0,0,0,0,0,0"
+    )]
     Nle(NleArgs),
     /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) for one configuration (rad/s² /
     /// m/s²).
+    #[command(
+        after_help = "Example:\n  torquectl forward --model panda --q 0,0.1,0.2,-1,0,1,0.3 --tau 0,0,0,0,0,0,0.1"
+    )]
     Forward(ForwardArgs),
     /// Attach, replace or remove the payload of a link on the server (a tool change), for every
     /// client of the model; prints the model's new version. Only on a server started with
     /// `--shared-payloads`: otherwise a payload belongs to the handle that set it, and would
     /// end with this command (clients set their own with the client library).
+    #[command(
+        after_help = "Examples (a server started with --shared-payloads):\n  torquectl payload --model panda --link panda_hand --mass 1.5 --com 0,0,0.05\n  torquectl payload --model panda --link panda_hand --clear"
+    )]
     Payload(PayloadArgs),
     /// Evaluate a JSON batch on the server (same format as `torqued eval`).
+    #[command(
+        after_help = "Examples:\n  torquectl eval --model panda --input examples/panda_rnea.json\n  torquectl eval --model panda --op mass-matrix --input examples/panda_rnea.json --output M.json"
+    )]
     Eval(EvalArgs),
     /// Benchmark the server against same-run baselines.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Wait until the instance's server answers (for scripts that start one), then say so.
+    /// Fails if none answers within --seconds.
+    #[command(
+        after_help = "Example:\n  torqued & torquectl wait --seconds 10 && torquectl models"
+    )]
+    Wait {
+        /// How long to wait for the server.
+        #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
+        seconds: f64,
+    },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to standard output.
+    #[command(
+        after_help = "Example:\n  torquectl completions bash > ~/.local/share/bash-completion/completions/torquectl"
+    )]
     Completions {
         /// The shell to complete for.
         #[arg(value_enum)]
@@ -333,8 +372,13 @@ pub fn options(cli: &Cli) -> anyhow::Result<ClientOptions> {
         cli.timeout > 0.0 && cli.timeout.is_finite(),
         "--timeout must be positive"
     );
+    anyhow::ensure!(
+        cli.wait_for_server >= 0.0 && cli.wait_for_server.is_finite(),
+        "--wait-for-server must be 0 or more"
+    );
     Ok(ClientOptions {
         timeout: std::time::Duration::from_secs_f64(cli.timeout),
+        start_wait: std::time::Duration::from_secs_f64(cli.wait_for_server),
         ..ClientOptions::default()
     })
 }
@@ -384,6 +428,25 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 crate::stdout::exit_on_write_error(&e);
             }
         }
+        Command::Wait { seconds } => {
+            anyhow::ensure!(
+                *seconds >= 0.0 && seconds.is_finite(),
+                "--seconds must be 0 or more"
+            );
+            let client = Client::connect_with(
+                &cli.instance,
+                ClientOptions {
+                    start_wait: std::time::Duration::from_secs_f64(*seconds),
+                    ..options(&cli)?
+                },
+            )?;
+            let names: Vec<&str> = client.models().iter().map(|m| m.name.as_str()).collect();
+            crate::out!(
+                "instance {}: serving {}",
+                client.instance(),
+                names.join(", ")
+            );
+        }
         Command::Models { json } => {
             let client = connect(&cli)?;
             let catalog = client.catalog();
@@ -412,6 +475,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                         m.total_mass,
                         joints.join(" ")
                     );
+                    crate::out!("{:<16} links: {}", "", m.links.join(", "));
                     // Tool changes since the server started.
                     for p in &m.payloads {
                         crate::out!(
@@ -453,10 +517,41 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             if args.json {
                 crate::out!("{}", serde_json::json!({ "joints": names, "M": rows }));
             } else {
-                let width = names.iter().map(|n| n.len()).max().unwrap_or(0);
-                for (name, row) in names.iter().zip(&rows) {
-                    let values: Vec<String> = row.iter().map(|v| format!("{v:>12.6}")).collect();
-                    crate::out!("{name:<width$} {}", values.join(" "));
+                // Columns in the rows' order, numbered; a value that rounds to zero prints as
+                // 0 (never -0.000000).
+                let labels: Vec<String> = names
+                    .iter()
+                    .enumerate()
+                    .map(|(i, name)| format!("[{i}] {name}"))
+                    .collect();
+                let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+                crate::out!(
+                    "M(q) of {}: kg·m² between revolute joints, kg between prismatic ones, \
+                     kg·m across; columns in the rows' order",
+                    model.name()
+                );
+                let header: Vec<String> = (0..n)
+                    .map(|j| format!("{:>12}", format!("[{j}]")))
+                    .collect();
+                crate::out!("{:<width$} {}", "", header.join(" "));
+                for (label, row) in labels.iter().zip(&rows) {
+                    let values: Vec<String> = row
+                        .iter()
+                        .map(|v| {
+                            let shown = format!("{v:.6}");
+                            let shown = if shown
+                                .trim_start_matches('-')
+                                .bytes()
+                                .all(|b| b == b'0' || b == b'.')
+                            {
+                                "0".to_string()
+                            } else {
+                                shown
+                            };
+                            format!("{shown:>12}")
+                        })
+                        .collect();
+                    crate::out!("{label:<width$} {}", values.join(" "));
                 }
             }
         }
@@ -560,5 +655,18 @@ mod tests {
     fn every_flag_of_every_subcommand_has_help() {
         let undocumented = torqued_tests::undocumented_arguments(&Cli::command());
         assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
+    }
+
+    /// Every example in a help text parses as the command line it shows.
+    #[test]
+    fn every_example_in_the_help_parses() {
+        use clap::Parser;
+        let examples = torqued_tests::help_examples(&Cli::command());
+        assert!(examples.len() >= 10, "{examples:?}");
+        for words in examples {
+            if let Err(e) = Cli::try_parse_from(&words) {
+                panic!("{}: {e}", words.join(" "));
+            }
+        }
     }
 }

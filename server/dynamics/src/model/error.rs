@@ -39,7 +39,7 @@ pub enum ModelError {
         kind: String,
     },
     /// A `<mimic>` joint, not allowed explicitly.
-    #[error("joint '{joint}' mimics '{leader}'; mimic joints are refused unless they are explicitly treated as independent joints (option mimic_as_independent / --mimic-independent)")]
+    #[error("joint '{joint}' mimics '{leader}'; mimic joints are refused unless they are explicitly treated as independent joints (--mimic-independent, config key mimic_independent)")]
     Mimic {
         /// The mimicking joint.
         joint: String,

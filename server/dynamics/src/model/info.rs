@@ -43,6 +43,10 @@ pub struct ModelSummary {
     pub dof_order: String,
     /// The joints, in dof order.
     pub joints: Vec<JointSummary>,
+    /// The names of the links (those merged into a body by fixed joints included), as
+    /// payloads and wrenches name them.
+    #[serde(default)]
+    pub link_names: Vec<String>,
     /// What the load checks found suspicious but computable.
     #[serde(default)]
     pub warnings: Vec<String>,
@@ -61,6 +65,7 @@ impl ModelSummary {
             links: model.link_names().len(),
             dof_order: model.dof_order().name().to_string(),
             warnings: model.warnings().to_vec(),
+            link_names: model.link_names().to_vec(),
             joints: model
                 .joints
                 .iter()
@@ -109,6 +114,7 @@ impl ModelSummary {
                 j.child_link
             ));
         }
+        out.push_str(&format!("links: {}\n", self.link_names.join(", ")));
         for warning in &self.warnings {
             out.push_str(&format!("warning: {warning}\n"));
         }

@@ -15,8 +15,9 @@ use torqued_server::config::{Mode, Overrides, Settings};
 
 pub const INSTANCE_ENV: &str = "TORQUED_INSTANCE";
 
-/// torqued: a robot-dynamics server. Holds robot models in memory and answers inverse-dynamics
-/// and gravity requests from other processes over iceoryx2 shared memory.
+/// torqued: a robot-dynamics server. Holds robot models in memory and answers inverse dynamics,
+/// gravity, mass matrix, nonlinear effects and forward dynamics requests (one configuration or
+/// batches) from other processes over iceoryx2 shared memory.
 ///
 /// Run without a subcommand to serve every built-in model. Models are named by a built-in name
 /// (`torqued models`), a file path (.urdf, DH table .toml/.json), or NAME=PATH.
@@ -52,7 +53,7 @@ pub struct Cli {
 
 const EXAMPLES: &str = "Examples:
   torqued                                    serve every built-in model (instance \"torqued\")
-  torqued --model arm=examples/two_link_arm.urdf --mode wait
+  torqued --model arm=examples/two_link_arm.urdf --mode spin   (a core busy, lowest latency)
   torqued inspect --model panda
   torqued eval --model panda --input examples/panda_rnea.json
   torqued bench --model panda --batch 4096 --kernel simd --threads 2";
@@ -60,19 +61,38 @@ const EXAMPLES: &str = "Examples:
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Serve models to other processes (the default).
+    #[command(
+        after_help = "Examples:\n  torqued serve --model panda --model arm=examples/two_link_arm.urdf\n  torqued serve --mode spin --workers 2 --max-clients 16"
+    )]
     Serve(ServeArgs),
     /// List the built-in models.
+    #[command(after_help = "Example:\n  torqued models")]
     Models(ModelsArgs),
     /// Print a model's degrees of freedom, joints, limits and mass.
+    #[command(
+        after_help = "Examples:\n  torqued inspect --model panda\n  torqued inspect --model examples/two_link_arm.urdf --mimic-independent"
+    )]
     Inspect(inspect::InspectArgs),
     /// Evaluate a JSON batch in this process (no server needed).
+    #[command(
+        after_help = "Examples:\n  torqued eval --model panda --input examples/panda_rnea.json\n  torqued eval --model examples/two_link_arm.urdf --op gravity --input examples/two_link_arm_named.json"
+    )]
     Eval(eval::EvalArgs),
     /// Time the dynamics kernels in this process.
+    #[command(
+        after_help = "Examples:\n  torqued bench --model panda --op forward --batch 1 --threads 1\n  torqued bench --model panda --batch 4096 --kernel simd --threads 2 --json"
+    )]
     Bench(bench::BenchArgs),
     /// Clean up what dead processes left on the instance (iceoryx2 nodes, shared memory, the
     /// root directory), and remove the instance's files if nothing uses it any more.
+    #[command(
+        after_help = "Example (after a server or clients were killed):\n  torqued --instance torqued cleanup"
+    )]
     Cleanup,
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to standard output.
+    #[command(
+        after_help = "Example:\n  torqued completions bash > ~/.local/share/bash-completion/completions/torqued"
+    )]
     Completions {
         /// The shell to complete for.
         #[arg(value_enum)]
@@ -88,7 +108,8 @@ pub struct ServeArgs {
     /// TOML file with the same settings (`models = [..]`, `mode`, `workers`, ...); flags win.
     #[arg(long, value_name = "FILE")]
     pub config: Option<std::path::PathBuf>,
-    /// spin: busy-poll a core for the lowest latency; wait: sleep on iceoryx2 events (~0% CPU idle).
+    /// wait (default): sleep on iceoryx2 events, ~0% CPU when idle, a wake-up per request;
+    /// spin: busy-poll a core at 100%, idle or not, for the lowest latency (control loops).
     #[arg(long, value_enum)]
     pub mode: Option<ModeArg>,
     /// Threads that evaluate large batches, the service thread included (default: available
@@ -229,26 +250,26 @@ impl From<DofOrderArg> for DofOrder {
 #[derive(Debug, Clone, Copy, Args, Default)]
 pub struct ModelLoadArgs {
     /// Treat URDF `<mimic>` joints as independent degrees of freedom instead of refusing them.
-    #[arg(long, global = true)]
+    #[arg(long)]
     pub mimic_independent: bool,
     /// Order of the degrees of freedom of URDF models, i.e. of every q, q̇, q̈ and τ vector.
     /// The default is Pinocchio's: depth-first over the tree, sibling joints sorted by name.
-    #[arg(long, global = true, value_enum, value_name = "ORDER")]
+    #[arg(long, value_enum, value_name = "ORDER")]
     pub dof_order: Option<DofOrderArg>,
     /// Load links whose inertia breaks the triangle inequality (Ixx + Iyy ≥ Izz, … on the
     /// principal moments) with a warning instead of refusing them.
-    #[arg(long, global = true)]
+    #[arg(long)]
     pub allow_nonphysical_inertia: bool,
     /// Include each joint's armature (reflected rotor inertia G²·Jm from a DH table's `Jm`
     /// and `G` columns): added to the mass matrix's diagonal and, times q̈, to τ. Off by
     /// default (rigid bodies only).
-    #[arg(long, global = true)]
+    #[arg(long)]
     pub armature: bool,
     /// Include joint friction (URDF `<dynamics damping friction>`; a DH table's `B` and `Tc`,
     /// referred to the joint as G²·B and |G|·Tc): τ gains viscous · q̇ plus the Coulomb term
     /// of q̇'s sign (none at rest), the torque that overcomes it. Off by default; a request
     /// can switch it on or off for itself (protocol `friction`, torquectl `--friction`).
-    #[arg(long, global = true)]
+    #[arg(long)]
     pub friction: bool,
 }
 
@@ -375,5 +396,41 @@ mod tests {
     fn every_flag_of_every_subcommand_has_help() {
         let undocumented = torqued_tests::undocumented_arguments(&Cli::command());
         assert!(undocumented.is_empty(), "undocumented: {undocumented:?}");
+    }
+
+    /// Every example in a help text parses as the command line it shows.
+    #[test]
+    fn every_example_in_the_help_parses() {
+        use clap::Parser;
+        let examples = torqued_tests::help_examples(&Cli::command());
+        assert!(examples.len() >= 10, "{examples:?}");
+        for words in examples {
+            if let Err(e) = Cli::try_parse_from(&words) {
+                panic!("{}: {e}", words.join(" "));
+            }
+        }
+    }
+
+    /// A subcommand lists the flags it reads, not those of loading models.
+    #[test]
+    fn cleanup_takes_no_model_flags_and_the_loading_subcommands_do() {
+        let mut command = Cli::command();
+        let cleanup = command.find_subcommand_mut("cleanup").unwrap();
+        let help = cleanup.render_long_help().to_string();
+        for flag in [
+            "--armature",
+            "--friction",
+            "--mimic-independent",
+            "--dof-order",
+        ] {
+            assert!(!help.contains(flag), "cleanup --help lists {flag}:\n{help}");
+        }
+        for name in ["serve", "inspect", "eval", "bench"] {
+            let sub = command.find_subcommand_mut(name).unwrap();
+            let help = sub.render_long_help().to_string();
+            assert!(help.contains("--mimic-independent"), "{name}: {help}");
+        }
+        let help = command.render_long_help().to_string();
+        assert!(help.contains("--armature"), "{help}");
     }
 }

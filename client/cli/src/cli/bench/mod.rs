@@ -14,8 +14,12 @@ use clap::Subcommand;
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
     /// Single-configuration round trips: torqued vs echo vs Unix socket vs in-process.
+    #[command(after_help = "Example:\n  torquectl bench latency --model panda --n 20000")]
     Latency(latency::LatencyArgs),
     /// Batches in flight: configurations per second and bytes per second.
+    #[command(
+        after_help = "Example:\n  torquectl bench throughput --model panda --batch 4096 --in-flight 2 --seconds 3"
+    )]
     Throughput(throughput::ThroughputArgs),
     /// Throughput over batch sizes × in-flight counts × models.
     Sweep(throughput::SweepArgs),
