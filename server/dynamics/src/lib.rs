@@ -26,6 +26,7 @@ pub mod model;
 pub mod operation;
 pub mod output;
 pub mod pool;
+pub mod real;
 pub mod report;
 pub mod routing;
 pub mod simd;

@@ -1,7 +1,7 @@
 //! [`Data`]: the preallocated per-worker workspace of the scalar algorithms.
 
 use glam::{DMat3, DVec3};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use crate::model::Model;
 
@@ -36,8 +36,10 @@ pub struct Data {
     pub(crate) composite_inertia: Vec<DMat3>,
     /// M(q) for forward dynamics (n × n), factorised in place.
     pub(crate) mass: DMatrix<f64>,
-    /// The right-hand side of the forward-dynamics solve (n).
-    pub(crate) rhs: DVector<f64>,
+    /// 1 / D of M's factor U D Uᵀ (n).
+    pub(crate) inverse_pivots: Vec<f64>,
+    /// Workspace of the factorisation (n).
+    pub(crate) scaled_row: Vec<f64>,
     /// n zeros (q̈ = 0 for the nonlinear effects).
     pub(crate) zeros: Vec<f64>,
 }
@@ -59,7 +61,8 @@ impl Data {
             composite_first_moment: vec![DVec3::ZERO; slots],
             composite_inertia: vec![DMat3::ZERO; slots],
             mass: DMatrix::zeros(model.dof(), model.dof()),
-            rhs: DVector::zeros(model.dof()),
+            inverse_pivots: vec![0.0; model.dof()],
+            scaled_row: vec![0.0; model.dof()],
             zeros: vec![0.0; model.dof()],
         }
     }

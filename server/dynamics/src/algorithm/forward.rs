@@ -1,19 +1,17 @@
 //! Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)): the mass matrix by the composite rigid
-//! body algorithm, the nonlinear effects by Newton–Euler, and nalgebra's Cholesky
-//! factorisation for the solve. For the arms and legs torqued serves (n ≤ ~30) the O(n³)
-//! factorisation costs less than the articulated-body algorithm's extra passes (see the
-//! benchmarks); [`solve_mass_matrix`] exposes the solve itself.
+//! body algorithm, the nonlinear effects by Newton–Euler, and the solve by the factorisation
+//! M = U D Uᵀ that the tree's branches make sparse ([`super::tree_ldl`], the same text the lane
+//! kernels run). [`solve_mass_matrix`] exposes the solve itself.
 //!
-//! Allocation-free: the factorisation works in the workspace's own n × n matrix, which is
-//! moved into nalgebra's `Cholesky` and back (for n ≤ 8: copied into a fixed-size matrix on
-//! the stack and the factor copied back).
+//! Allocation-free: the factorisation works in the workspace's own n × n matrix.
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector};
 
 use super::crba::mass_matrix_unchecked;
 use super::data::Data;
 use super::input::{check_call, InputError};
 use super::nle::nonlinear_effects_loaded_unchecked;
+use super::tree_ldl;
 use crate::loads::Loads;
 use crate::model::Model;
 
@@ -85,118 +83,106 @@ pub fn forward_dynamics_loaded_unchecked(
     }
     let mut mass = std::mem::replace(&mut data.mass, DMatrix::zeros(0, 0));
     mass_matrix_unchecked(model, data, q, mass.as_mut_slice());
-    let solved = solve_in_place(&mut mass, &mut data.rhs, qdd);
+    let solved = solve_in_place(model, data, mass.as_mut_slice(), qdd);
     data.mass = mass;
     solved
 }
 
-/// Solves M x = b for x, in place in `b`, with M(q)'s Cholesky factor: `mass` is overwritten
-/// (its lower triangle holds the factor afterwards). Returns false if M is not positive
-/// definite (then `b` is zeroed). For n ≤ 8 with nalgebra's fixed-size factorisation
-/// (unrolled; with the dynamic-size one, the scalar batch loop it was inlined into took about a
-/// quarter of a Panda forward dynamics, bench/history/journal.md §8e), the dynamic-size one
-/// above.
-pub fn solve_mass_matrix(mass: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
-    if mass.is_square() && b.len() == mass.nrows() {
-        macro_rules! fixed {
-            ($($n:literal)*) => {
-                match b.len() {
-                    $($n => return solve_fixed::<$n>(mass.as_mut_slice(), b.as_mut_slice()),)*
-                    _ => {}
-                }
-            };
-        }
-        fixed!(1 2 3 4 5 6 7 8);
+/// Solves M x = b for x, in place in `b`, with the factor U D Uᵀ of M(q) (the mass matrix of
+/// `model`, n × n: every entry off the tree's pattern is ignored). `mass` is overwritten: its
+/// upper triangle holds U afterwards, its diagonal D. Returns false if M is not positive
+/// definite (then `b` is zeroed). Checks the shapes and that `data` fits the model.
+pub fn solve_mass_matrix(
+    model: &Model,
+    data: &mut Data,
+    mass: &mut DMatrix<f64>,
+    b: &mut DVector<f64>,
+) -> Result<bool, InputError> {
+    let n = model.dof();
+    let (rows, cols) = mass.shape();
+    if (rows, cols) != (n, n) {
+        return Err(InputError::WrongShape {
+            field: "M",
+            rows,
+            cols,
+            dof: n,
+        });
     }
-    let matrix = std::mem::replace(mass, DMatrix::zeros(0, 0));
-    let n = matrix.nrows();
-    match Cholesky::<f64, Dyn>::new(matrix) {
-        Some(factor) => {
-            factor.solve_mut(b);
-            *mass = factor.unpack();
-            true
-        }
-        None => {
-            // The matrix went into the failed factorisation; give the caller an n × n again.
-            *mass = DMatrix::zeros(n, n);
-            b.fill(0.0);
-            false
-        }
-    }
+    check_call(model, data, &[("b", b.as_slice())], None)?;
+    // M is symmetric: nalgebra's column-major storage reads as row-major.
+    Ok(solve_in_place(
+        model,
+        data,
+        mass.as_mut_slice(),
+        b.as_mut_slice(),
+    ))
 }
 
-/// [`solve_mass_matrix`] with the right-hand side in a slice, through the workspace's vector.
-fn solve_in_place(mass: &mut DMatrix<f64>, rhs: &mut DVector<f64>, b: &mut [f64]) -> bool {
-    rhs.as_mut_slice().copy_from_slice(b);
-    let solved = solve_mass_matrix(mass, rhs);
-    b.copy_from_slice(rhs.as_slice());
-    solved
-}
-
-/// [`solve_mass_matrix`] for an N × N matrix (column-major in `mass`, as nalgebra keeps it)
-/// and the right-hand side `b`, both overwritten in the same way.
-fn solve_fixed<const N: usize>(mass: &mut [f64], b: &mut [f64]) -> bool {
-    let matrix = SMatrix::<f64, N, N>::from_column_slice(mass);
-    match Cholesky::new(matrix) {
-        Some(factor) => {
-            let mut x = SVector::<f64, N>::from_column_slice(b);
-            factor.solve_mut(&mut x);
-            b.copy_from_slice(x.as_slice());
-            mass.copy_from_slice(factor.unpack().as_slice());
-            true
-        }
-        None => {
-            mass.fill(0.0);
-            b.fill(0.0);
-            false
-        }
+/// Factorises `mass` (n × n, row-major or symmetric) and solves into `b`, with the workspace's
+/// vectors; false (and `b` zeroed) where a pivot is not positive.
+fn solve_in_place(model: &Model, data: &mut Data, mass: &mut [f64], b: &mut [f64]) -> bool {
+    let tree = model.plan().sparsity();
+    tree_ldl::factor(tree, mass, &mut data.inverse_pivots, &mut data.scaled_row);
+    if !data.inverse_pivots.iter().all(|p| p.is_finite()) {
+        b.fill(0.0);
+        return false;
     }
+    tree_ldl::solve(tree, mass, &data.inverse_pivots, b);
+    true
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::builtin;
 
-    /// A symmetric positive definite n × n matrix: AᵀA + n I for a fixed A.
-    fn spd(n: usize) -> DMatrix<f64> {
-        let a = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
-        a.transpose() * &a + DMatrix::identity(n, n) * n as f64
+    fn model(name: &str) -> Model {
+        builtin::builtin(name, crate::model::BuildOptions::default())
+            .unwrap()
+            .unwrap()
     }
 
     #[test]
-    fn fixed_and_dynamic_solves_agree_with_a_direct_solve() {
-        // n ≤ 8 takes the fixed-size factorisation, larger n the dynamic-size one.
-        for n in [1, 3, 7, 8, 9, 12] {
-            let m = spd(n);
-            let b: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
-            let expected = m
-                .clone()
-                .lu()
-                .solve(&DVector::from_column_slice(&b))
-                .unwrap();
-            let (mut mass, mut rhs, mut x) = (m.clone(), DVector::zeros(n), b.clone());
-            assert!(solve_in_place(&mut mass, &mut rhs, &mut x), "n = {n}");
+    fn the_solve_agrees_with_a_dense_solve_on_a_chain_and_a_tree() {
+        // panda: a chain (M dense); solo12: four legs on a fixed base (M block diagonal).
+        for name in ["panda", "solo12"] {
+            let model = model(name);
+            let n = model.dof();
+            let mut data = Data::new(&model);
+            let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.7).collect();
+            let mut m = DMatrix::zeros(n, n);
+            crate::algorithm::mass_matrix(&model, &mut data, &q, &mut m).unwrap();
+            let b = DVector::from_fn(n, |i, _| i as f64 - 1.5);
+            let expected = m.clone().lu().solve(&b).unwrap();
+            let (mut factor, mut x) = (m.clone(), b.clone());
+            assert!(solve_mass_matrix(&model, &mut data, &mut factor, &mut x).unwrap());
             for (got, want) in x.iter().zip(expected.iter()) {
-                assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "n = {n}");
+                assert!((got - want).abs() <= 1e-10 * want.abs().max(1.0), "{name}");
             }
-            // The factor is left in the lower triangle: L Lᵀ = M.
-            let l = mass.lower_triangle();
-            assert!(
-                (&l * l.transpose() - &m).abs().max() <= 1e-10 * m.abs().max(),
-                "n = {n}"
-            );
         }
     }
 
     #[test]
     fn a_matrix_that_is_not_positive_definite_is_reported_and_zeroes_the_solution() {
-        for n in [3, 9] {
-            let mut m = spd(n);
-            m[(1, 1)] = -1.0;
-            let (mut rhs, mut x) = (DVector::zeros(n), vec![1.0; n]);
-            assert!(!solve_in_place(&mut m, &mut rhs, &mut x), "n = {n}");
-            assert!(x.iter().all(|v| *v == 0.0), "n = {n}");
-            assert_eq!(m.shape(), (n, n));
-        }
+        let model = model("solo12");
+        let n = model.dof();
+        let mut data = Data::new(&model);
+        let mut m = DMatrix::identity(n, n);
+        m[(4, 4)] = -1.0;
+        let mut x = DVector::from_element(n, 1.0);
+        assert!(!solve_mass_matrix(&model, &mut data, &mut m, &mut x).unwrap());
+        assert!(x.iter().all(|v| *v == 0.0));
+    }
+
+    #[test]
+    fn shapes_are_checked() {
+        let model = model("panda");
+        let mut data = Data::new(&model);
+        let mut m = DMatrix::identity(6, 6);
+        let mut x = DVector::from_element(7, 1.0);
+        assert!(solve_mass_matrix(&model, &mut data, &mut m, &mut x).is_err());
+        let mut m = DMatrix::identity(7, 7);
+        let mut x = DVector::from_element(6, 1.0);
+        assert!(solve_mass_matrix(&model, &mut data, &mut m, &mut x).is_err());
     }
 }

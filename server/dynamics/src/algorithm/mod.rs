@@ -10,6 +10,7 @@ pub mod input;
 pub(crate) mod joint;
 pub mod nle;
 pub mod rnea;
+pub mod tree_ldl;
 
 pub use crba::mass_matrix;
 pub use data::Data;

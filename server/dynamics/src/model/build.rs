@@ -240,11 +240,7 @@ impl Model {
                 }
             })
             .collect();
-        #[cfg(target_arch = "x86_64")]
-        let chain_constants = crate::simd::crba_chain::ChainConstants::of(&constants);
-        #[cfg(target_arch = "x86_64")]
-        let block_chain_constants =
-            crate::simd::crba_block_chain::BlockChainConstants::of(&constants);
+        let plan = super::plan::Plan::of(&constants);
         Ok(Model {
             name: desc.name.clone(),
             gravity: desc.gravity,
@@ -257,10 +253,7 @@ impl Model {
             friction_by_default: options.friction,
             armature_given: armatures.iter().any(|&a| a != 0.0),
             friction_given: frictions.iter().any(|f| !f.is_zero()),
-            #[cfg(target_arch = "x86_64")]
-            chain_constants,
-            #[cfg(target_arch = "x86_64")]
-            block_chain_constants,
+            plan,
             source: std::sync::Arc::new((desc.clone(), options)),
             payloads: Vec::new(),
             dof_order: options.dof_order,

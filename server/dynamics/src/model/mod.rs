@@ -17,6 +17,7 @@ pub mod error;
 pub mod info;
 pub mod joint_parameters;
 pub mod payload;
+pub mod plan;
 pub mod source;
 pub mod urdf;
 pub mod validate;
@@ -109,12 +110,8 @@ pub struct Model {
     armature_given: bool,
     /// Whether the file gives any joint friction (kept, as above).
     friction_given: bool,
-    /// A chain of at most eight joints: the constants of its mass-matrix kernel.
-    #[cfg(target_arch = "x86_64")]
-    chain_constants: Option<crate::simd::crba_chain::ChainConstants>,
-    /// A chain of any length: the constants of its mass-matrix kernel for blocks.
-    #[cfg(target_arch = "x86_64")]
-    block_chain_constants: Option<crate::simd::crba_block_chain::BlockChainConstants>,
+    /// What the kernels precompute of the constants.
+    plan: plan::Plan,
     /// What the model was built from and how, for rebuilding it with a payload.
     source: std::sync::Arc<(RobotDescription, BuildOptions)>,
     /// Payloads attached since it was loaded (link, payload in the link frame).
@@ -198,7 +195,7 @@ impl Model {
     /// A chain of at most eight joints: the constants of its mass-matrix kernel.
     #[cfg(target_arch = "x86_64")]
     pub(crate) fn chain_constants(&self) -> Option<&crate::simd::crba_chain::ChainConstants> {
-        self.chain_constants.as_ref()
+        self.plan.chain.as_ref()
     }
 
     /// A chain of any length: the constants of its mass-matrix kernel for blocks.
@@ -206,7 +203,12 @@ impl Model {
     pub(crate) fn block_chain_constants(
         &self,
     ) -> Option<&crate::simd::crba_block_chain::BlockChainConstants> {
-        self.block_chain_constants.as_ref()
+        self.plan.block_chain.as_ref()
+    }
+
+    /// What the kernels precompute of the model: its sparsity pattern, chain constants.
+    pub fn plan(&self) -> &plan::Plan {
+        &self.plan
     }
 
     /// Whether τ includes joint friction unless a request says otherwise: built with

@@ -92,6 +92,10 @@ pub struct SimdData {
     pub(crate) mass: Vec<Lanes>,
     /// τ read from the block (forward dynamics), then τ − nle.
     pub(crate) rhs: Vec<Lanes>,
+    /// 1 / D of M's factor U D Uᵀ (forward dynamics), n.
+    pub(crate) inverse_pivots: Vec<Lanes>,
+    /// Workspace of the factorisation, n.
+    pub(crate) scaled_row: Vec<Lanes>,
 }
 
 impl SimdData {
@@ -133,6 +137,8 @@ impl SimdData {
             ],
             mass: vec![Lanes::ZERO; n * n],
             rhs: vec![Lanes::ZERO; n],
+            inverse_pivots: vec![Lanes::ZERO; n],
+            scaled_row: vec![Lanes::ZERO; n],
         }
     }
 

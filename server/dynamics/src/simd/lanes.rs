@@ -2,7 +2,7 @@
 //! plain loops over fixed-size arrays. Inlined into a function compiled for AVX-512 each
 //! operation is one instruction on a zmm register; for AVX2 two on ymm; otherwise scalar.
 
-use std::ops::{Add, Mul, Neg, Sub};
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Configurations per block.
 pub const W: usize = 8;
@@ -86,6 +86,42 @@ impl Mul for Lanes {
     #[inline(always)]
     fn mul(self, b: Lanes) -> Lanes {
         self.zip(b, |x, y| x * y)
+    }
+}
+
+impl Div for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn div(self, b: Lanes) -> Lanes {
+        self.zip(b, |x, y| x / y)
+    }
+}
+
+impl crate::real::Real for Lanes {
+    #[inline(always)]
+    fn splat(value: f64) -> Lanes {
+        Lanes::splat(value)
+    }
+
+    #[inline(always)]
+    fn mul_add(self, b: Lanes, c: Lanes) -> Lanes {
+        Lanes::mul_add(self, b, c)
+    }
+
+    #[inline(always)]
+    fn neg_mul_add(self, b: Lanes, c: Lanes) -> Lanes {
+        Lanes::neg_mul_add(self, b, c)
+    }
+
+    #[inline(always)]
+    fn positive_recip(self) -> Lanes {
+        // A select per lane, no branch.
+        self.map(|x| if x > 0.0 { 1.0 / x } else { f64::NAN })
+    }
+
+    #[inline(always)]
+    fn sqrt(self) -> Lanes {
+        self.map(f64::sqrt)
     }
 }
 
