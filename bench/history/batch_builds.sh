@@ -5,7 +5,7 @@
 #   bench/history/batch_builds.sh ROUNDS BINDIR... [-- MODEL_URDF]
 #
 # Each BINDIR holds a `torqued` binary. Per round: Pinocchio's C++ algorithms
-# (bench/history/pinocchio_bench/pinocchio_bench, built by bench/history/pinocchio_bench/build.sh VENV after
+# (bench/pinocchio_bench/pinocchio_bench, built by bench/pinocchio_bench/build.sh VENV after
 # `pip install pin`), then for every build `torqued bench --op mass-matrix|forward --batch 4096
 # --threads 1|2 --seconds 1`; the builds' order is reversed in every other round, so that no
 # build always runs right after another.
@@ -23,7 +23,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 for round in $(seq 1 "$rounds"); do
-  echo "{\"round\": $round, \"pinocchio\": $(bench/history/pinocchio_bench/pinocchio_bench "$urdf" 0.5)}"
+  echo "{\"round\": $round, \"pinocchio\": $(bench/pinocchio_bench/pinocchio_bench "$urdf" 0.5)}"
   order=("${bindirs[@]}")
   if [ $((round % 2)) -eq 0 ]; then
     order=()

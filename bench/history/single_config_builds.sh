@@ -4,14 +4,14 @@
 #
 #   bench/history/single_config_builds.sh ROUNDS BEFORE_BINDIR AFTER_BINDIR [MODEL_URDF]
 #
-# Needs bench/history/pinocchio_bench/pinocchio_bench (bench/history/pinocchio_bench/build.sh VENV).
+# Needs bench/pinocchio_bench/pinocchio_bench (bench/pinocchio_bench/build.sh VENV).
 set -euo pipefail
 rounds=$1
 before=$2
 after=$3
 urdf=${4:-server/dynamics/models/panda_arm.urdf}
 for round in $(seq 1 "$rounds"); do
-  echo "{\"round\": $round, \"pinocchio\": $(bench/history/pinocchio_bench/pinocchio_bench "$urdf" 1)}"
+  echo "{\"round\": $round, \"pinocchio\": $(bench/pinocchio_bench/pinocchio_bench "$urdf" 1)}"
   for build in before after; do
     bin=$before
     [ "$build" = after ] && bin=$after

@@ -6,7 +6,7 @@
 #
 #   bench/history/single_config_interleaved.sh ROUNDS BINDIR... [-- MODEL_URDF]
 #
-# Needs bench/history/pinocchio_bench/pinocchio_bench (bench/history/pinocchio_bench/build.sh VENV).
+# Needs bench/pinocchio_bench/pinocchio_bench (bench/pinocchio_bench/build.sh VENV).
 set -euo pipefail
 rounds=$1
 shift
@@ -18,7 +18,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 for round in $(seq 1 "$rounds"); do
-  echo "{\"round\": $round, \"pinocchio\": $(bench/history/pinocchio_bench/pinocchio_bench "$urdf" 0.2)}"
+  echo "{\"round\": $round, \"pinocchio\": $(bench/pinocchio_bench/pinocchio_bench "$urdf" 0.2)}"
   for bin in "${bins[@]}"; do
     for op in mass-matrix forward; do
       echo "{\"round\": $round, \"build\": \"$bin\", \"torqued\": $("$bin/torqued" bench --model "$urdf" --op "$op" --batch 1 --threads 1 --seconds 0.2 --json)}"

@@ -2,7 +2,7 @@
 # Builds pinocchio_bench against the Pinocchio of a Python environment (`pip install pin`),
 # with the instruction set the pip wheel was built for (x86-64 baseline; -march=native would
 # change Eigen's alignment and break the ABI with the wheel's libraries):
-#   bench/history/pinocchio_bench/build.sh /path/to/venv   (needs g++ and Eigen 3 headers)
+#   bench/pinocchio_bench/build.sh /path/to/venv   (needs g++ and Eigen 3 headers)
 set -euo pipefail
 venv=$1
 prefix=$(echo "$venv"/lib/python3*/site-packages/cmeel.prefix)

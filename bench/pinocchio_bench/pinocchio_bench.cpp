@@ -1,5 +1,5 @@
 // Pinocchio's C++ algorithms timed on one thread, for same-run comparisons with
-// `torqued bench` (see bench/history/journal.md): RNEA, gravity, CRBA (with the lower
+// `torqued bench` (see bench/run.sh): RNEA, gravity, CRBA (with the lower
 // triangle filled, as torqued returns the whole matrix), nonlinear effects and ABA on a URDF
 // model, over 64 distinct random configurations, median of timed rounds. Prints one JSON
 // line.

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# torqued's engine against Pinocchio's C++ algorithms, one core, in the same run: for every
+# model, ROUNDS alternating rounds of Pinocchio (bench/pinocchio_bench) and `torqued bench`
+# (one configuration and a batch of 4096, one thread) for RNEA, gravity, M, nonlinear effects
+# and forward dynamics (Pinocchio's ABA). One JSON line per measurement, into OUT; then
+# `bench/tables.py OUT` prints the results page's tables from those lines.
+#
+#   bench/run.sh ROUNDS OUT [BINDIR]
+#
+# Needs: a release build (`cargo build --release`, BINDIR defaults to target/release), and
+# PINOCCHIO_VENV, a virtual environment with `pip install pin example-robot-data`, for which
+# bench/pinocchio_bench/build.sh builds the C++ benchmark (g++, Eigen 3 and urdfdom headers:
+# `apt install libeigen3-dev liburdfdom-headers-dev`). Models: the built-in Panda, UR5 and
+# Solo-12 files, and Talos (44 dof, example-robot-data's talos_full_v2.urdf, mimic joints as
+# independent dofs as Pinocchio takes them).
+set -euo pipefail
+rounds=$1
+out=$2
+bin=${3:-target/release}
+venv=${PINOCCHIO_VENV:?set PINOCCHIO_VENV to a venv with pin and example-robot-data}
+pinocchio=bench/pinocchio_bench/pinocchio_bench
+[ -x "$pinocchio" ] || bench/pinocchio_bench/build.sh "$venv"
+robots=$(echo "$venv"/lib/python3*/site-packages/cmeel.prefix/share/example-robot-data/robots)
+models=(
+  "panda server/dynamics/models/panda_arm.urdf"
+  "ur5 server/dynamics/models/ur5.urdf"
+  "solo12 server/dynamics/models/solo12_fixed.urdf"
+  "talos $robots/talos_data/robots/talos_full_v2.urdf"
+)
+machine=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')
+isa=$(grep -m1 -o -w -E "avx512f" /proc/cpuinfo || grep -m1 -o -w "avx2" /proc/cpuinfo || echo none)
+commit=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- server || echo "+changes")
+echo "{\"date\": \"$(date -u +%F)\", \"commit\": \"$commit\", \"machine\": \"$machine\", \"widest\": \"$isa\", \"cores\": $(nproc)}" > "$out"
+for round in $(seq 1 "$rounds"); do
+  for entry in "${models[@]}"; do
+    read -r name urdf <<< "$entry"
+    echo "{\"round\": $round, \"name\": \"$name\", \"pinocchio\": $("$pinocchio" "$urdf" 1)}" >> "$out"
+    for op in rnea gravity mass-matrix nle forward; do
+      for batch in 1 4096; do
+        line=$("$bin/torqued" bench --model "$urdf" --mimic-independent --op "$op" \
+          --batch "$batch" --threads 1 --seconds 1 --json)
+        echo "{\"round\": $round, \"name\": \"$name\", \"torqued\": $line}" >> "$out"
+      done
+    done
+  done
+done
+echo "wrote $out; tables: bench/tables.py $out" >&2
