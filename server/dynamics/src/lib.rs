@@ -31,6 +31,7 @@ pub mod report;
 pub mod routing;
 pub mod simd;
 pub mod sincos;
+pub mod vec3;
 
 pub use algorithm::{
     forward_dynamics, gravity, mass_matrix, nonlinear_effects, rnea, solve_mass_matrix, Data,

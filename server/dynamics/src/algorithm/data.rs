@@ -11,20 +11,12 @@ use crate::model::Model;
 /// body `i`, so the recursions need no branch for bodies attached to the world.
 #[derive(Debug, Clone)]
 pub struct Data {
-    /// Rotation `parent_from_joint` at the current q.
+    /// The recursions' workspace (Newton–Euler, gravity), for one configuration.
+    pub(crate) work: super::workspace::Workspace<f64>,
+    /// Rotation `parent_from_joint` at the current q (mass matrix in body frames).
     pub(crate) rotation: Vec<DMat3>,
     /// Joint origin in the parent frame at the current q.
     pub(crate) translation: Vec<DVec3>,
-    /// Angular velocity of each body, in its own frame.
-    pub(crate) omega: Vec<DVec3>,
-    /// Angular acceleration, own frame.
-    pub(crate) omega_dot: Vec<DVec3>,
-    /// Linear acceleration of the frame origin (gravity included as a base acceleration).
-    pub(crate) accel: Vec<DVec3>,
-    /// Net force transmitted through the joint onto the body, in its own frame.
-    pub(crate) force: Vec<DVec3>,
-    /// Moment about the frame origin transmitted through the joint.
-    pub(crate) moment: Vec<DVec3>,
     /// One configuration's result (τ or q̈: `dof` values; M: `dof²`), where a batch
     /// evaluation computes it before writing it to the batch's output.
     pub(crate) result: Vec<f64>,
@@ -49,13 +41,9 @@ impl Data {
     pub fn new(model: &Model) -> Data {
         let slots = model.dof() + 1;
         Data {
+            work: super::workspace::Workspace::new(model),
             rotation: vec![DMat3::IDENTITY; slots],
             translation: vec![DVec3::ZERO; slots],
-            omega: vec![DVec3::ZERO; slots],
-            omega_dot: vec![DVec3::ZERO; slots],
-            accel: vec![DVec3::ZERO; slots],
-            force: vec![DVec3::ZERO; slots],
-            moment: vec![DVec3::ZERO; slots],
             result: Vec::with_capacity(model.dof() * model.dof()),
             composite_mass: vec![0.0; slots],
             composite_first_moment: vec![DVec3::ZERO; slots],
@@ -69,6 +57,6 @@ impl Data {
 
     /// Whether this workspace was made for a model of this size.
     pub fn fits(&self, model: &Model) -> bool {
-        self.omega.len() == model.dof() + 1
+        self.rotation.len() == model.dof() + 1
     }
 }

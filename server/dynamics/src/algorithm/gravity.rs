@@ -1,14 +1,16 @@
 //! Gravity torques g(q) = τ(q, 0, 0), cheaper than a full RNEA: with no motion every body feels
 //! the same uniform acceleration −g, so the wrench through joint i is (M_i a_i, h_i × a_i), where
 //! M_i is the mass carried by the joint and h_i the first mass moment of everything it carries
-//! about its origin. One outward pass for the rotations, one inward pass for h.
-
-use glam::DVec3;
+//! about its origin. One outward pass for the rotations, one inward pass for h; one text,
+//! [`gravity_recursion`], for one configuration and for the lane blocks of a batch.
 
 use super::data::Data;
 use super::input::{check_call, InputError};
-use super::joint::{joint_transform, to_child};
+use super::joint::{add_in_parent_axes, lever, to_joint_axes, turn_from_joint, turn_to_joint};
+use super::workspace::{Turn, Workspace};
 use crate::model::{Model, Motion};
+use crate::real::Real;
+use crate::vec3::V3;
 
 /// τ = g(q), the torques that hold the robot still at q.
 pub fn gravity(
@@ -25,30 +27,62 @@ pub fn gravity(
 /// The kernel behind [`gravity`]; same contract as `rnea_unchecked`.
 pub fn gravity_unchecked(model: &Model, data: &mut Data, q: &[f64], tau: &mut [f64]) {
     let n = model.dof();
-    let (q, tau) = (&q[..n], &mut tau[..n]);
-    data.accel[0] = -model.gravity();
-    // data.moment holds h, the first mass moment, during the inward pass.
-    for i in 0..n {
-        let slot = i + 1;
-        let joint = &model.constants()[i];
-        let (rotation, translation) = joint_transform(joint, q[i]);
-        data.rotation[slot] = rotation;
-        data.translation[slot] = translation;
-        data.accel[slot] = to_child(&rotation, data.accel[joint.parent_slot]);
-        data.moment[slot] = joint.mass_com;
-    }
-    data.moment[0] = DVec3::ZERO;
-    for i in (0..n).rev() {
-        let slot = i + 1;
-        let accel = data.accel[slot];
-        let first_moment = data.moment[slot];
-        let joint = &model.constants()[i];
-        tau[i] = match joint.motion {
-            // z · (h × a)
-            Motion::Revolute => first_moment.x * accel.y - first_moment.y * accel.x,
-            Motion::Prismatic => joint.subtree_mass * accel.z,
+    let work = &mut data.work;
+    work.input[..n].copy_from_slice(&q[..n]);
+    gravity_recursion(model, work);
+    tau[..n].copy_from_slice(&work.tau[..n]);
+}
+
+/// g(q) for the configuration(s) in `data.input` (q), into `data.tau`; leaves cos q and sin q
+/// in `data.turns`. The first moment of each subtree travels in `bodies[..].moment`.
+#[inline(always)]
+pub(crate) fn gravity_recursion<T: Real>(model: &Model, data: &mut Workspace<T>) {
+    let n = model.dof();
+    let joints = &model.constants()[..n];
+    data.bodies[0].accel = V3::splat(-model.gravity());
+    for (i, joint) in joints.iter().enumerate() {
+        let accel = to_joint_axes(joint, &data.bodies[joint.parent_slot].accel);
+        let accel = match joint.motion {
+            Motion::Revolute => {
+                let (sin, cos) = data.q(i).sin_cos();
+                data.turns[i] = Turn { cos, sin };
+                turn_to_joint(cos, sin, accel)
+            }
+            Motion::Prismatic => accel,
         };
-        data.moment[joint.parent_slot] +=
-            data.rotation[slot] * first_moment + data.translation[slot] * joint.subtree_mass;
+        let body = &mut data.bodies[i + 1];
+        body.accel = accel;
+        body.moment = V3::splat(joint.mass_com);
+    }
+    for (i, joint) in joints.iter().enumerate().rev() {
+        let body = &data.bodies[i + 1];
+        let (accel, first_moment) = (body.accel, body.moment);
+        let subtree_mass = T::splat(joint.subtree_mass);
+        let first_moment_zero = match joint.motion {
+            Motion::Revolute => {
+                data.tau[i] = first_moment.x.mul_sub(accel.y, first_moment.y * accel.x);
+                let Turn { cos, sin } = data.turns[i];
+                turn_from_joint(cos, sin, first_moment)
+            }
+            Motion::Prismatic => {
+                data.tau[i] = accel.z * subtree_mass;
+                first_moment
+            }
+        };
+        if joint.parent_slot == 0 {
+            continue;
+        }
+        // First moment of the subtree about the parent's origin, in the joint's zero axes.
+        let lever = lever(joint, data.q(i));
+        let about_parent = V3 {
+            x: lever.x.mul_add(subtree_mass, first_moment_zero.x),
+            y: lever.y.mul_add(subtree_mass, first_moment_zero.y),
+            z: lever.z.mul_add(subtree_mass, first_moment_zero.z),
+        };
+        add_in_parent_axes(
+            joint,
+            about_parent,
+            &mut data.bodies[joint.parent_slot].moment,
+        );
     }
 }

@@ -11,6 +11,7 @@ pub(crate) mod joint;
 pub mod nle;
 pub mod rnea;
 pub mod tree_ldl;
+pub mod workspace;
 
 pub use crba::mass_matrix;
 pub use data::Data;

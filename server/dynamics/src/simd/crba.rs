@@ -5,9 +5,10 @@
 //! by q, then the constant rotation into the parent's axes.
 
 use super::data::{Composite, SimdData, Sym3};
-use super::joint::{in_parent_axes, lever, turn_from_joint};
-use super::lanes::{Lanes, V3};
+use super::lanes::Lanes;
+use crate::algorithm::joint::{in_parent_axes, lever, turn_from_joint};
 use crate::model::{JointAxes, JointConstants, Model, Motion};
+use crate::vec3::V3;
 
 /// M(q) for the block held in `data.input` (q only is read), row-major into `data.mass`;
 /// `data.turns` must already hold cos q and sin q (`joint::update_turns`).

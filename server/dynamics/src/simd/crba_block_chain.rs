@@ -437,7 +437,7 @@ fn turn_of(data: &SimdData, j: usize, half: usize) -> (__m256d, __m256d) {
 
 #[inline]
 #[target_feature(enable = "avx")]
-fn load3(v: &super::lanes::V3, half: usize) -> V3 {
+fn load3(v: &crate::vec3::V3, half: usize) -> V3 {
     V3 {
         x: load(&v.x, half),
         y: load(&v.y, half),
@@ -447,7 +447,7 @@ fn load3(v: &super::lanes::V3, half: usize) -> V3 {
 
 #[inline]
 #[target_feature(enable = "avx")]
-fn store3(v: &mut super::lanes::V3, half: usize, x: V3) {
+fn store3(v: &mut crate::vec3::V3, half: usize, x: V3) {
     store(&mut v.x, half, x.x);
     store(&mut v.y, half, x.y);
     store(&mut v.z, half, x.z);

@@ -4,9 +4,8 @@
 //! configuration's).
 
 use super::data::SimdData;
-use super::joint_terms::add_joint_terms;
 use super::lanes::Lanes;
-use super::rnea::rnea_block;
+use crate::algorithm::rnea::{add_joint_terms, newton_euler};
 use crate::algorithm::tree_ldl;
 use crate::loads::Loads;
 use crate::model::Model;
@@ -20,7 +19,8 @@ pub(crate) fn forward_block<const AVX2: bool>(model: &Model, loads: &Loads, data
     // The τ lanes move aside; Newton–Euler then runs at q̈ = 0, giving the nonlinear effects.
     data.rhs[..n].copy_from_slice(&data.input[2 * n..3 * n]);
     data.input[2 * n..3 * n].fill(Lanes::ZERO);
-    rnea_block::<AVX2>(model, loads, data);
+    super::joint::update_turns::<AVX2>(model, data);
+    newton_euler(model, loads, data);
     add_joint_terms(model, loads, data);
     for (rhs, nle) in data.rhs[..n].iter_mut().zip(&data.tau[..n]) {
         *rhs = *rhs - *nle;

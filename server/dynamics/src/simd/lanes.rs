@@ -7,18 +7,22 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 /// Configurations per block.
 pub const W: usize = 8;
 
+/// `W` values, one per configuration of a block: the number type of the lane kernels.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
 pub struct Lanes(pub [f64; W]);
 
 impl Lanes {
+    /// 0 in every lane.
     pub const ZERO: Lanes = Lanes([0.0; W]);
 
+    /// `v` in every lane.
     #[inline(always)]
     pub fn splat(v: f64) -> Lanes {
         Lanes([v; W])
     }
 
+    /// `f` of every lane.
     #[inline(always)]
     pub fn map(self, f: impl Fn(f64) -> f64) -> Lanes {
         let mut out = self.0;
@@ -28,6 +32,7 @@ impl Lanes {
         Lanes(out)
     }
 
+    /// `f` of every pair of lanes.
     #[inline(always)]
     pub fn zip(self, other: Lanes, f: impl Fn(f64, f64) -> f64) -> Lanes {
         let mut out = self.0;
@@ -59,6 +64,7 @@ impl Lanes {
         (-self).mul_add(b, c)
     }
 
+    /// self · s.
     #[inline(always)]
     pub fn scale(self, s: f64) -> Lanes {
         self.map(|v| v * s)
@@ -98,6 +104,8 @@ impl Div for Lanes {
 }
 
 impl crate::real::Real for Lanes {
+    const ZERO: Lanes = Lanes::ZERO;
+
     #[inline(always)]
     fn splat(value: f64) -> Lanes {
         Lanes::splat(value)
@@ -123,6 +131,26 @@ impl crate::real::Real for Lanes {
     fn sqrt(self) -> Lanes {
         self.map(f64::sqrt)
     }
+
+    #[inline(always)]
+    fn scale(self, s: f64) -> Lanes {
+        Lanes::scale(self, s)
+    }
+
+    #[inline(always)]
+    fn mul_sub(self, b: Lanes, c: Lanes) -> Lanes {
+        Lanes::mul_sub(self, b, c)
+    }
+
+    #[inline(always)]
+    fn sin_cos(self) -> (Lanes, Lanes) {
+        lanes_sin_cos(self)
+    }
+
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Lanes {
+        Lanes::map(self, f)
+    }
 }
 
 impl Neg for Lanes {
@@ -131,121 +159,6 @@ impl Neg for Lanes {
     fn neg(self) -> Lanes {
         self.map(|x| -x)
     }
-}
-
-/// A 3-vector per lane.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct V3 {
-    pub x: Lanes,
-    pub y: Lanes,
-    pub z: Lanes,
-}
-
-impl V3 {
-    pub const ZERO: V3 = V3 {
-        x: Lanes::ZERO,
-        y: Lanes::ZERO,
-        z: Lanes::ZERO,
-    };
-
-    #[inline(always)]
-    pub fn splat(v: glam::DVec3) -> V3 {
-        V3 {
-            x: Lanes::splat(v.x),
-            y: Lanes::splat(v.y),
-            z: Lanes::splat(v.z),
-        }
-    }
-
-    #[inline(always)]
-    pub fn cross(self, b: V3) -> V3 {
-        V3 {
-            x: self.y.mul_sub(b.z, self.z * b.y),
-            y: self.z.mul_sub(b.x, self.x * b.z),
-            z: self.x.mul_sub(b.y, self.y * b.x),
-        }
-    }
-
-    /// acc + self × b, two fused operations per component.
-    #[inline(always)]
-    pub fn cross_add(self, b: V3, acc: V3) -> V3 {
-        V3 {
-            x: self.y.mul_add(b.z, self.z.neg_mul_add(b.y, acc.x)),
-            y: self.z.mul_add(b.x, self.x.neg_mul_add(b.z, acc.y)),
-            z: self.x.mul_add(b.y, self.y.neg_mul_add(b.x, acc.z)),
-        }
-    }
-
-    /// Component `k` (0 = x, 1 = y, 2 = z). A reference, so that a run-time `k` selects an
-    /// address and one vector load, not lane by lane.
-    #[inline(always)]
-    pub fn component(&self, k: usize) -> &Lanes {
-        match k {
-            0 => &self.x,
-            1 => &self.y,
-            _ => &self.z,
-        }
-    }
-}
-
-impl Add for V3 {
-    type Output = V3;
-    #[inline(always)]
-    fn add(self, b: V3) -> V3 {
-        V3 {
-            x: self.x + b.x,
-            y: self.y + b.y,
-            z: self.z + b.z,
-        }
-    }
-}
-
-/// mᵀ v for a constant matrix m.
-#[inline(always)]
-pub fn const_tr_mul(m: &glam::DMat3, v: V3) -> V3 {
-    V3 {
-        x: dot_const(m.x_axis, v),
-        y: dot_const(m.y_axis, v),
-        z: dot_const(m.z_axis, v),
-    }
-}
-
-/// m v for a constant matrix m.
-#[inline(always)]
-pub fn const_mat_mul(m: &glam::DMat3, v: V3) -> V3 {
-    V3 {
-        x: dot_const(m.row(0), v),
-        y: dot_const(m.row(1), v),
-        z: dot_const(m.row(2), v),
-    }
-}
-
-/// acc + m v for a constant matrix m (three fused operations per component).
-#[inline(always)]
-pub fn const_mat_mul_add(m: &glam::DMat3, v: V3, acc: V3) -> V3 {
-    V3 {
-        x: dot_const_add(m.row(0), v, acc.x),
-        y: dot_const_add(m.row(1), v, acc.y),
-        z: dot_const_add(m.row(2), v, acc.z),
-    }
-}
-
-/// a · v for a constant a: one multiply, two fused operations.
-#[inline(always)]
-fn dot_const(a: glam::DVec3, v: V3) -> Lanes {
-    v.z.mul_add(
-        Lanes::splat(a.z),
-        v.y.mul_add(Lanes::splat(a.y), v.x.scale(a.x)),
-    )
-}
-
-/// acc + a · v for a constant a: three fused operations.
-#[inline(always)]
-fn dot_const_add(a: glam::DVec3, v: V3, acc: Lanes) -> Lanes {
-    v.z.mul_add(
-        Lanes::splat(a.z),
-        v.y.mul_add(Lanes::splat(a.y), v.x.mul_add(Lanes::splat(a.x), acc)),
-    )
 }
 
 /// (sin x, cos x) of every lane (see `crate::sincos`).

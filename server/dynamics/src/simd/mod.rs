@@ -8,16 +8,14 @@ pub(crate) mod crba_block_chain;
 pub(crate) mod crba_chain;
 pub mod data;
 mod forward;
-mod gravity;
 mod joint;
-mod joint_terms;
 mod lanes;
-mod rnea;
 mod transpose;
 mod transpose_avx2;
 
+use crate::algorithm::{gravity, rnea};
 pub use data::SimdData;
-use lanes::Lanes;
+pub use lanes::Lanes;
 pub use lanes::W;
 
 use std::mem::MaybeUninit;
@@ -271,11 +269,12 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
         } else {
             match op {
                 Operation::InverseDynamics | Operation::NonlinearEffects => {
-                    rnea::rnea_block::<AVX2>(model, loads, data);
+                    joint::update_turns::<AVX2>(model, data);
+                    rnea::newton_euler(model, loads, data);
                     // q̈ = 0 for nle, so its armature term vanishes.
-                    joint_terms::add_joint_terms(model, loads, data);
+                    rnea::add_joint_terms(model, loads, data);
                 }
-                Operation::Gravity => gravity::gravity_block(model, data),
+                Operation::Gravity => gravity::gravity_recursion(model, data),
                 Operation::MassMatrix => mass_matrix_block::<AVX2>(model, data, false),
                 Operation::ForwardDynamics => forward::forward_block::<AVX2>(model, loads, data),
             }
