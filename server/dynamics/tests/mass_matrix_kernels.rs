@@ -6,7 +6,7 @@
 mod common;
 
 use torqued_dynamics::algorithm::crba::{
-    mass_matrix_in_body_frames, mass_matrix_with_chain_kernel, uses_chain_kernel,
+    mass_matrix_by_recursion, mass_matrix_with_chain_kernel, uses_chain_kernel,
 };
 use torqued_dynamics::model::source::{load_model, LoadOptions};
 use torqued_dynamics::simd::{detected_isa, Isa};
@@ -51,7 +51,7 @@ fn chain_kernel_matches_the_body_frame_recursion() {
                         / if k % 2 == 0 { 1.0 } else { 5.0 }
                 })
                 .collect();
-            mass_matrix_in_body_frames(&model, &mut data, &q, &mut reference);
+            mass_matrix_by_recursion(&model, &mut data, &q, &mut reference);
             let norm = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let compare = |what: &str, values: &[f64]| {
                 for (i, (a, b)) in values.iter().zip(&reference).enumerate() {

@@ -1,17 +1,22 @@
 //! The joint-space mass matrix M(q) by the composite rigid body algorithm (Featherstone,
 //! "Rigid Body Dynamics Algorithms", ch. 6), in the same body frames as the Newton–Euler
-//! recursion: one outward pass for the joint transforms, then an inward pass that accumulates
-//! each body's composite inertia (mass, first mass moment and rotational inertia about the
-//! body origin, everything the joint carries) and, from it, the wrench a unit acceleration of
-//! the joint needs, carried down to the root to give column i of M.
+//! recursion: an inward pass that accumulates each body's composite inertia (mass, first mass
+//! moment and rotational inertia about the body origin, in body axes: everything the joint
+//! carries) and, from it, the wrench a unit acceleration of the joint needs, carried down to
+//! the root to give column i of M. Frames cross joints in the two steps of
+//! [`super::joint`]: the turn by q, then the constant rotation into the parent's axes. One
+//! text, [`composite_rigid_body`], for one configuration and for the lane blocks of a batch.
 
-use glam::{DMat3, DVec3};
 use nalgebra::DMatrix;
 
 use super::data::Data;
 use super::input::{check_call, InputError};
-use super::joint::joint_transform;
-use crate::model::{Model, Motion};
+use super::joint::{in_parent_axes, lever, turn_from_joint};
+use super::rnea::update_turns;
+use super::workspace::{Composite, Sym3, Workspace};
+use crate::model::{JointAxes, JointConstants, Model, Motion};
+use crate::real::Real;
+use crate::vec3::V3;
 
 /// M(q), symmetric positive definite, n × n (kg·m² for revolute pairs, kg for prismatic ones).
 /// Checks q; resizes nothing: `mass_matrix` must be n × n.
@@ -41,10 +46,10 @@ pub fn mass_matrix(
 /// symmetric, so column-major is the same). `q` must have `model.dof()` finite entries and
 /// `data` must fit the model. A chain of at most eight joints on a processor with AVX-512 or
 /// AVX2 runs the kernel with one joint per lane (`simd::crba_chain`), anything else
-/// [`mass_matrix_in_body_frames`].
+/// [`mass_matrix_by_recursion`].
 pub fn mass_matrix_unchecked(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
     if !mass_matrix_with_chain_kernel(model, crate::simd::detected_isa(), q, out) {
-        mass_matrix_in_body_frames(model, data, q, out);
+        mass_matrix_by_recursion(model, data, q, out);
     }
 }
 
@@ -77,94 +82,206 @@ pub fn uses_chain_kernel(model: &Model) -> bool {
     }
 }
 
-/// [`mass_matrix_unchecked`] by the body-frame recursion of the module's description, one
-/// body at a time (any tree, any instruction set).
-pub fn mass_matrix_in_body_frames(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
+/// [`mass_matrix_unchecked`] by [`composite_rigid_body`] on one configuration (any tree, any
+/// instruction set).
+pub fn mass_matrix_by_recursion(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
     let n = model.dof();
-    let (q, out) = (&q[..n], &mut out[..n * n]);
-    let joints = model.constants();
-    // Pairs of joints on different branches of a tree stay zero; the recursion writes the
-    // diagonal and every (joint, ancestor) pair.
-    out.fill(0.0);
-    for i in 0..n {
-        let slot = i + 1;
-        let joint = &joints[i];
-        let (rotation, translation) = joint_transform(joint, q[i]);
-        data.rotation[slot] = rotation;
-        data.translation[slot] = translation;
-        data.composite_mass[slot] = joint.mass;
-        data.composite_first_moment[slot] = joint.mass_com;
-        data.composite_inertia[slot] = joint.inertia_about_origin;
-    }
-    for i in (0..n).rev() {
-        let slot = i + 1;
-        let mass = data.composite_mass[slot];
-        let first_moment = data.composite_first_moment[slot];
-        let inertia = data.composite_inertia[slot];
-        // The wrench (force, moment about the origin) that accelerates the composite body by
-        // the joint's unit motion: rotation about z, or translation along z.
-        let (mut force, mut moment) = match joints[i].motion {
-            Motion::Revolute => (DVec3::Z.cross(first_moment), inertia.z_axis),
-            Motion::Prismatic => (DVec3::new(0.0, 0.0, mass), first_moment.cross(DVec3::Z)),
+    let work = &mut data.work;
+    work.input[..n].copy_from_slice(&q[..n]);
+    update_turns(model, work);
+    composite_rigid_body(model, work, &mut out[..n * n]);
+}
+
+/// M(q) for the configuration(s) in `data.input` (q only is read), row-major into `mass`
+/// (n · n); `data.turns` must already hold cos q and sin q.
+#[inline(always)]
+pub(crate) fn composite_rigid_body<T: Real>(
+    model: &Model,
+    data: &mut Workspace<T>,
+    mass: &mut [T],
+) {
+    let n = model.dof();
+    let joints = &model.constants()[..n];
+    for (composite, joint) in data.composites.iter_mut().zip(joints) {
+        *composite = Composite {
+            mass: T::splat(joint.mass),
+            first_moment: V3::splat(joint.mass_com),
+            inertia: Sym3::splat(&joint.inertia_about_origin),
         };
-        out[i * n + i] = along_axis(joints[i].motion, force, moment) + joints[i].armature;
-        // Down the chain: the same wrench at every ancestor's joint gives the column's entries.
+    }
+    // Entries of joints on different branches stay zero.
+    mass[..n * n].fill(T::ZERO);
+    for (i, joint) in joints.iter().enumerate().rev() {
+        let Composite {
+            mass: composite_mass,
+            first_moment,
+            inertia,
+        } = data.composites[i];
+        // The wrench (force, moment about the origin) that moves the composite body by the
+        // joint's unit motion: a turn about z, or a slide along z.
+        let (mut force, mut moment) = match joint.motion {
+            Motion::Revolute => (
+                V3 {
+                    x: -first_moment.y,
+                    y: first_moment.x,
+                    z: T::ZERO,
+                },
+                V3 {
+                    x: inertia.get(0, 2),
+                    y: inertia.get(1, 2),
+                    z: inertia.get(2, 2),
+                },
+            ),
+            Motion::Prismatic => (
+                V3 {
+                    x: T::ZERO,
+                    y: T::ZERO,
+                    z: composite_mass,
+                },
+                V3 {
+                    x: first_moment.y,
+                    y: -first_moment.x,
+                    z: T::ZERO,
+                },
+            ),
+        };
+        mass[i * n + i] = along_axis(joint.motion, &force, &moment) + T::splat(joint.armature);
+        // Down the chain: the same wrench at each ancestor's joint gives column i's entries.
         let mut j = i;
-        loop {
-            let slot_j = j + 1;
-            let parent = joints[j].parent_slot;
-            if parent == 0 {
-                break;
-            }
-            let rotation = data.rotation[slot_j];
-            force = rotation * force;
-            moment = rotation * moment + data.translation[slot_j].cross(force);
-            j = parent - 1;
-            let value = along_axis(joints[j].motion, force, moment);
-            out[i * n + j] = value;
-            out[j * n + i] = value;
+        while joints[j].parent_slot != 0 {
+            (force, moment) = wrench_in_parent(&joints[j], data, j, force, moment);
+            j = joints[j].parent_slot - 1;
+            let value = along_axis(joints[j].motion, &force, &moment);
+            mass[i * n + j] = value;
+            mass[j * n + i] = value;
         }
-        let parent = joints[i].parent_slot;
-        if parent > 0 {
-            add_to_parent(data, slot, parent, mass, first_moment, inertia);
+        if joint.parent_slot != 0 {
+            add_to_parent(joint, data, i);
         }
     }
 }
 
 /// The joint's share of a wrench: the moment about z (revolute) or the force along z.
 #[inline(always)]
-fn along_axis(motion: Motion, force: DVec3, moment: DVec3) -> f64 {
+fn along_axis<T: Real>(motion: Motion, force: &V3<T>, moment: &V3<T>) -> T {
     match motion {
         Motion::Revolute => moment.z,
         Motion::Prismatic => force.z,
     }
 }
 
-/// Adds body `slot`'s composite inertia, moved into the parent's frame, to the parent's.
+/// A wrench on body `i` (about its origin, in its axes) as the same wrench about the parent
+/// body's origin, in the parent's axes.
 #[inline(always)]
-fn add_to_parent(
-    data: &mut Data,
-    slot: usize,
-    parent: usize,
-    mass: f64,
-    first_moment: DVec3,
-    inertia: DMat3,
-) {
-    let rotation = data.rotation[slot];
-    let p = data.translation[slot];
-    let h = rotation * first_moment;
-    let rotated = rotation * inertia * rotation.transpose();
-    // About the parent's origin: I' + m(|p|² E − p pᵀ) + 2(p·h) E − p hᵀ − h pᵀ.
-    let shift = DMat3::from_diagonal(DVec3::splat(mass * p.length_squared() + 2.0 * p.dot(h)))
-        - outer(p, p * mass + h)
-        - outer(h, p);
-    data.composite_mass[parent] += mass;
-    data.composite_first_moment[parent] += h + p * mass;
-    data.composite_inertia[parent] += rotated + shift;
+fn wrench_in_parent<T: Real>(
+    joint: &JointConstants,
+    data: &Workspace<T>,
+    i: usize,
+    force: V3<T>,
+    moment: V3<T>,
+) -> (V3<T>, V3<T>) {
+    let (force, moment) = match joint.motion {
+        Motion::Revolute => {
+            let turn = data.turns[i];
+            (
+                turn_from_joint(turn.cos, turn.sin, force),
+                turn_from_joint(turn.cos, turn.sin, moment),
+            )
+        }
+        Motion::Prismatic => (force, moment),
+    };
+    let moment = if joint.at_parent_origin {
+        moment
+    } else {
+        lever(joint, data.q(i)).cross_add(force, moment)
+    };
+    (in_parent_axes(joint, force), in_parent_axes(joint, moment))
 }
 
-/// a bᵀ.
+/// Adds body `i`'s composite inertia, moved to the parent's origin and axes, to the parent's.
 #[inline(always)]
-fn outer(a: DVec3, b: DVec3) -> DMat3 {
-    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
+fn add_to_parent<T: Real>(joint: &JointConstants, data: &mut Workspace<T>, i: usize) {
+    let Composite {
+        mass,
+        mut first_moment,
+        mut inertia,
+    } = data.composites[i];
+    // Into the joint's zero-position axes.
+    if joint.motion == Motion::Revolute {
+        let turn = data.turns[i];
+        first_moment = turn_from_joint(turn.cos, turn.sin, first_moment);
+        inertia = inertia.turned_about_z(turn.cos, turn.sin);
+    }
+    // About the parent's origin (p: the joint origin there): I + (m|p|² + 2 p·h) E − p (m p +
+    // h)ᵀ − h pᵀ, and h + m p.
+    if !joint.at_parent_origin {
+        let p = lever(joint, data.q(i));
+        let p_dot_h = p.x.mul_add(
+            first_moment.x,
+            p.y.mul_add(first_moment.y, p.z * first_moment.z),
+        );
+        let p_squared = p.x.mul_add(p.x, p.y.mul_add(p.y, p.z * p.z));
+        let diagonal = mass.mul_add(p_squared, p_dot_h + p_dot_h);
+        let mp = p.times(mass);
+        let mp_h = mp + first_moment;
+        for a in 0..3 {
+            for b in a..3 {
+                let mut shift = p.component(a).neg_mul_add(
+                    *mp_h.component(b),
+                    -(*first_moment.component(a) * *p.component(b)),
+                );
+                if a == b {
+                    shift = shift + diagonal;
+                }
+                *inertia.get_mut(a, b) = inertia.get(a, b) + shift;
+            }
+        }
+        first_moment = first_moment + mp;
+    }
+    // Into the parent's axes, added to the parent's composite.
+    let parent = joint.parent_slot - 1;
+    let first_moment = in_parent_axes(joint, first_moment);
+    let target = &mut data.composites[parent];
+    target.mass = target.mass + mass;
+    target.first_moment = target.first_moment + first_moment;
+    match joint.axes {
+        JointAxes::SignedPermutation { source, sign } => {
+            // Axis k of the joint is the parent's axis source[k] times sign[k].
+            for a in 0..3 {
+                for b in a..3 {
+                    let entry = target.inertia.get_mut(source[a], source[b]);
+                    *entry = inertia
+                        .get(a, b)
+                        .mul_add(T::splat(sign[a] * sign[b]), *entry);
+                }
+            }
+        }
+        JointAxes::General => {
+            let r = &joint.parent_from_joint_rotation;
+            // r I rᵀ: first r I (full 3 × 3), then its products with r's rows.
+            let mut r_inertia = [[T::ZERO; 3]; 3];
+            for (a, row) in r_inertia.iter_mut().enumerate() {
+                for (b, value) in row.iter_mut().enumerate() {
+                    *value = inertia.get(2, b).mul_add(
+                        T::splat(r.col(2)[a]),
+                        inertia
+                            .get(1, b)
+                            .mul_add(T::splat(r.col(1)[a]), inertia.get(0, b).scale(r.col(0)[a])),
+                    );
+                }
+            }
+            for a in 0..3 {
+                for b in a..3 {
+                    let entry = target.inertia.get_mut(a, b);
+                    *entry = r_inertia[a][2].mul_add(
+                        T::splat(r.col(2)[b]),
+                        r_inertia[a][1].mul_add(
+                            T::splat(r.col(1)[b]),
+                            r_inertia[a][0].mul_add(T::splat(r.col(0)[b]), *entry),
+                        ),
+                    );
+                }
+            }
+        }
+    }
 }

@@ -4,15 +4,9 @@
 //! `model::axes`) followed, for a revolute joint, by Rz(q). Vectors cross a joint in two steps:
 //! r (pick and negate components, or a matrix product) and the turn by q (four fused
 //! operations); the inward pass only needs cos q and sin q kept from the outward one.
-//!
-//! [`joint_transform`] is the same transform as one rotation matrix and origin, for the
-//! one-configuration mass matrix in body frames.
-
-use glam::{DMat3, DVec3};
 
 use crate::model::{JointAxes, JointConstants, Motion};
 use crate::real::Real;
-use crate::sincos::sin_cos_one;
 use crate::vec3::{const_mat_mul, const_mat_mul_add, const_tr_mul, V3};
 
 /// Runs `$f::<A, B, C>($args)` with the permutation `$source` as constants, or `$general`
@@ -133,28 +127,5 @@ pub(crate) fn lever<T: Real>(joint: &JointConstants, q: T) -> V3<T> {
             z: lever.z + q,
             ..lever
         },
-    }
-}
-
-/// `parent_from_joint` of a dof at position `q`: for a revolute joint the constant rotation
-/// times Rz(q) (only the first two columns change), for a prismatic one the constant rotation
-/// and the origin moved by q along the joint axis.
-#[inline(always)]
-pub(crate) fn joint_transform(joint: &JointConstants, q: f64) -> (DMat3, DVec3) {
-    let rotation0 = joint.parent_from_joint_rotation;
-    let translation0 = joint.parent_from_joint_translation;
-    match joint.motion {
-        Motion::Revolute => {
-            let (s, c) = sin_cos_one(q);
-            (
-                DMat3::from_cols(
-                    rotation0.x_axis * c + rotation0.y_axis * s,
-                    rotation0.y_axis * c - rotation0.x_axis * s,
-                    rotation0.z_axis,
-                ),
-                translation0,
-            )
-        }
-        Motion::Prismatic => (rotation0, translation0 + rotation0.z_axis * q),
     }
 }

@@ -3,7 +3,6 @@
 //! code — and the variant is picked at run time from what the processor reports, so a binary
 //! built on one x86-64 machine runs correctly on another.
 
-mod crba;
 pub(crate) mod crba_block_chain;
 pub(crate) mod crba_chain;
 pub mod data;
@@ -308,7 +307,10 @@ fn mass_matrix_block<const AVX2: bool>(model: &Model, data: &mut SimdData, turns
             return;
         }
     }
-    crba::crba_block_with_turns(model, data)
+    // The matrix moves out of the workspace for the call (a pointer swap, no copy).
+    let mut mass = std::mem::take(&mut data.mass);
+    crate::algorithm::crba::composite_rigid_body(model, data, &mut mass);
+    data.mass = mass;
 }
 
 /// NaN in each lane where some value of `values` is NaN or infinite, 0 elsewhere: v · 0 summed
