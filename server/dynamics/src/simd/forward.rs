@@ -4,6 +4,7 @@
 //! configuration's).
 
 use super::data::SimdData;
+use super::instruction_set::InstructionSet;
 use super::lanes::Lanes;
 use crate::algorithm::rnea::{add_joint_terms, newton_euler};
 use crate::algorithm::tree_ldl;
@@ -12,21 +13,26 @@ use crate::model::Model;
 
 /// q̈ for the block held in `data.input` (`[q | q̇ | τ]`), into `data.tau`. Where M(q) is not
 /// positive definite the lane's q̈ is NaN (the reciprocal of a pivot that is not positive),
-/// which the block loop's finiteness check reports. `AVX2` as in `super::mass_matrix_block`.
+/// which the block loop's finiteness check reports.
 #[inline(always)]
-pub(crate) fn forward_block<const AVX2: bool>(model: &Model, loads: &Loads, data: &mut SimdData) {
+pub(crate) fn forward_block<I: InstructionSet>(
+    isa: I,
+    model: &Model,
+    loads: &Loads,
+    data: &mut SimdData,
+) {
     let n = model.dof();
     // The τ lanes move aside; Newton–Euler then runs at q̈ = 0, giving the nonlinear effects.
     data.rhs[..n].copy_from_slice(&data.input[2 * n..3 * n]);
     data.input[2 * n..3 * n].fill(Lanes::ZERO);
-    super::joint::update_turns::<AVX2>(model, data);
+    isa.update_turns(model, data);
     newton_euler(model, loads, data);
     add_joint_terms(model, loads, data);
     for (rhs, nle) in data.rhs[..n].iter_mut().zip(&data.tau[..n]) {
         *rhs = *rhs - *nle;
     }
     // Newton–Euler left cos q and sin q in `data.turns`.
-    super::mass_matrix_block::<AVX2>(model, data, true);
+    super::mass_matrix_block(isa, model, data);
     let tree = model.plan().sparsity();
     tree_ldl::factor(
         tree,

@@ -7,13 +7,16 @@ pub(crate) mod crba_block_chain;
 pub(crate) mod crba_chain;
 pub mod data;
 mod forward;
-mod joint;
+mod instruction_set;
 mod lanes;
 mod transpose;
 mod transpose_avx2;
 
 use crate::algorithm::{gravity, rnea};
 pub use data::SimdData;
+#[cfg(target_arch = "x86_64")]
+use instruction_set::{Avx2, Avx512};
+use instruction_set::{InstructionSet, Portable};
 pub use lanes::Lanes;
 pub use lanes::W;
 
@@ -194,22 +197,32 @@ fn dispatch<const LAYOUT_ONLY: bool>(
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        if isa == Isa::Avx512 && isa.supported() {
-            // SAFETY: the processor has every feature the function is compiled for.
-            return unsafe { blocks_avx512::<LAYOUT_ONLY>(model, data, op, loads, input, output) };
+        if isa == Isa::Avx512 {
+            if let Some(avx512) = Avx512::detect() {
+                // SAFETY: the processor has every feature the function is compiled for
+                // (`detect` checked them).
+                return unsafe {
+                    blocks_avx512::<LAYOUT_ONLY>(avx512, model, data, op, loads, input, output)
+                };
+            }
         }
-        if isa != Isa::Portable && Isa::Avx2.supported() {
-            // SAFETY: as above.
-            return unsafe { blocks_avx2::<LAYOUT_ONLY>(model, data, op, loads, input, output) };
+        if isa != Isa::Portable {
+            if let Some(avx2) = Avx2::detect() {
+                // SAFETY: as above.
+                return unsafe {
+                    blocks_avx2::<LAYOUT_ONLY>(avx2, model, data, op, loads, input, output)
+                };
+            }
         }
     }
     let _ = isa;
-    blocks::<LAYOUT_ONLY, false, false>(model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, _>(Portable, model, data, op, loads, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq,fma,avx2,avx")]
 fn blocks_avx512<const LAYOUT_ONLY: bool>(
+    isa: Avx512,
     model: &Model,
     data: &mut SimdData,
     op: Operation,
@@ -217,12 +230,13 @@ fn blocks_avx512<const LAYOUT_ONLY: bool>(
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    blocks::<LAYOUT_ONLY, true, false>(model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, _>(isa, model, data, op, loads, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,avx")]
 fn blocks_avx2<const LAYOUT_ONLY: bool>(
+    isa: Avx2,
     model: &Model,
     data: &mut SimdData,
     op: Operation,
@@ -230,14 +244,14 @@ fn blocks_avx2<const LAYOUT_ONLY: bool>(
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    blocks::<LAYOUT_ONLY, false, true>(model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, _>(isa, model, data, op, loads, input, output)
 }
 
-/// The block loop; inlined into each instruction-set variant above. `AVX512_LAYOUT` selects the
-/// shuffle transposition (only from the AVX-512 variant), `AVX2` the kernels written for AVX2
-/// (only from the AVX2 variant): sin and cos, and the mass matrix of a chain.
+/// The block loop, the same text for every instruction set `I` (inlined into each variant
+/// above, compiled with its features).
 #[inline(always)]
-fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
+fn blocks<const LAYOUT_ONLY: bool, I: InstructionSet>(
+    isa: I,
     model: &Model,
     data: &mut SimdData,
     op: Operation,
@@ -248,7 +262,7 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
     let stride = op.input_stride(model.dof());
     let count = input.len() / stride;
     let mut base = 0;
-    // v · 0 is 0 for every finite v and NaN for NaN or ±∞; NaN then stays: one fused
+    // Every input value is multiplied by zero and added into `poison`: one fused
     // operation per field vector marks any non-finite input.
     let mut poison = Lanes::ZERO;
     let n = model.dof();
@@ -259,8 +273,7 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
     }
     while base < count {
         prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
-        let valid =
-            load_block::<AVX512_LAYOUT, AVX2>(model, data, op, input, base, count, &mut poison);
+        let valid = load_block(isa, model, data, op, input, base, count, &mut poison);
         if LAYOUT_ONLY {
             for j in 0..n {
                 data.tau[j] = data.q(j) + data.qd(j);
@@ -268,14 +281,17 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
         } else {
             match op {
                 Operation::InverseDynamics | Operation::NonlinearEffects => {
-                    joint::update_turns::<AVX2>(model, data);
+                    isa.update_turns(model, data);
                     rnea::newton_euler(model, loads, data);
                     // q̈ = 0 for nle, so its armature term vanishes.
                     rnea::add_joint_terms(model, loads, data);
                 }
                 Operation::Gravity => gravity::gravity_recursion(model, data),
-                Operation::MassMatrix => mass_matrix_block::<AVX2>(model, data, false),
-                Operation::ForwardDynamics => forward::forward_block::<AVX2>(model, loads, data),
+                Operation::MassMatrix => {
+                    isa.update_turns(model, data);
+                    mass_matrix_block(isa, model, data);
+                }
+                Operation::ForwardDynamics => forward::forward_block(isa, model, loads, data),
             }
         }
         let results = if op == Operation::MassMatrix && !LAYOUT_ONLY {
@@ -284,28 +300,19 @@ fn blocks<const LAYOUT_ONLY: bool, const AVX512_LAYOUT: bool, const AVX2: bool>(
             &data.tau[..n]
         };
         // The results too: finite inputs can overflow (q̇ = 1e200 gives NaN/∞ in τ).
-        poison = poison + store_block::<AVX512_LAYOUT, AVX2>(results, output, base, valid);
+        let out = &mut output[base * results.len()..(base + valid) * results.len()];
+        poison = poison + isa.lanes_to_rows(results, out, valid);
         base += W;
     }
     poison.0.iter().all(|v| *v == 0.0)
 }
 
-/// M(q) for the block: the AVX2 chain kernel where `AVX2` and the model is a chain,
-/// otherwise the lane recursion. `turns_ready`: `data.turns` already hold cos q and sin q.
+/// M(q) for the block, `data.turns` already holding cos q and sin q: the instruction set's
+/// own chain kernel where it has one for the model, otherwise the composite rigid body text.
 #[inline(always)]
-fn mass_matrix_block<const AVX2: bool>(model: &Model, data: &mut SimdData, turns_ready: bool) {
-    if !turns_ready {
-        joint::update_turns::<AVX2>(model, data);
-    }
-    #[cfg(target_arch = "x86_64")]
-    if AVX2 {
-        if let Some(chain) = model.block_chain_constants() {
-            // SAFETY: AVX2 is true only in the block loop instantiated by `blocks_avx2`
-            // (directly, and through `forward::forward_block`), which `dispatch` calls only
-            // after the processor reported AVX2 and FMA, the features the kernel needs.
-            unsafe { crba_block_chain::mass_matrix_block(chain, data) };
-            return;
-        }
+pub(crate) fn mass_matrix_block<I: InstructionSet>(isa: I, model: &Model, data: &mut SimdData) {
+    if isa.chain_mass_matrix(model, data) {
+        return;
     }
     // The matrix moves out of the workspace for the call (a pointer swap, no copy).
     let mut mass = std::mem::take(&mut data.mass);
@@ -316,7 +323,7 @@ fn mass_matrix_block<const AVX2: bool>(model: &Model, data: &mut SimdData, turns
 /// NaN in each lane where some value of `values` is NaN or infinite, 0 elsewhere: v · 0 summed
 /// in four independent chains rather than one chain of n² dependent operations.
 #[inline(always)]
-fn poison_of(values: &[Lanes]) -> Lanes {
+pub(crate) fn poison_of(values: &[Lanes]) -> Lanes {
     let mut marks = [Lanes::ZERO; 4];
     let mut chunks = values.chunks_exact(4);
     for chunk in &mut chunks {
@@ -357,8 +364,10 @@ fn prefetch_ahead(input: &[f64], start: usize, len: usize) {
 
 /// Wire layout → lanes for the block starting at configuration `base`; returns how many lanes
 /// hold real configurations (the rest repeat the last one).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn load_block<const AVX512_LAYOUT: bool, const AVX2: bool>(
+fn load_block<I: InstructionSet>(
+    isa: I,
     model: &Model,
     data: &mut SimdData,
     op: Operation,
@@ -371,28 +380,12 @@ fn load_block<const AVX512_LAYOUT: bool, const AVX2: bool>(
     let valid = (count - base).min(W);
     if valid == W {
         let block = &input[base * stride..(base + W) * stride];
-        #[cfg(target_arch = "x86_64")]
-        if AVX512_LAYOUT {
-            // SAFETY: only the AVX-512 variant, run after the processor reported AVX-512,
-            // instantiates this with AVX512_LAYOUT.
-            unsafe { transpose::rows_to_lanes(block, stride, &mut data.input, poison) };
-            return valid;
-        }
-        #[cfg(target_arch = "x86_64")]
-        if AVX2 {
-            // SAFETY: as in `store_block`.
-            unsafe { transpose_avx2::rows_to_lanes(block, stride, &mut data.input, poison) };
-            return valid;
-        }
-        // A full block: gather each field's lanes and store them as one vector.
-        for f in 0..stride {
-            data.input[f] = Lanes(std::array::from_fn(|l| block[l * stride + f]));
-        }
+        isa.rows_to_lanes(block, stride, &mut data.input, poison);
     } else {
         load_partial_block(&input[base * stride..], stride, valid, &mut data.input);
-    }
-    for field in &data.input[..stride] {
-        *poison = field.mul_add(Lanes::ZERO, *poison);
+        for field in &data.input[..stride] {
+            *poison = field.mul_add(Lanes::ZERO, *poison);
+        }
     }
     valid
 }
@@ -412,40 +405,11 @@ fn load_partial_block(rows: &[f64], stride: usize, valid: usize, lanes: &mut [La
     }
 }
 
-/// Lanes → wire layout for the `valid` real configurations of the block at `base`: `results`
-/// holds one vector per output value of a configuration. Returns the finiteness marks of the
-/// results (see [`poison_of`]).
-#[inline(always)]
-fn store_block<const AVX512_LAYOUT: bool, const AVX2: bool>(
-    results: &[Lanes],
-    output: &mut [MaybeUninit<f64>],
-    base: usize,
-    valid: usize,
-) -> Lanes {
-    let width = results.len();
-    let out = &mut output[base * width..(base + valid) * width];
-    #[cfg(target_arch = "x86_64")]
-    if AVX2 && valid == W {
-        // SAFETY: AVX2 is true only in the block loop of the AVX2 variant, which `dispatch`
-        // runs only after the processor reported AVX2 and FMA.
-        return unsafe { transpose_avx2::lanes_to_rows(results, width, out) };
-    }
-    let marks = poison_of(results);
-    #[cfg(target_arch = "x86_64")]
-    if AVX512_LAYOUT {
-        // SAFETY: as in `load_block`.
-        unsafe { transpose::lanes_to_rows(results, width, out, valid) };
-        return marks;
-    }
-    store_rows(results, out, valid);
-    marks
-}
-
 /// Lanes → rows one value at a time, for the block's first `valid` configurations. Out of
 /// line, as [`load_partial_block`] (it also stores the full blocks of the portable variant,
 /// where one call per block is small beside the block's work).
 #[inline(never)]
-fn store_rows(results: &[Lanes], out: &mut [MaybeUninit<f64>], valid: usize) {
+pub(crate) fn store_rows(results: &[Lanes], out: &mut [MaybeUninit<f64>], valid: usize) {
     let width = results.len();
     for l in 0..valid {
         let row = &mut out[l * width..][..width];
