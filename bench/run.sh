@@ -3,9 +3,11 @@
 # model, ROUNDS alternating rounds of Pinocchio (bench/pinocchio_bench) and `torqued bench`
 # (one configuration and a batch of 4096, one thread) for RNEA, gravity, M, nonlinear effects
 # and forward dynamics (Pinocchio's ABA). One JSON line per measurement, into OUT; then
-# `bench/tables.py OUT` prints the results page's tables from those lines.
+# `bench/tables.py OUT` prints the results page's tables from those lines. With several
+# BINDIRs (builds of different commits), every round runs each of them in turn, and the
+# tables compare them too.
 #
-#   bench/run.sh ROUNDS OUT [BINDIR]
+#   bench/run.sh ROUNDS OUT [BINDIR ...]
 #
 # Needs: a release build (`cargo build --release`, BINDIR defaults to target/release), and
 # PINOCCHIO_VENV, a virtual environment with `pip install pin example-robot-data`, for which
@@ -16,7 +18,8 @@
 set -euo pipefail
 rounds=$1
 out=$2
-bin=${3:-target/release}
+shift 2
+bins=("${@:-target/release}")
 venv=${PINOCCHIO_VENV:?set PINOCCHIO_VENV to a venv with pin and example-robot-data}
 pinocchio=bench/pinocchio_bench/pinocchio_bench
 [ -x "$pinocchio" ] || bench/pinocchio_bench/build.sh "$venv"
@@ -34,12 +37,16 @@ echo "{\"date\": \"$(date -u +%F)\", \"commit\": \"$commit\", \"machine\": \"$ma
 for round in $(seq 1 "$rounds"); do
   for entry in "${models[@]}"; do
     read -r name urdf <<< "$entry"
+    # BENCH_MODELS="panda talos" runs those only.
+    [[ -z "${BENCH_MODELS:-}" || " $BENCH_MODELS " == *" $name "* ]] || continue
     echo "{\"round\": $round, \"name\": \"$name\", \"pinocchio\": $("$pinocchio" "$urdf" 1)}" >> "$out"
-    for op in rnea gravity mass-matrix nle forward; do
-      for batch in 1 4096; do
-        line=$("$bin/torqued" bench --model "$urdf" --mimic-independent --op "$op" \
-          --batch "$batch" --threads 1 --seconds 1 --json)
-        echo "{\"round\": $round, \"name\": \"$name\", \"torqued\": $line}" >> "$out"
+    for bin in "${bins[@]}"; do
+      for op in rnea gravity mass-matrix nle forward; do
+        for batch in 1 4096; do
+          line=$("$bin/torqued" bench --model "$urdf" --mimic-independent --op "$op" \
+            --batch "$batch" --threads 1 --seconds 1 --json)
+          echo "{\"round\": $round, \"name\": \"$name\", \"build\": \"$bin\", \"torqued\": $line}" >> "$out"
+        done
       done
     done
   done
