@@ -2,11 +2,11 @@
 //!
 //! From smallest to largest, for a server with workers:
 //! - below [`SIMD_FROM`] configurations: the scalar kernel, at once;
-//! - below [`SERVICE_BITE`]: the lane kernels, at once, on the service thread;
-//! - below [`SERVICE_SHARES_FROM`]: the service thread alone, in bites of [`SERVICE_BITE`]
+//! - below [`SERVICE_CHUNK`]: the lane kernels, at once, on the service thread;
+//! - below [`SERVICE_SHARES_FROM`]: the service thread alone, in chunks of [`SERVICE_CHUNK`]
 //!   between which it answers other requests;
 //! - from [`SERVICE_SHARES_FROM`] on: shared with the pool's workers (the service thread helps
-//!   in bites of [`SERVICE_BITE`]).
+//!   in chunks of [`SERVICE_CHUNK`]).
 //!
 //! In process, [`crate::pool::Pool::evaluate`] shares a batch from [`POOL_SHARES_FROM`] on.
 
@@ -22,10 +22,10 @@ pub const POOL_SHARES_FROM: usize = 256;
 /// Configurations the service thread evaluates at a time while a large batch is in progress,
 /// so that a control loop's request waits at most that long; batches from this size on are
 /// not evaluated at once.
-pub const SERVICE_BITE: usize = 256;
+pub const SERVICE_CHUNK: usize = 256;
 
 /// The server shares batches from this size on with the pool's workers; smaller ones of at
-/// least [`SERVICE_BITE`] are evaluated by the service thread alone, bite by bite. On a small
+/// least [`SERVICE_CHUNK`] are evaluated by the service thread alone, chunk by chunk. On a small
 /// machine a worker woken for a few tens of microseconds of work competes with the service
 /// thread and the waiting client for the cores (measured: 1024-batch round trips 85–90 µs
 /// shared, 68–70 µs on the service thread alone).
@@ -35,7 +35,7 @@ pub const SERVICE_SHARES_FROM: usize = 2048;
 /// kernels, rounded up (Panda, one core, `torqued bench --op … --batch 4096 --threads 1`: RNEA
 /// 37 ns, mass matrix 70 ns, forward dynamics 108 ns per configuration; forward dynamics kept
 /// at 4, measured at 120 ns before the lane permutations got faster): the service thread's
-/// bites and sharing threshold shrink by it, so that a control loop's request waits no longer
+/// chunks and sharing threshold shrink by it, so that a control loop's request waits no longer
 /// behind a large batch of them.
 pub fn cost_scale(op: Operation) -> usize {
     match op {
@@ -45,9 +45,9 @@ pub fn cost_scale(op: Operation) -> usize {
     }
 }
 
-/// [`SERVICE_BITE`] for `op`.
+/// [`SERVICE_CHUNK`] for `op`.
 pub fn service_bite(op: Operation) -> usize {
-    SERVICE_BITE / cost_scale(op)
+    SERVICE_CHUNK / cost_scale(op)
 }
 
 /// [`SERVICE_SHARES_FROM`] for `op`.

@@ -4,15 +4,15 @@
 //! moment and rotational inertia about the body origin, in body axes: everything the joint
 //! carries) and, from it, the wrench a unit acceleration of the joint needs, carried down to
 //! the root to give column i of M. Frames cross joints in the two steps of
-//! [`super::joint`]: the turn by q, then the constant rotation into the parent's axes. One
-//! text, [`composite_rigid_body`], for one configuration and for the lane blocks of a batch.
+//! `algorithm::joint`: the turn by q, then the constant rotation into the parent's axes. One
+//! text, `composite_rigid_body`, for one configuration and for the lane blocks of a batch.
 
 use nalgebra::DMatrix;
 
 use super::data::Data;
 use super::input::{check_call, InputError};
 use super::joint::{in_parent_axes, lever, turn_from_joint};
-use super::rnea::update_turns;
+use super::rnea::update_cos_sin;
 use super::workspace::{Composite, Sym3, Workspace};
 use crate::model::{JointAxes, JointConstants, Model, Motion};
 use crate::real::Real;
@@ -45,7 +45,7 @@ pub fn mass_matrix(
 /// The kernel behind [`mass_matrix`]: writes M(q) row-major into `out` (n · n values; M is
 /// symmetric, so column-major is the same). `q` must have `model.dof()` finite entries and
 /// `data` must fit the model. A chain of at most eight joints on a processor with AVX-512 or
-/// AVX2 runs the kernel with one joint per lane (`simd::crba_chain`), anything else
+/// AVX2 runs the kernel with one joint per lane (`simd::chain_mass_matrix_joints_in_lanes`), anything else
 /// [`mass_matrix_by_recursion`].
 pub fn mass_matrix_unchecked(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
     if !mass_matrix_with_chain_kernel(model, crate::simd::detected_isa(), q, out) {
@@ -64,7 +64,12 @@ pub fn mass_matrix_with_chain_kernel(
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     if let Some(chain) = model.chain_constants() {
-        return crate::simd::crba_chain::mass_matrix_chain_on(isa, chain, &q[..model.dof()], out);
+        return crate::simd::chain_mass_matrix_joints_in_lanes::mass_matrix_chain_on(
+            isa,
+            chain,
+            &q[..model.dof()],
+            out,
+        );
     }
     let _ = (model, isa, q, out);
     false
@@ -82,18 +87,18 @@ pub fn uses_chain_kernel(model: &Model) -> bool {
     }
 }
 
-/// [`mass_matrix_unchecked`] by [`composite_rigid_body`] on one configuration (any tree, any
+/// [`mass_matrix_unchecked`] by `composite_rigid_body` on one configuration (any tree, any
 /// instruction set).
 pub fn mass_matrix_by_recursion(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
     let n = model.dof();
     let work = &mut data.work;
     work.input[..n].copy_from_slice(&q[..n]);
-    update_turns(model, work);
+    update_cos_sin(model, work);
     composite_rigid_body(model, work, &mut out[..n * n]);
 }
 
 /// M(q) for the configuration(s) in `data.input` (q only is read), row-major into `mass`
-/// (n · n); `data.turns` must already hold cos q and sin q.
+/// (n · n); `data.cos_sin` must already hold cos q and sin q.
 #[inline(always)]
 pub(crate) fn composite_rigid_body<T: Real>(
     model: &Model,
@@ -182,7 +187,7 @@ fn wrench_in_parent<T: Real>(
 ) -> (V3<T>, V3<T>) {
     let (force, moment) = match joint.motion {
         Motion::Revolute => {
-            let turn = data.turns[i];
+            let turn = data.cos_sin[i];
             (
                 turn_from_joint(turn.cos, turn.sin, force),
                 turn_from_joint(turn.cos, turn.sin, moment),
@@ -208,7 +213,7 @@ fn add_to_parent<T: Real>(joint: &JointConstants, data: &mut Workspace<T>, i: us
     } = data.composites[i];
     // Into the joint's zero-position axes.
     if joint.motion == Motion::Revolute {
-        let turn = data.turns[i];
+        let turn = data.cos_sin[i];
         first_moment = turn_from_joint(turn.cos, turn.sin, first_moment);
         inertia = inertia.turned_about_z(turn.cos, turn.sin);
     }

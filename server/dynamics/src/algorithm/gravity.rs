@@ -2,12 +2,12 @@
 //! the same uniform acceleration −g, so the wrench through joint i is (M_i a_i, h_i × a_i), where
 //! M_i is the mass carried by the joint and h_i the first mass moment of everything it carries
 //! about its origin. One outward pass for the rotations, one inward pass for h; one text,
-//! [`gravity_recursion`], for one configuration and for the lane blocks of a batch.
+//! `gravity_recursion`, for one configuration and for the lane blocks of a batch.
 
 use super::data::Data;
 use super::input::{check_call, InputError};
 use super::joint::{add_in_parent_axes, lever, to_joint_axes, turn_from_joint, turn_to_joint};
-use super::workspace::{Turn, Workspace};
+use super::workspace::{CosSin, Workspace};
 use crate::model::{Model, Motion};
 use crate::real::Real;
 use crate::vec3::V3;
@@ -34,7 +34,7 @@ pub fn gravity_unchecked(model: &Model, data: &mut Data, q: &[f64], tau: &mut [f
 }
 
 /// g(q) for the configuration(s) in `data.input` (q), into `data.tau`; leaves cos q and sin q
-/// in `data.turns`. The first moment of each subtree travels in `bodies[..].moment`.
+/// in `data.cos_sin`. The first moment of each subtree travels in `bodies[..].moment`.
 #[inline(always)]
 pub(crate) fn gravity_recursion<T: Real>(model: &Model, data: &mut Workspace<T>) {
     let n = model.dof();
@@ -45,7 +45,7 @@ pub(crate) fn gravity_recursion<T: Real>(model: &Model, data: &mut Workspace<T>)
         let accel = match joint.motion {
             Motion::Revolute => {
                 let (sin, cos) = data.q(i).sin_cos();
-                data.turns[i] = Turn { cos, sin };
+                data.cos_sin[i] = CosSin { cos, sin };
                 turn_to_joint(cos, sin, accel)
             }
             Motion::Prismatic => accel,
@@ -61,7 +61,7 @@ pub(crate) fn gravity_recursion<T: Real>(model: &Model, data: &mut Workspace<T>)
         let first_moment_zero = match joint.motion {
             Motion::Revolute => {
                 data.tau[i] = first_moment.x.mul_sub(accel.y, first_moment.y * accel.x);
-                let Turn { cos, sin } = data.turns[i];
+                let CosSin { cos, sin } = data.cos_sin[i];
                 turn_from_joint(cos, sin, first_moment)
             }
             Motion::Prismatic => {

@@ -1,13 +1,13 @@
 //! Inverse dynamics by the recursive Newton–Euler algorithm (Craig, ch. 6): outward iteration
 //! of body velocities and accelerations, the Newton and Euler equations of each body, inward
 //! iteration of forces and moments, projection on the joint axis; gravity enters as an
-//! acceleration −g of the fixed base. One text, [`newton_euler`], for one configuration (`f64`)
+//! acceleration −g of the fixed base. One text, `newton_euler`, for one configuration (`f64`)
 //! and for the lane blocks of a batch.
 
 use super::data::Data;
 use super::input::{check_call, InputError};
 use super::joint::{add_in_parent_axes, lever, to_joint_axes, turn_from_joint, turn_to_joint};
-use super::workspace::{Turn, Workspace};
+use super::workspace::{CosSin, Workspace};
 use crate::loads::Loads;
 use crate::model::{Model, Motion};
 use crate::real::Real;
@@ -74,20 +74,20 @@ pub fn rnea_loaded_unchecked(
     work.input[..n].copy_from_slice(&q[..n]);
     work.input[n..2 * n].copy_from_slice(&qd[..n]);
     work.input[2 * n..3 * n].copy_from_slice(&qdd[..n]);
-    update_turns(model, work);
+    update_cos_sin(model, work);
     newton_euler(model, loads, work);
     add_joint_terms(model, loads, work);
     tau[..n].copy_from_slice(&work.tau[..n]);
 }
 
-/// cos q and sin q of every revolute joint, into `data.turns` (one configuration; the lane
+/// cos q and sin q of every revolute joint, into `data.cos_sin` (one configuration; the lane
 /// kernels use their instruction set's own).
 #[inline(always)]
-pub(crate) fn update_turns<T: Real>(model: &Model, data: &mut Workspace<T>) {
+pub(crate) fn update_cos_sin<T: Real>(model: &Model, data: &mut Workspace<T>) {
     for (i, joint) in model.constants().iter().enumerate() {
         if joint.motion == Motion::Revolute {
             let (sin, cos) = data.q(i).sin_cos();
-            data.turns[i] = Turn { cos, sin };
+            data.cos_sin[i] = CosSin { cos, sin };
         }
     }
 }
@@ -110,14 +110,14 @@ pub(crate) fn add_joint_terms<T: Real>(model: &Model, loads: &Loads, data: &mut 
 }
 
 /// τ of the rigid bodies for the configuration(s) in `data.input` (`[q | q̇ | q̈]`), into
-/// `data.tau`; `data.turns` must hold cos q and sin q of the revolute joints. The joint-side
-/// terms (armature, friction) are [`add_joint_terms`]'s.
+/// `data.tau`; `data.cos_sin` must hold cos q and sin q of the revolute joints. The joint-side
+/// terms (armature, friction) are `add_joint_terms`'s.
 ///
 /// Each body's Newton–Euler wrench is taken about the body-frame origin rather than the centre
 /// of mass (inertia moved there by the parallel-axis theorem when the model is built):
 /// f = m a + ω̇ × h + ω × (ω × h), n = I_o ω̇ + ω × (I_o ω) + h × a with h = m c — Craig's
 /// equations with fewer operations, every product fused. The parent's motion is first read in
-/// the joint's zero-position axes (see [`super::joint`]), where the joint origin's
+/// the joint's zero-position axes (see `algorithm::joint`), where the joint origin's
 /// acceleration is formed, then turned by q.
 #[inline(always)]
 pub(crate) fn newton_euler<T: Real>(model: &Model, loads: &Loads, data: &mut Workspace<T>) {
@@ -143,7 +143,7 @@ pub(crate) fn newton_euler<T: Real>(model: &Model, loads: &Loads, data: &mut Wor
         };
         let (omega, omega_dot, accel) = match joint.motion {
             Motion::Revolute => {
-                let Turn { cos, sin } = data.turns[i];
+                let CosSin { cos, sin } = data.cos_sin[i];
                 let omega_in = turn_to_joint(cos, sin, w);
                 let omega_dot_in = turn_to_joint(cos, sin, w_dot);
                 (
@@ -204,7 +204,7 @@ pub(crate) fn newton_euler<T: Real>(model: &Model, loads: &Loads, data: &mut Wor
         let (force_zero, moment_zero) = match joint.motion {
             Motion::Revolute => {
                 data.tau[i] = moment.z;
-                let Turn { cos, sin } = data.turns[i];
+                let CosSin { cos, sin } = data.cos_sin[i];
                 (
                     turn_from_joint(cos, sin, force),
                     turn_from_joint(cos, sin, moment),

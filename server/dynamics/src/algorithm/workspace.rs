@@ -21,7 +21,7 @@ pub(crate) struct Body<T = Lanes> {
 
 /// cos q and sin q of a revolute joint, kept by the outward pass for the inward one.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Turn<T = Lanes> {
+pub(crate) struct CosSin<T = Lanes> {
     pub(crate) cos: T,
     pub(crate) sin: T,
 }
@@ -89,9 +89,9 @@ pub struct Workspace<T = Lanes> {
     /// The block's inputs, one vector per wire field: q, then q̇, then q̈ (gravity: q only).
     pub(crate) input: Vec<T>,
     pub(crate) tau: Vec<T>,
-    pub(crate) turns: Vec<Turn<T>>,
-    /// The turns of a chain's re-chosen frames (`crba_block_chain`): q plus a constant.
-    pub(crate) chain_turns: Vec<Turn<T>>,
+    pub(crate) cos_sin: Vec<CosSin<T>>,
+    /// The turns of a chain's re-chosen frames (`chain_mass_matrix_avx2_blocks`): q plus a constant.
+    pub(crate) chain_cos_sin: Vec<CosSin<T>>,
     pub(crate) bodies: Vec<Body<T>>,
     /// Composite bodies, by dof (mass matrix).
     pub(crate) composites: Vec<Composite<T>>,
@@ -119,15 +119,15 @@ impl<T: Real> Workspace<T> {
         Workspace {
             input: vec![T::ZERO; 3 * n],
             tau: vec![T::ZERO; n],
-            turns: vec![
-                Turn {
+            cos_sin: vec![
+                CosSin {
                     cos: T::splat(1.0),
                     sin: T::ZERO,
                 };
                 n
             ],
-            chain_turns: vec![
-                Turn {
+            chain_cos_sin: vec![
+                CosSin {
                     cos: T::splat(1.0),
                     sin: T::ZERO,
                 };

@@ -194,7 +194,9 @@ impl Model {
 
     /// A chain of at most eight joints: the constants of its mass-matrix kernel.
     #[cfg(target_arch = "x86_64")]
-    pub(crate) fn chain_constants(&self) -> Option<&crate::simd::crba_chain::ChainConstants> {
+    pub(crate) fn chain_constants(
+        &self,
+    ) -> Option<&crate::simd::chain_mass_matrix_joints_in_lanes::ChainConstants> {
         self.plan.chain.as_ref()
     }
 
@@ -202,7 +204,7 @@ impl Model {
     #[cfg(target_arch = "x86_64")]
     pub(crate) fn block_chain_constants(
         &self,
-    ) -> Option<&crate::simd::crba_block_chain::BlockChainConstants> {
+    ) -> Option<&crate::simd::chain_mass_matrix_avx2_blocks::BlockChainConstants> {
         self.plan.block_chain.as_ref()
     }
 

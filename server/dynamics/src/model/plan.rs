@@ -12,10 +12,10 @@ pub struct Plan {
     pub(crate) sparsity: TreeSparsity,
     /// A chain of at most eight joints: the constants of its mass-matrix kernel.
     #[cfg(target_arch = "x86_64")]
-    pub(crate) chain: Option<crate::simd::crba_chain::ChainConstants>,
+    pub(crate) chain: Option<crate::simd::chain_mass_matrix_joints_in_lanes::ChainConstants>,
     /// A chain of any length: the constants of its mass-matrix kernel for blocks.
     #[cfg(target_arch = "x86_64")]
-    pub(crate) block_chain: Option<crate::simd::crba_block_chain::BlockChainConstants>,
+    pub(crate) block_chain: Option<crate::simd::chain_mass_matrix_avx2_blocks::BlockChainConstants>,
 }
 
 impl Plan {
@@ -25,9 +25,11 @@ impl Plan {
         Plan {
             sparsity: TreeSparsity::new(&parents),
             #[cfg(target_arch = "x86_64")]
-            chain: crate::simd::crba_chain::ChainConstants::of(constants),
+            chain: crate::simd::chain_mass_matrix_joints_in_lanes::ChainConstants::of(constants),
             #[cfg(target_arch = "x86_64")]
-            block_chain: crate::simd::crba_block_chain::BlockChainConstants::of(constants),
+            block_chain: crate::simd::chain_mass_matrix_avx2_blocks::BlockChainConstants::of(
+                constants,
+            ),
         }
     }
 

@@ -280,7 +280,7 @@ impl Pool {
         }
     }
 
-    /// Evaluates on the calling thread alone, whatever the size (for example one bite of a
+    /// Evaluates on the calling thread alone, whatever the size (for example one chunk of a
     /// batch the caller interleaves with other work). Returns whether every input and result was
     /// finite.
     pub fn evaluate_here(

@@ -25,13 +25,13 @@ pub(crate) fn forward_block<I: InstructionSet>(
     // The τ lanes move aside; Newton–Euler then runs at q̈ = 0, giving the nonlinear effects.
     data.rhs[..n].copy_from_slice(&data.input[2 * n..3 * n]);
     data.input[2 * n..3 * n].fill(Lanes::ZERO);
-    isa.update_turns(model, data);
+    isa.update_cos_sin(model, data);
     newton_euler(model, loads, data);
     add_joint_terms(model, loads, data);
     for (rhs, nle) in data.rhs[..n].iter_mut().zip(&data.tau[..n]) {
         *rhs = *rhs - *nle;
     }
-    // Newton–Euler left cos q and sin q in `data.turns`.
+    // Newton–Euler left cos q and sin q in `data.cos_sin`.
     super::mass_matrix_block(isa, model, data);
     let tree = model.plan().sparsity();
     tree_ldl::factor(

@@ -11,28 +11,34 @@
 
 use std::mem::MaybeUninit;
 
-use super::data::{SimdData, Turn};
+use super::data::{CosSin, SimdData};
 use super::lanes::{lanes_sin_cos, Lanes, W};
 use crate::model::{Model, Motion};
 
 /// The primitives of one instruction set.
 pub(crate) trait InstructionSet: Copy {
     /// A full block of `W` wire rows of `stride` values into `lanes[..stride]`, and the
-    /// finiteness marks of every value added to `poison` (v · 0: NaN where one is not finite).
-    fn rows_to_lanes(self, block: &[f64], stride: usize, lanes: &mut [Lanes], poison: &mut Lanes);
+    /// finiteness marks of every value added to `non_finite` (v · 0: NaN where one is not finite).
+    fn rows_to_lanes(
+        self,
+        block: &[f64],
+        stride: usize,
+        lanes: &mut [Lanes],
+        non_finite: &mut Lanes,
+    );
 
     /// `results` (one vector per output value) into the first `valid` rows of `out`, each of
     /// `results.len()` values, every one of them written and none read; returns the
     /// finiteness marks of the results.
     fn lanes_to_rows(self, results: &[Lanes], out: &mut [MaybeUninit<f64>], valid: usize) -> Lanes;
 
-    /// cos q and sin q of every revolute joint of the block into `data.turns`.
+    /// cos q and sin q of every revolute joint of the block into `data.cos_sin`.
     #[inline(always)]
-    fn update_turns(self, model: &Model, data: &mut SimdData) {
+    fn update_cos_sin(self, model: &Model, data: &mut SimdData) {
         for (i, joint) in model.constants().iter().enumerate() {
             if joint.motion == Motion::Revolute {
                 let (sin, cos) = lanes_sin_cos(data.q(i));
-                data.turns[i] = Turn { cos, sin };
+                data.cos_sin[i] = CosSin { cos, sin };
             }
         }
     }
@@ -52,19 +58,25 @@ pub(crate) struct Portable;
 
 impl InstructionSet for Portable {
     #[inline(always)]
-    fn rows_to_lanes(self, block: &[f64], stride: usize, lanes: &mut [Lanes], poison: &mut Lanes) {
+    fn rows_to_lanes(
+        self,
+        block: &[f64],
+        stride: usize,
+        lanes: &mut [Lanes],
+        non_finite: &mut Lanes,
+    ) {
         // Gather each field's lanes and store them as one vector.
         for f in 0..stride {
             lanes[f] = Lanes(std::array::from_fn(|l| block[l * stride + f]));
         }
         for field in &lanes[..stride] {
-            *poison = field.mul_add(Lanes::ZERO, *poison);
+            *non_finite = field.mul_add(Lanes::ZERO, *non_finite);
         }
     }
 
     #[inline(always)]
     fn lanes_to_rows(self, results: &[Lanes], out: &mut [MaybeUninit<f64>], valid: usize) -> Lanes {
-        let marks = super::poison_of(results);
+        let marks = super::non_finite_marks_of(results);
         super::store_rows(results, out, valid);
         marks
     }
@@ -86,15 +98,21 @@ impl Avx512 {
 #[cfg(target_arch = "x86_64")]
 impl InstructionSet for Avx512 {
     #[inline(always)]
-    fn rows_to_lanes(self, block: &[f64], stride: usize, lanes: &mut [Lanes], poison: &mut Lanes) {
+    fn rows_to_lanes(
+        self,
+        block: &[f64],
+        stride: usize,
+        lanes: &mut [Lanes],
+        non_finite: &mut Lanes,
+    ) {
         // SAFETY: a value of Avx512 exists only where the processor reported AVX-512 F, VL
         // and DQ, FMA and AVX2 (`Avx512::detect`), a superset of what this is compiled for.
-        unsafe { super::transpose::rows_to_lanes(block, stride, lanes, poison) }
+        unsafe { super::transpose::rows_to_lanes(block, stride, lanes, non_finite) }
     }
 
     #[inline(always)]
     fn lanes_to_rows(self, results: &[Lanes], out: &mut [MaybeUninit<f64>], valid: usize) -> Lanes {
-        let marks = super::poison_of(results);
+        let marks = super::non_finite_marks_of(results);
         // SAFETY: as in `rows_to_lanes`.
         unsafe { super::transpose::lanes_to_rows(results, results.len(), out, valid) };
         marks
@@ -117,10 +135,16 @@ impl Avx2 {
 #[cfg(target_arch = "x86_64")]
 impl InstructionSet for Avx2 {
     #[inline(always)]
-    fn rows_to_lanes(self, block: &[f64], stride: usize, lanes: &mut [Lanes], poison: &mut Lanes) {
+    fn rows_to_lanes(
+        self,
+        block: &[f64],
+        stride: usize,
+        lanes: &mut [Lanes],
+        non_finite: &mut Lanes,
+    ) {
         // SAFETY: a value of Avx2 exists only where the processor reported AVX2 and FMA
         // (`Avx2::detect`), the features this is compiled for.
-        unsafe { super::transpose_avx2::rows_to_lanes(block, stride, lanes, poison) }
+        unsafe { super::transpose_avx2::rows_to_lanes(block, stride, lanes, non_finite) }
     }
 
     #[inline(always)]
@@ -133,10 +157,10 @@ impl InstructionSet for Avx2 {
     }
 
     #[inline(always)]
-    fn update_turns(self, model: &Model, data: &mut SimdData) {
+    fn update_cos_sin(self, model: &Model, data: &mut SimdData) {
         for (i, joint) in model.constants().iter().enumerate() {
             if joint.motion == Motion::Revolute {
-                let Turn { cos, sin } = &mut data.turns[i];
+                let CosSin { cos, sin } = &mut data.cos_sin[i];
                 // SAFETY: as in `rows_to_lanes`. Same results as the portable form, to the bit.
                 unsafe { crate::sincos::avx2::sin_cos8(&data.input[i].0, &mut sin.0, &mut cos.0) };
             }
@@ -148,7 +172,7 @@ impl InstructionSet for Avx2 {
         match model.block_chain_constants() {
             Some(chain) => {
                 // SAFETY: as in `rows_to_lanes`.
-                unsafe { super::crba_block_chain::mass_matrix_block(chain, data) };
+                unsafe { super::chain_mass_matrix_avx2_blocks::mass_matrix_block(chain, data) };
                 true
             }
             None => false,

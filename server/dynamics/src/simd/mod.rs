@@ -3,8 +3,8 @@
 //! code — and the variant is picked at run time from what the processor reports, so a binary
 //! built on one x86-64 machine runs correctly on another.
 
-pub(crate) mod crba_block_chain;
-pub(crate) mod crba_chain;
+pub(crate) mod chain_mass_matrix_avx2_blocks;
+pub(crate) mod chain_mass_matrix_joints_in_lanes;
 pub mod data;
 mod forward;
 mod instruction_set;
@@ -262,9 +262,9 @@ fn blocks<const LAYOUT_ONLY: bool, I: InstructionSet>(
     let stride = op.input_stride(model.dof());
     let count = input.len() / stride;
     let mut base = 0;
-    // Every input value is multiplied by zero and added into `poison`: one fused
+    // Every input value is multiplied by zero and added into `non_finite`: one fused
     // operation per field vector marks any non-finite input.
-    let mut poison = Lanes::ZERO;
+    let mut non_finite = Lanes::ZERO;
     let n = model.dof();
     if op == Operation::NonlinearEffects {
         // C(q, q̇) q̇ + g(q) is inverse dynamics at q̈ = 0: the q̈ lanes, which an `[q | q̇]`
@@ -273,7 +273,7 @@ fn blocks<const LAYOUT_ONLY: bool, I: InstructionSet>(
     }
     while base < count {
         prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
-        let valid = load_block(isa, model, data, op, input, base, count, &mut poison);
+        let valid = load_block(isa, model, data, op, input, base, count, &mut non_finite);
         if LAYOUT_ONLY {
             for j in 0..n {
                 data.tau[j] = data.q(j) + data.qd(j);
@@ -281,14 +281,14 @@ fn blocks<const LAYOUT_ONLY: bool, I: InstructionSet>(
         } else {
             match op {
                 Operation::InverseDynamics | Operation::NonlinearEffects => {
-                    isa.update_turns(model, data);
+                    isa.update_cos_sin(model, data);
                     rnea::newton_euler(model, loads, data);
                     // q̈ = 0 for nle, so its armature term vanishes.
                     rnea::add_joint_terms(model, loads, data);
                 }
                 Operation::Gravity => gravity::gravity_recursion(model, data),
                 Operation::MassMatrix => {
-                    isa.update_turns(model, data);
+                    isa.update_cos_sin(model, data);
                     mass_matrix_block(isa, model, data);
                 }
                 Operation::ForwardDynamics => forward::forward_block(isa, model, loads, data),
@@ -301,13 +301,13 @@ fn blocks<const LAYOUT_ONLY: bool, I: InstructionSet>(
         };
         // The results too: finite inputs can overflow (q̇ = 1e200 gives NaN/∞ in τ).
         let out = &mut output[base * results.len()..(base + valid) * results.len()];
-        poison = poison + isa.lanes_to_rows(results, out, valid);
+        non_finite = non_finite + isa.lanes_to_rows(results, out, valid);
         base += W;
     }
-    poison.0.iter().all(|v| *v == 0.0)
+    non_finite.0.iter().all(|v| *v == 0.0)
 }
 
-/// M(q) for the block, `data.turns` already holding cos q and sin q: the instruction set's
+/// M(q) for the block, `data.cos_sin` already holding cos q and sin q: the instruction set's
 /// own chain kernel where it has one for the model, otherwise the composite rigid body text.
 #[inline(always)]
 pub(crate) fn mass_matrix_block<I: InstructionSet>(isa: I, model: &Model, data: &mut SimdData) {
@@ -323,7 +323,7 @@ pub(crate) fn mass_matrix_block<I: InstructionSet>(isa: I, model: &Model, data: 
 /// NaN in each lane where some value of `values` is NaN or infinite, 0 elsewhere: v · 0 summed
 /// in four independent chains rather than one chain of n² dependent operations.
 #[inline(always)]
-pub(crate) fn poison_of(values: &[Lanes]) -> Lanes {
+pub(crate) fn non_finite_marks_of(values: &[Lanes]) -> Lanes {
     let mut marks = [Lanes::ZERO; 4];
     let mut chunks = values.chunks_exact(4);
     for chunk in &mut chunks {
@@ -374,17 +374,17 @@ fn load_block<I: InstructionSet>(
     input: &[f64],
     base: usize,
     count: usize,
-    poison: &mut Lanes,
+    non_finite: &mut Lanes,
 ) -> usize {
     let stride = op.input_stride(model.dof());
     let valid = (count - base).min(W);
     if valid == W {
         let block = &input[base * stride..(base + W) * stride];
-        isa.rows_to_lanes(block, stride, &mut data.input, poison);
+        isa.rows_to_lanes(block, stride, &mut data.input, non_finite);
     } else {
         load_partial_block(&input[base * stride..], stride, valid, &mut data.input);
         for field in &data.input[..stride] {
-            *poison = field.mul_add(Lanes::ZERO, *poison);
+            *non_finite = field.mul_add(Lanes::ZERO, *non_finite);
         }
     }
     valid

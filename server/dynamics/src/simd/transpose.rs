@@ -55,13 +55,18 @@ fn low_mask(count: usize) -> __mmask8 {
 }
 
 /// `block` holds 8 rows of `stride` fields; `lanes[f]` receives field `f` of the 8 rows.
-/// `poison` becomes NaN in some lane if any value is NaN or infinite (v · 0 + poison).
+/// `non_finite` becomes NaN in some lane if any value is NaN or infinite (v · 0 + non_finite).
 #[inline]
 #[target_feature(enable = "avx512f,fma")]
-pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes], poison: &mut Lanes) {
+pub(crate) fn rows_to_lanes(
+    block: &[f64],
+    stride: usize,
+    lanes: &mut [Lanes],
+    non_finite: &mut Lanes,
+) {
     assert!(block.len() == W * stride && lanes.len() >= stride);
     // SAFETY: aligned 64-byte load of one `Lanes`.
-    let mut marks = unsafe { _mm512_load_pd(poison.0.as_ptr()) };
+    let mut marks = unsafe { _mm512_load_pd(non_finite.0.as_ptr()) };
     let zero = _mm512_setzero_pd();
     let mut first = 0;
     while first < stride {
@@ -81,7 +86,7 @@ pub(crate) fn rows_to_lanes(block: &[f64], stride: usize, lanes: &mut [Lanes], p
         first += 8;
     }
     // SAFETY: as above.
-    unsafe { _mm512_store_pd(poison.0.as_mut_ptr(), marks) };
+    unsafe { _mm512_store_pd(non_finite.0.as_mut_ptr(), marks) };
 }
 
 /// The inverse for results: `lanes[f]` (f < width) goes to field `f` of 8 rows of `width` in

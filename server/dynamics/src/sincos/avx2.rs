@@ -1,9 +1,8 @@
 //! [`super::sin_cos_array`] of eight values on AVX2: the same operations in the same order, so
 //! the same results to the bit, written on two 256-bit registers side by side, the quadrant's
-//! swap taken by a blend. The saving is small: batched M on AVX2 went from 902 to 898
-//! instructions per configuration (callgrind; bench/history/journal.md §8g), the compiler's
-//! form of the array loop being nearly as short once this function's call and copies are
-//! counted.
+//! swap taken by a blend. It exists because the compiler's form of the array loop on AVX2
+//! keeps the eight lanes in memory between steps; its saving is small (the measurements are in
+//! bench/history/journal.md).
 
 #![cfg(target_arch = "x86_64")]
 

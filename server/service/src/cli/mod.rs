@@ -113,7 +113,7 @@ pub struct ServeArgs {
     #[arg(long, value_enum)]
     pub mode: Option<ModeArg>,
     /// Threads that evaluate large batches, the service thread included (default: available
-    /// cores). The service thread works on large batches in small bites between requests
+    /// cores). The service thread works on large batches in small chunks between requests
     /// (not under --realtime-priority: then the other threads evaluate them).
     #[arg(long, value_name = "N")]
     pub workers: Option<usize>,

@@ -17,24 +17,24 @@ use torqued_dynamics::operation::Operation;
 
 impl Server {
     /// Answers every request waiting on any client's port; returns how many there were. Takes
-    /// the lines the attacher made first, and lets the lines whose client is gone go after.
+    /// the handles the attacher made first, and lets the handles whose client is gone go after.
     pub(crate) fn serve_pending(&mut self) -> usize {
-        self.take_arriving_lines();
+        self.take_arriving_handles();
         let mut served = 0;
         let mut departed = false;
-        for k in 0..self.lines.len() {
+        for k in 0..self.handles.len() {
             // A port whose client left is not asked again: iceoryx2 would tear the connection
             // down here, on the service thread.
-            if !self.lines[k].has_client() {
+            if !self.handles[k].has_client() {
                 departed = true;
                 continue;
             }
             loop {
-                let active = match self.lines[k].port.receive() {
+                let active = match self.handles[k].port.receive() {
                     Ok(Some(active)) => active,
                     Ok(None) => break,
                     Err(e) => {
-                        warn!(line = self.lines[k].id, "receive failed: {e:?}");
+                        warn!(handle = self.handles[k].id, "receive failed: {e:?}");
                         break;
                     }
                 };
@@ -43,18 +43,18 @@ impl Server {
             }
         }
         if departed {
-            self.let_departed_lines_go();
+            self.let_departed_handles_go();
         }
         served
     }
 
-    /// Answers one request of line `k` (an index into `self.lines`), evaluated with the line's
+    /// Answers one request of handle `k` (an index into `self.handles`), evaluated with the handle's
     /// version of its model: the served model with the handle's own payloads, if it set any.
     fn answer(&mut self, k: usize, active: ActiveRequest) {
         let header = *active.user_header();
-        let (index, line) = (self.lines[k].model, self.lines[k].id);
+        let (index, handle) = (self.handles[k].model, self.handles[k].id);
         let dof = self.pool.models()[index].dof();
-        let model_version = self.lines[k].model_version(self.catalog.models[index].version);
+        let model_version = self.handles[k].model_version(self.catalog.models[index].version);
         // Every answer says which version of the model it comes from.
         let stamp = |header: ResponseHeader| ResponseHeader {
             model_version,
@@ -91,7 +91,7 @@ impl Server {
             send_header_only(&active, answer);
             return;
         }
-        let own_model = self.lines[k].own_model.as_deref();
+        let own_model = self.handles[k].own_model.as_deref();
         if let Err(rejected) = read_loads(
             &header,
             &payload[configs_len..],
@@ -146,14 +146,14 @@ impl Server {
                 write_values(out, &payload[..out.len()]);
             }
             Some(op) => {
-                // A reference count where the line has a version of its own (none otherwise):
-                // the batch finishes with it whatever the line changes meanwhile.
-                let version = self.lines[k].own_model.clone();
+                // A reference count where the handle has a version of its own (none otherwise):
+                // the batch finishes with it whatever the handle changes meanwhile.
+                let version = self.handles[k].own_model.clone();
                 if let Some((progress, loads)) =
                     self.start_batch(index, version.as_ref(), op, count, payload, out)
                 {
                     self.in_flight.push(InFlight {
-                        line,
+                        handle,
                         version,
                         progress,
                         header: response_header,
@@ -169,7 +169,7 @@ impl Server {
                 // Writes every one of the `len` values (or reports a non-finite input).
                 if !self.pool.evaluate_loaded_as(
                     index,
-                    self.lines[k].own_model.as_deref(),
+                    self.handles[k].own_model.as_deref(),
                     op,
                     &self.loads,
                     payload,

@@ -4,7 +4,7 @@
 //! new client connects to those) and, for each attach request,
 //! opens the client's own service and creates the server's port on it — iceoryx2 connects a
 //! new server port to the clients already there, so the connection is made here — then hands
-//! the port to the service thread ([`super::lines`]). Lines the service thread gives back
+//! the port to the service thread ([`super::handles`]). Handles the service thread gives back
 //! (their client gone) are dropped here, which is where iceoryx2 tears their connections down.
 //! Dead processes are cleaned up elsewhere ([`crate::dead_processes`]), never on this thread.
 
@@ -24,7 +24,7 @@ use torqued_shared::services::{
 };
 use tracing::{debug, info, warn};
 
-use super::lines::ClientLine;
+use super::handle_services::HandleService;
 use super::ports::{ByteServer, Ipc};
 
 /// What the attacher knows of a served model.
@@ -46,22 +46,22 @@ pub(crate) struct Attacher {
     pub(crate) max_batch: usize,
     /// Client handles served at once, and per process.
     pub(crate) capacity: Capacity,
-    pub(crate) arriving: Sender<ClientLine>,
-    pub(crate) leaving: Receiver<ClientLine>,
-    /// Wakes the service thread (wait mode) when a line was handed over.
+    pub(crate) arriving: Sender<HandleService>,
+    pub(crate) leaving: Receiver<HandleService>,
+    /// Wakes the service thread (wait mode) when a handle was handed over.
     pub(crate) wake: Option<iceoryx2::port::notifier::Notifier<Ipc>>,
     /// What the attacher sleeps on: clients notify it after a catalog or attach request, the
-    /// service thread when it gives a line back or stops. (Polling instead, even every 500 µs,
+    /// service thread when it gives a handle back or stops. (Polling instead, even every 500 µs,
     /// put the attacher's wake-ups in the way of spinning threads: a single request's p99
     /// through a spin-mode server went from 5 to 15–26 µs.)
     pub(crate) listener: iceoryx2::port::listener::Listener<Ipc>,
     pub(crate) housekeeping_period: Duration,
     /// The service thread's SCHED_FIFO priority, if any ([`crate::realtime`]).
     pub(crate) realtime_priority: Option<u8>,
-    /// Lines held by each client process (at most [`Capacity::handles_per_process`]: counted
+    /// Handles held by each client process (at most [`Capacity::handles_per_process`]: counted
     /// per process, not per node, since a process can make any number of nodes); together,
-    /// every line handed to the service thread and not yet given back.
-    pub(crate) lines_per_client: HashMap<u32, usize>,
+    /// every handle handed to the service thread and not yet given back.
+    pub(crate) handles_per_client: HashMap<u32, usize>,
     // Kept alive as long as the ports.
     pub(crate) _attach: AttachServiceFactory<Ipc>,
     pub(crate) _catalog: CatalogServiceFactory<Ipc>,
@@ -92,8 +92,8 @@ impl Attacher {
             // notification that ends the next wait.
             let _ = self.listener.try_wait(|_| {});
             let mut busy = false;
-            while let Ok(line) = self.leaving.try_recv() {
-                self.let_go(line);
+            while let Ok(handle) = self.leaving.try_recv() {
+                self.let_go(handle);
                 busy = true;
             }
             busy |= self.serve_catalog();
@@ -159,19 +159,19 @@ impl Attacher {
         }
     }
 
-    /// Lines of the client process `pid`.
-    fn lines_held_by(&self, pid: u32) -> usize {
-        self.lines_per_client.get(&pid).copied().unwrap_or(0)
+    /// Handles of the client process `pid`.
+    fn handles_held_by(&self, pid: u32) -> usize {
+        self.handles_per_client.get(&pid).copied().unwrap_or(0)
     }
 
-    /// Drops a line the service thread gave back (its client has gone).
-    fn let_go(&mut self, line: ClientLine) {
-        debug!(line = line.id, "dropping a client line");
-        let pid = process_of(line.client_node);
-        if let Some(held) = self.lines_per_client.get_mut(&pid) {
+    /// Drops a handle the service thread gave back (its client has gone).
+    fn let_go(&mut self, handle: HandleService) {
+        debug!(handle = handle.id, "dropping a client handle");
+        let pid = process_of(handle.client_node);
+        if let Some(held) = self.handles_per_client.get_mut(&pid) {
             *held -= 1;
             if *held == 0 {
-                self.lines_per_client.remove(&pid);
+                self.handles_per_client.remove(&pid);
             }
         }
     }
@@ -235,7 +235,7 @@ impl Attacher {
         };
         let pid = process_of(client_node);
         let per_process = self.capacity.handles_per_process();
-        let mut held = self.lines_held_by(pid);
+        let mut held = self.handles_held_by(pid);
         if held >= per_process {
             // Some of them may have gone without the service thread having looked yet (a
             // handle dropped just before this one was opened): wake it, and take back what
@@ -248,11 +248,11 @@ impl Attacher {
                 let Some(left) = deadline.checked_duration_since(Instant::now()) else {
                     break;
                 };
-                let Ok(line) = self.leaving.recv_timeout(left) else {
+                let Ok(handle) = self.leaving.recv_timeout(left) else {
                     break;
                 };
-                self.let_go(line);
-                held = self.lines_held_by(pid);
+                self.let_go(handle);
+                held = self.handles_held_by(pid);
             }
         }
         if held >= per_process {
@@ -261,7 +261,7 @@ impl Attacher {
                  may ({per_process}): drop some, or share one handle"
             ));
         }
-        let served = self.lines_per_client.values().sum::<usize>();
+        let served = self.handles_per_client.values().sum::<usize>();
         let max_clients = self.capacity.max_clients;
         if served >= max_clients {
             return Err(format!(
@@ -274,7 +274,7 @@ impl Attacher {
             // One fixed-size segment, room for the largest batch in every slot: a growable one
             // is up to 255 segments, and iceoryx2 walks every slot of every segment when a
             // connection changes. The file is sparse: only written pages are memory, and they
-            // go with the line.
+            // go with the handle.
             .initial_max_slice_len(
                 torqued_shared::protocol::response_slot_len(self.max_batch, dof).max(1),
             )
@@ -287,7 +287,7 @@ impl Attacher {
             .override_response_preallocation(|_| MAX_ACTIVE_REQUESTS_PER_CLIENT)
             .create()
             .map_err(|e| format!("cannot create the server port: {e:?}"))?;
-        let line = ClientLine {
+        let handle = HandleService {
             id,
             model,
             port,
@@ -297,18 +297,18 @@ impl Attacher {
             own_changes: 0,
         };
         self.arriving
-            .send(line)
+            .send(handle)
             .map_err(|_| "the server is stopping".to_string())?;
-        *self.lines_per_client.entry(pid).or_default() += 1;
+        *self.handles_per_client.entry(pid).or_default() += 1;
         if let Some(wake) = &self.wake {
             let _ = wake.notify();
         }
-        debug!(line = id, model = %request.model, service = %request.service, "attached");
+        debug!(handle = id, model = %request.model, service = %request.service, "attached");
         Ok(())
     }
 }
 
-/// How long an attach request from a process at its handle limit waits for lines
+/// How long an attach request from a process at its handle limit waits for handles
 /// of its that have gone to come back from the service thread before it is refused.
 const DEPARTURE_GRACE: Duration = Duration::from_millis(20);
 

@@ -1,4 +1,4 @@
-//! Large batches in progress: evaluated on the pool or by the service thread in bites, while
+//! Large batches in progress: evaluated on the pool or by the service thread in chunks, while
 //! the service thread keeps answering other requests; sent once complete.
 
 use std::sync::Arc;
@@ -8,7 +8,7 @@ use torqued_dynamics::loads::{Loads, NO_LOADS};
 use torqued_dynamics::model::Model;
 use torqued_dynamics::operation::Operation;
 use torqued_dynamics::pool::{Pool, Ticket, MAX_RUNNING};
-use torqued_dynamics::routing::{service_bite, service_shares_from, SERVICE_BITE};
+use torqued_dynamics::routing::{service_bite, service_shares_from, SERVICE_CHUNK};
 use torqued_shared::protocol::ResponseHeader;
 
 use super::answer::{reject_non_finite, send_written};
@@ -25,7 +25,7 @@ pub(crate) enum Progress {
     /// For the pool, when it has a free slot: a real-time service thread evaluates no large
     /// batch itself (see [`Server::start_batch`]).
     Queued { model: usize, count: usize },
-    /// Evaluated by the service thread alone, one bite per turn of the loop.
+    /// Evaluated by the service thread alone, one chunk per turn of the loop.
     Here {
         model: usize,
         count: usize,
@@ -36,10 +36,10 @@ pub(crate) enum Progress {
 
 /// A large batch in progress while the service thread keeps answering.
 pub(crate) struct InFlight {
-    /// The client line it came on (which stays until the batch is answered).
-    pub(crate) line: u64,
-    /// The line's own version of the model when the batch came (its payloads), if it had one:
-    /// the whole batch is evaluated with it, whatever the line changes meanwhile. `None`: the
+    /// The client handle it came on (which stays until the batch is answered).
+    pub(crate) handle: u64,
+    /// The handle's own version of the model when the batch came (its payloads), if it had one:
+    /// the whole batch is evaluated with it, whatever the handle changes meanwhile. `None`: the
     /// served model, which changes only between batches (`--shared-payloads`).
     pub(crate) version: Option<Arc<Model>>,
     pub(crate) progress: Progress,
@@ -88,9 +88,9 @@ impl InFlight {
         }
     }
 
-    /// Evaluates the next bite of a batch the service thread runs alone; false if this batch
+    /// Evaluates the next chunk of a batch the service thread runs alone; false if this batch
     /// is not one, or has nothing left.
-    pub(crate) fn bite(&mut self, pool: &mut Pool) -> bool {
+    pub(crate) fn chunk(&mut self, pool: &mut Pool) -> bool {
         let Progress::Here {
             model,
             count,
@@ -120,13 +120,13 @@ impl InFlight {
 impl Server {
     /// Starts a batch that is not to be evaluated at once: from `service_shares_from(op)`
     /// configurations on on the pool (where it has workers), from `service_bite(op)` on by the
-    /// service thread alone, bite by bite; with `batches_on_workers`, from
+    /// service thread alone, chunk by chunk; with `batches_on_workers`, from
     /// `REALTIME_INLINE_BATCH` on, queued for the pool. `None`: evaluate it now (small, or
     /// `MAX_RUNNING` batches in progress). With the progress comes the batch's own copy of the request's
     /// loads (`self.loads`), if it has any: the workers read it while the batch runs. The
     /// caller keeps the request and the response, which own `input` and `output`, and the
-    /// loads in `in_flight` until the batch is done. `version`: the line's own version of the
-    /// model, if it has one (the caller keeps it with the batch, for its bites and its queued
+    /// loads in `in_flight` until the batch is done. `version`: the handle's own version of the
+    /// model, if it has one (the caller keeps it with the batch, for its chunks and its queued
     /// submission).
     pub(crate) fn start_batch(
         &mut self,
@@ -188,9 +188,9 @@ impl Server {
         (!self.loads.is_none()).then(|| Box::new(self.loads.clone()))
     }
 
-    /// One bite of work on the large batches: of a batch the service thread runs alone if
+    /// One chunk of work on the large batches: of a batch the service thread runs alone if
     /// there is one, otherwise of the batches shared with the pool.
-    /// Returns whether it did anything (a bite, a claim helped with, a queued batch handed
+    /// Returns whether it did anything (a chunk, a claim helped with, a queued batch handed
     /// to the pool). With `batches_on_workers` it computes nothing: it hands queued batches to
     /// the pool, in arrival order, as slots free up.
     pub(crate) fn advance_batches(&mut self) -> bool {
@@ -207,10 +207,10 @@ impl Server {
             }
             return submitted;
         }
-        if self.in_flight.iter_mut().any(|flight| flight.bite(pool)) {
+        if self.in_flight.iter_mut().any(|flight| flight.chunk(pool)) {
             return true;
         }
-        if self.pool.help(SERVICE_BITE) {
+        if self.pool.help(SERVICE_CHUNK) {
             return true;
         }
         // Nothing left to claim: the rest is held by workers. Where they share the cores
@@ -260,7 +260,7 @@ impl Server {
                 compute_ns: done.started.elapsed().as_nanos() as u64,
                 ..done.header
             };
-            // SAFETY: the batch is complete: a service-thread batch evaluated bites covering
+            // SAFETY: the batch is complete: a service-thread batch evaluated chunks covering
             // 0..count (`next >= count`), each writing all its configurations' values; a shared
             // batch is reported done by the pool only once every configuration was written.
             // The payload was loaned with exactly count · output stride values (checked in

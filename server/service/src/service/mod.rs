@@ -5,7 +5,7 @@
 //!
 //! - `ports`: the port and sample types; `serve_loop`: the loop; `answer`: one request;
 //! - `attacher`: clients coming and going (catalog, attach requests);
-//! - `lines`: the client ports as the service thread holds them;
+//! - `handles`: the client ports as the service thread holds them;
 //! - `batches`: large batches in progress; [`request`]: checks; `catalog`: the catalog;
 //! - `memory`: the shared-memory limit checked before a large response is written.
 
@@ -13,7 +13,7 @@ mod answer;
 mod attacher;
 mod batches;
 mod catalog;
-mod lines;
+mod handle_services;
 mod memory;
 mod payload;
 mod ports;
@@ -41,7 +41,7 @@ use crate::config::{Mode, Settings};
 use attacher::{Attacher, ServedModel};
 use batches::InFlight;
 use catalog::catalog_entry;
-use lines::{ClientLine, LineChannels};
+use handle_services::{HandleChannels, HandleService};
 use ports::{ByteServer, Ipc};
 
 /// Room in the catalog's slots beyond its JSON at start-up, for the payloads attached later
@@ -173,12 +173,12 @@ pub fn run(instance: &str, settings: &Settings) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// A running server: the service thread's state (client lines, worker pool, batches in
+/// A running server: the service thread's state (client handles, worker pool, batches in
 /// progress) and the attacher thread.
 pub struct Server {
     /// One per attached client handle.
-    lines: Vec<ClientLine>,
-    line_channels: LineChannels,
+    handles: Vec<HandleService>,
+    handle_channels: HandleChannels,
     /// What the catalog says (each model's version included: every answer carries it).
     catalog: Catalog,
     /// The catalog's JSON, which the attacher answers with.
@@ -212,7 +212,7 @@ impl std::fmt::Debug for Server {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Server")
             .field("models", &self.pool.models().len())
-            .field("lines", &self.lines.len())
+            .field("handles", &self.handles.len())
             .field("mode", &self.mode)
             .finish()
     }
@@ -334,7 +334,7 @@ impl Server {
             listener: attacher_listener,
             housekeeping_period: settings.housekeeping_period,
             realtime_priority: settings.realtime_priority,
-            lines_per_client: std::collections::HashMap::new(),
+            handles_per_client: std::collections::HashMap::new(),
             _attach: attach,
             _catalog: catalog,
             _attacher_wake: attacher_wake,
@@ -386,8 +386,8 @@ impl Server {
             info!(model = %model.name(), dof = model.dof(), "model");
         }
         Ok(Server {
-            lines: Vec::with_capacity(settings.capacity.max_clients),
-            line_channels: LineChannels {
+            handles: Vec::with_capacity(settings.capacity.max_clients),
+            handle_channels: HandleChannels {
                 arriving,
                 leaving,
                 wake_attacher: attacher_notifier,

@@ -1,6 +1,6 @@
-//! Payload changes at run time. A payload belongs to the client handle that set it: the line
+//! Payload changes at run time. A payload belongs to the client handle that set it: the handle
 //! gets a version of the model of its own (the served model with the handle's payloads),
-//! which its later requests are evaluated with and no other line sees, and its answers' model
+//! which its later requests are evaluated with and no other handle sees, and its answers' model
 //! version goes up by one. Under `--shared-payloads` (a server-side decision) a change replaces
 //! the served model for every client instead, between batches, and bumps the model's version
 //! in the catalog, which every later answer carries.
@@ -50,27 +50,27 @@ fn changed_model(
     current: &Model,
     header: &RequestHeader,
     values: &[f64],
-    line: u64,
+    handle: u64,
 ) -> Result<(String, Option<Inertial>, Model), ResponseHeader> {
     let (link, payload) = read_payload(header, values, current)?;
     if let Some(payload) = &payload {
         if let Err(e) = current.check_payload(payload) {
-            warn!(model = %current.name(), line, %link, "payload refused: {e}");
+            warn!(model = %current.name(), handle, %link, "payload refused: {e}");
             return Err(refusal(header, &e));
         }
     }
     match current.with_payload(&link, payload) {
         Ok(model) => Ok((link, payload, model)),
         Err(e) => {
-            warn!(model = %current.name(), line, %link, "payload refused: {e}");
+            warn!(model = %current.name(), handle, %link, "payload refused: {e}");
             Err(request::rejection(header, Status::InvalidPayload))
         }
     }
 }
 
 impl Server {
-    /// Applies a checked set-payload request of line `k` (an index into `self.lines`); the
-    /// answer says what happened and carries the model version the line's later answers will.
+    /// Applies a checked set-payload request of handle `k` (an index into `self.handles`); the
+    /// answer says what happened and carries the model version the handle's later answers will.
     pub(crate) fn set_payload(
         &mut self,
         k: usize,
@@ -84,7 +84,7 @@ impl Server {
         }
     }
 
-    /// The payload for line `k` only: its own version of the model, from its next request on.
+    /// The payload for handle `k` only: its own version of the model, from its next request on.
     /// Its batches in progress finish with the version they started with (they hold it).
     fn set_own_payload(
         &mut self,
@@ -92,18 +92,18 @@ impl Server {
         header: &RequestHeader,
         values: &[f64],
     ) -> ResponseHeader {
-        let index = self.lines[k].model;
+        let index = self.handles[k].model;
         let served = &self.pool.models()[index];
         let served_version = self.catalog.models[index].version;
-        let line = &self.lines[k];
-        let current = line.own_model.as_ref().unwrap_or(served);
+        let handle = &self.handles[k];
+        let current = handle.own_model.as_ref().unwrap_or(served);
         let stamp = |header: ResponseHeader, version: u32| ResponseHeader {
             model_version: version,
             dof: served.dof() as u32,
             ..header
         };
-        let version = line.model_version(served_version);
-        let (link, payload, changed) = match changed_model(current, header, values, line.id) {
+        let version = handle.model_version(served_version);
+        let (link, payload, changed) = match changed_model(current, header, values, handle.id) {
             Ok(change) => change,
             Err(rejected) => return stamp(rejected, version),
         };
@@ -115,13 +115,13 @@ impl Server {
             },
             version.wrapping_add(1),
         );
-        let line = &mut self.lines[k];
+        let handle = &mut self.handles[k];
         // Back to the served model itself once the handle's payloads are all removed.
-        line.own_model = (!same_as_served).then(|| Arc::new(changed));
-        line.own_changes = line.own_changes.wrapping_add(1);
+        handle.own_model = (!same_as_served).then(|| Arc::new(changed));
+        handle.own_changes = handle.own_changes.wrapping_add(1);
         debug!(
-            line = line.id,
-            client = %line.client_node,
+            handle = handle.id,
+            client = %handle.client_node,
             %link,
             mass = payload.map_or(0.0, |p| p.mass),
             version = answer.model_version,
@@ -140,10 +140,10 @@ impl Server {
         header: &RequestHeader,
         values: &[f64],
     ) -> ResponseHeader {
-        let (index, line, client) = (
-            self.lines[k].model,
-            self.lines[k].id,
-            self.lines[k].client_node,
+        let (index, handle, client) = (
+            self.handles[k].model,
+            self.handles[k].id,
+            self.handles[k].client_node,
         );
         let current = self.pool.models()[index].clone();
         let stamp = |header: ResponseHeader, version: u32| ResponseHeader {
@@ -152,7 +152,7 @@ impl Server {
             ..header
         };
         let version = self.catalog.models[index].version;
-        let (link, payload, changed) = match changed_model(&current, header, values, line) {
+        let (link, payload, changed) = match changed_model(&current, header, values, handle) {
             Ok(change) => change,
             Err(rejected) => return stamp(rejected, version),
         };
@@ -182,7 +182,7 @@ impl Server {
             .unwrap_or_else(|poisoned| poisoned.into_inner()) = json;
         info!(
             model = %current.name(),
-            line,
+            handle,
             client = %client,
             %link,
             mass = payload.map_or(0.0, |p| p.mass),

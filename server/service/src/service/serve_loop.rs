@@ -1,4 +1,4 @@
-//! The service loop: poll every client's port, advance the large batches a bite at a time, and
+//! The service loop: poll every client's port, advance the large batches a chunk at a time, and
 //! in wait mode sleep on the wake-up event.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -34,7 +34,7 @@ impl Server {
             let served = self.serve_pending();
             let mut busy = served > 0;
             if !self.in_flight.is_empty() {
-                // Work on the large batches a little at a time, answering between bites.
+                // Work on the large batches a little at a time, answering between chunks.
                 busy |= self.advance_batches();
                 busy |= self.finish_batches() > 0;
                 if !self.batches_on_workers {
@@ -91,7 +91,7 @@ impl Server {
             super::attacher::stop(
                 attacher,
                 &self.stop_attacher,
-                &self.line_channels.wake_attacher,
+                &self.handle_channels.wake_attacher,
                 super::STOP_WAIT,
             );
         }

@@ -20,7 +20,7 @@ use std::arch::x86_64::*;
 
 use glam::{DMat3, DVec3};
 
-use super::data::{SimdData, Turn};
+use super::data::{CosSin, SimdData};
 use super::lanes::Lanes;
 use crate::model::{JointConstants, Motion};
 
@@ -205,8 +205,8 @@ impl BlockChainConstants {
 }
 
 /// M(q) for the block in `data.input`, row-major into `data.mass`, for the chain `k` of the
-/// block's model. `data.turns` must hold cos q and sin q of every revolute joint (see
-/// `joint::update_turns`).
+/// block's model. `data.cos_sin` must hold cos q and sin q of every revolute joint (see
+/// `joint::update_cos_sin`).
 ///
 /// # Safety
 /// The processor must have AVX2 and FMA.
@@ -214,25 +214,25 @@ impl BlockChainConstants {
 pub(crate) unsafe fn mass_matrix_block(k: &BlockChainConstants, data: &mut SimdData) {
     let n = k.dof();
     assert!(
-        data.turns.len() == n
-            && data.chain_turns.len() == n
+        data.cos_sin.len() == n
+            && data.chain_cos_sin.len() == n
             && data.mass.len() >= n * n
             && data.bodies.len() > n,
         "workspace made for another model"
     );
     for (i, step) in k.steps.iter().enumerate() {
-        data.chain_turns[i] = match (step.revolute, step.turn_offset) {
-            (true, None) => data.turns[i],
+        data.chain_cos_sin[i] = match (step.revolute, step.turn_offset) {
+            (true, None) => data.cos_sin[i],
             (true, Some([c, s])) => {
-                let Turn { cos, sin } = data.turns[i];
-                Turn {
+                let CosSin { cos, sin } = data.cos_sin[i];
+                CosSin {
                     cos: cos.mul_sub(Lanes::splat(c), sin * Lanes::splat(s)),
                     sin: sin.mul_add(Lanes::splat(c), cos * Lanes::splat(s)),
                 }
             }
             (false, offset) => {
                 let [c, s] = offset.unwrap_or([1.0, 0.0]);
-                Turn {
+                CosSin {
                     cos: Lanes::splat(c),
                     sin: Lanes::splat(s),
                 }
@@ -431,7 +431,7 @@ fn lever(step: &Step, q: __m256d) -> V3 {
 #[inline]
 #[target_feature(enable = "avx")]
 fn turn_of(data: &SimdData, j: usize, half: usize) -> (__m256d, __m256d) {
-    let t = &data.chain_turns[j];
+    let t = &data.chain_cos_sin[j];
     (load(&t.cos, half), load(&t.sin, half))
 }
 

@@ -694,8 +694,8 @@ mod avx2 {
     /// Row j of the n × n matrix `rows` (row-major): `values`, the armature added on the
     /// diagonal. Rows whose eight lanes end inside `rows` are stored whole (the lanes past the
     /// row land on the start of row j + 1, which the next row's store overwrites), the others
-    /// with masked stores (masked stores for every row measured no faster than a copy through
-    /// memory, bench/history/journal.md §8e).
+    /// with masked stores: a full store is cheaper than a masked one, and a masked store for
+    /// every row was no faster than a copy through memory (bench/history/journal.md).
     #[inline]
     #[target_feature(enable = "avx")]
     fn store_row(rows: &mut [f64], n: usize, j: usize, values: V, armature: V) {
