@@ -287,10 +287,13 @@ fn a_greedy_process_leaves_room_and_a_full_instance_says_so() {
         String::from_utf8_lossy(&other.stderr)
     );
 
-    // Three more processes hold two handles each: 8 of 8.
-    let holders: Vec<Child> = (0..3)
+    // Three more processes hold two handles each: 8 of 8. Each is started once the one
+    // before has attached both (it says so on stderr), and no probe runs meanwhile: a probe's
+    // own handle would take a slot a holder needs.
+    // (Each holder's stderr stays open, read no further, so that it can write there.)
+    let holders: Vec<(Child, std::io::BufReader<std::process::ChildStderr>)> = (0..3)
         .map(|_| {
-            Command::new(binary("load_client"))
+            let mut holder = Command::new(binary("load_client"))
                 .args([
                     "--instance",
                     &instance,
@@ -299,11 +302,16 @@ fn a_greedy_process_leaves_room_and_a_full_instance_says_so() {
                     "--model",
                     "panda",
                 ])
-                .args(["--period-us", "5000", "--duration-ms", "30000"])
+                .args(["--period-us", "5000", "--duration-ms", "60000"])
                 .stdout(Stdio::null())
-                .stderr(Stdio::null())
+                .stderr(Stdio::piped())
                 .spawn()
-                .expect("spawn load_client")
+                .expect("spawn load_client");
+            let mut said = String::new();
+            let mut stderr = std::io::BufReader::new(holder.stderr.take().expect("piped stderr"));
+            std::io::BufRead::read_line(&mut stderr, &mut said).expect("read the holder's stderr");
+            assert_eq!(said.trim(), "attached", "a holder failed: {said}");
+            (holder, stderr)
         })
         .collect();
     let deadline = Instant::now() + Duration::from_secs(30);
@@ -317,7 +325,7 @@ fn a_greedy_process_leaves_room_and_a_full_instance_says_so() {
         std::thread::sleep(Duration::from_millis(100));
     };
     assert!(full.contains("instance full: 8 of 8 clients"), "{full}");
-    for mut holder in holders {
+    for (mut holder, _stderr) in holders {
         let _ = holder.kill();
         let _ = holder.wait();
     }

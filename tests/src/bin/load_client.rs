@@ -111,6 +111,8 @@ fn main() {
             }
         })
         .collect();
+    // Every handle is attached: a test that waits for this process's handles reads it.
+    eprintln!("attached");
     let mut summary = Summary::default();
     let start = Instant::now();
     let end = start + Duration::from_millis(args.duration_ms);
