@@ -2,6 +2,9 @@
 //! `cargo bench -p torqued-dynamics --bench kernels`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use torqued_dynamics::algorithm::crba::{
+    mass_matrix_by_recursion, mass_matrix_with_chain_kernel, uses_chain_kernel,
+};
 use torqued_dynamics::algorithm::gravity::gravity_unchecked;
 use torqued_dynamics::algorithm::rnea::rnea_unchecked;
 use torqued_dynamics::inputs::random_wire_batch;
@@ -54,6 +57,26 @@ fn single_configuration(c: &mut Criterion) {
                 black_box(&tau);
             })
         });
+        // M by the generic recursion, and by the chain kernel (one joint per lane) where the
+        // model is a chain it takes: the measurement that decides whether it stays.
+        let mut m = vec![0.0; n * n];
+        c.bench_function(&format!("mass_matrix/{name}/recursion"), |b| {
+            b.iter(|| {
+                k = (k + 1) % SETS;
+                mass_matrix_by_recursion(&model, &mut data, &q[k * n..(k + 1) * n], &mut m);
+                black_box(&m);
+            })
+        });
+        if uses_chain_kernel(&model) {
+            let isa = torqued_dynamics::simd::detected_isa();
+            c.bench_function(&format!("mass_matrix/{name}/chain-kernel"), |b| {
+                b.iter(|| {
+                    k = (k + 1) % SETS;
+                    mass_matrix_with_chain_kernel(&model, isa, &q[k * n..(k + 1) * n], &mut m);
+                    black_box(&m);
+                })
+            });
+        }
     }
 }
 
