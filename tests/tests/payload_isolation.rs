@@ -327,3 +327,51 @@ fn torquectl_payload_needs_shared_payloads() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("--shared-payloads"), "{stderr}");
 }
+
+/// A handle's payload outlives a server: a server started again on the instance gets it from
+/// the handle before the handle's next request, whose answer is the model with the payload
+/// (never the model without it under status ok), and a cleared payload is not sent again.
+#[test]
+fn a_handle_sets_its_payloads_again_on_a_restarted_server() {
+    let mut first = ServerProcess::start("pl_restart", &["--model", "panda"]);
+    let instance = first.instance.clone();
+    let client = torqued_client::Client::connect_with(
+        &instance,
+        torqued_client::ClientOptions {
+            // A restart under load can take seconds: the handle waits for it.
+            reattach_timeout: std::time::Duration::from_secs(30),
+            timeout: std::time::Duration::from_secs(30),
+            ..torqued_client::ClientOptions::default()
+        },
+    )
+    .unwrap();
+    let handle = client.model("panda").unwrap();
+    let rigid = gravity(&handle);
+    assert_eq!(handle.set_payload("panda_hand", fifty_kg()).unwrap(), 1);
+    let loaded = gravity(&handle);
+    assert!(relative_error(&loaded, &engine_gravity(Some(fifty_kg()))) <= 1e-12);
+
+    for signal in ["KILL", "TERM"] {
+        first.stop_with(signal);
+        first = ServerProcess::start_on(&instance, &["--model", "panda"]);
+        // The call that finds the old server gone may fail; the next is the new server's.
+        let mut probe = [0.0; 7];
+        let _ = handle.gravity(&Q, &mut probe);
+        let after = gravity(&handle);
+        assert!(
+            relative_error(&after, &loaded) <= 1e-12,
+            "after SIG{signal}: {after:?}, with the payload {loaded:?}, without {rigid:?}"
+        );
+        // The new server's own version (0) plus the handle's change it was sent again.
+        assert_eq!(handle.model_version(), 1, "after SIG{signal}");
+    }
+
+    // Cleared, it is not sent to the next server.
+    handle.clear_payload("panda_hand").unwrap();
+    first.stop_with("TERM");
+    let _third = ServerProcess::start_on(&instance, &["--model", "panda"]);
+    let mut probe = [0.0; 7];
+    let _ = handle.gravity(&Q, &mut probe);
+    assert_eq!(gravity(&handle), rigid);
+    assert_eq!(handle.model_version(), 0);
+}

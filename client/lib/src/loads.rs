@@ -182,14 +182,18 @@ impl ModelHandle {
     /// message naming the bound): mass not positive or above 100 × the model's mass (at most
     /// 10,000 kg), centre of mass beyond 10 m of the link's origin, a non-physical inertia;
     /// values that are not finite are `Status::NonFiniteInput`. The payload lasts as long as
-    /// the handle's line on the server: a restarted server has none.
+    /// the handle: a server restarted on the instance gets it again from the handle, with the
+    /// handle's other payloads, before the handle's next request (a refusal then is that
+    /// request's error).
     pub fn set_payload(&self, link: &str, payload: Payload) -> Result<u32, ClientError> {
         let mut values = [0.0; PAYLOAD_VALUES];
         values[0] = self.link_index(link)? as f64;
         values[1] = payload.mass;
         values[2..5].copy_from_slice(&payload.com);
         values[5..].copy_from_slice(&payload.inertia);
-        self.send_payload(&values)
+        let version = self.send_payload(&values)?;
+        self.remember_payload(values);
+        Ok(version)
     }
 
     /// Removes the payload of `link` (for this handle, as [`ModelHandle::set_payload`]); returns
@@ -197,6 +201,18 @@ impl ModelHandle {
     pub fn clear_payload(&self, link: &str) -> Result<u32, ClientError> {
         let mut values = [0.0; PAYLOAD_VALUES];
         values[0] = self.link_index(link)? as f64;
-        self.send_payload(&values)
+        let version = self.send_payload(&values)?;
+        self.remember_payload(values);
+        Ok(version)
+    }
+
+    /// Keeps a set-payload request that the server accepted, replacing what the handle kept
+    /// for the same link (a clear, mass 0, removes it).
+    fn remember_payload(&self, values: [f64; PAYLOAD_VALUES]) {
+        let mut kept = self.own_payloads.borrow_mut();
+        kept.retain(|kept| kept[0] != values[0]);
+        if values[1] != 0.0 {
+            kept.push(values);
+        }
     }
 }

@@ -1,6 +1,6 @@
 //! A handle on one served model: its description and single-configuration calls.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
@@ -32,6 +32,11 @@ pub struct ModelHandle {
         iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
         iceoryx2::port::notifier::Notifier<ipc::Service>,
     )>,
+    /// The payloads this handle set and has not cleared, as the set-payload requests that
+    /// set them (link index first): sent again to a server that attaches the handle after a
+    /// restart, which knows none of them, so that no answer silently comes from the model
+    /// without them.
+    pub(crate) own_payloads: RefCell<Vec<[f64; PAYLOAD_VALUES]>>,
 }
 
 impl std::fmt::Debug for ModelHandle {
@@ -69,6 +74,7 @@ impl ModelHandle {
             service,
             service_name,
             wake: None,
+            own_payloads: RefCell::new(Vec::new()),
         };
         let deadline = Instant::now() + handle.connection.options.timeout;
         if !handle.connection.attach(
@@ -323,7 +329,7 @@ impl ModelHandle {
                 deadline,
             )?;
             if attached && self.service.dynamic_config().number_of_servers() > 0 {
-                return Ok(());
+                return self.send_own_payloads_again();
             }
             if Instant::now() >= deadline {
                 return Err(ClientError::ServerGone {
@@ -332,6 +338,17 @@ impl ModelHandle {
             }
             std::thread::sleep(Duration::from_millis(1));
         }
+    }
+
+    /// After a new server attached the handle: this handle's payloads, set again in the order
+    /// they were set. A refusal (the new server's model differs, say) is the caller's error:
+    /// the request that found the new server is not sent without them.
+    fn send_own_payloads_again(&self) -> Result<(), ClientError> {
+        let payloads = self.own_payloads.borrow().clone();
+        for values in &payloads {
+            self.send_payload(values)?;
+        }
+        Ok(())
     }
 
     pub(crate) fn wake_server(&self) {
