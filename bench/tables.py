@@ -27,6 +27,8 @@ def main(path):
     pinocchio = defaultdict(dict)  # (name, round) -> line
     torqued = {}  # (build, name, round, op, batch) -> ns
     dofs = {}
+    server = [l for l in lines[1:] if "latency" in l or "throughput" in l]
+    lines = [lines[0]] + [l for l in lines[1:] if "latency" not in l and "throughput" not in l]
     for line in lines[1:]:
         key = (line["name"], line["round"])
         if "pinocchio" in line:
@@ -36,9 +38,12 @@ def main(path):
             t = line["torqued"]
             torqued[(line.get("build", ""),) + key + (t["op"], t["batch"])] = t["ns_per_config"]
     print(f"{header['date']}, commit {header['commit']}, {header['machine']} "
-          f"({header['cores']} cores, widest vector unit {header['widest']}); "
-          f"ns per configuration, medians over rounds; ratio = torqued / Pinocchio, "
-          f"the median of the rounds' own ratios.\n")
+          f"({header['cores']} cores, widest vector unit {header['widest']}).\n")
+    if server:
+        server_tables(server)
+    if torqued:
+        print("Operations: ns per configuration, medians over rounds; ratio = torqued / "
+              "Pinocchio, the median of the rounds' own ratios.")
     builds = list(dict.fromkeys(k[0] for k in torqued))
     names = list(dict.fromkeys(k[0] for k in pinocchio))
     for build in builds:
@@ -73,6 +78,34 @@ def main(path):
                     ratios = [a / b for a, b in pairs if a is not None and b is not None]
                     cells.append(f"{statistics.median(ratios):.3f}" if ratios else "-")
                 print(f"| {name} | {label} | " + " | ".join(cells) + " |")
+
+
+def server_tables(lines):
+    """The lines of bench/server.sh: round trips against echo, and throughput."""
+    med = statistics.median
+    print("Round trip, Panda RNEA, one configuration per request (µs; medians over rounds):\n")
+    print("| server | torqued p50 | p99 | p99.9 | echo p50 | torqued p50 / echo p50 | in process p50 |")
+    print("|---|---|---|---|---|---|---|")
+    for mode in ("spin", "wait"):
+        rows = [l["latency"] for l in lines if "latency" in l and l["mode"] == mode]
+        if not rows:
+            continue
+        t = lambda k, part="torqued": med(r[part][k] for r in rows)
+        ratio = med(r["torqued"]["p50_us"] / r["echo"]["p50_us"] for r in rows)
+        print(f"| {mode} | {t('p50_us'):.2f} | {t('p99_us'):.2f} | {t('p999_us'):.1f} | "
+              f"{t('p50_us', 'echo'):.2f} | {ratio:.2f} | {t('p50_us', 'in_process'):.2f} |")
+    print("\nThroughput, Panda RNEA, batches of 4096, two in flight, server --workers 2 "
+          "(M configurations/s; medians over rounds):\n")
+    print("| server | torqued | in process, same workers | torqued / in process |")
+    print("|---|---|---|---|")
+    for mode in ("spin", "wait"):
+        rows = [l["throughput"] for l in lines if "throughput" in l and l["mode"] == mode]
+        if not rows:
+            continue
+        print(f"| {mode} | {med(r['configs_per_s'] for r in rows) / 1e6:.2f} | "
+              f"{med(r['in_process_configs_per_s'] for r in rows) / 1e6:.2f} | "
+              f"{med(r['fraction_of_in_process'] for r in rows):.2f} |")
+    print()
 
 
 if __name__ == "__main__":
