@@ -90,7 +90,8 @@ pub fn forward_dynamics_loaded_unchecked(
 
 /// Solves M x = b for x, in place in `b`, with the factor U D Uᵀ of M(q) (the mass matrix of
 /// `model`, n × n: every entry off the tree's pattern is ignored). `mass` is overwritten: its
-/// upper triangle holds U afterwards, its diagonal D. Returns false if M is not positive
+/// diagonal holds D afterwards and, below it, entry (i, j) holds U's entry (j, i) (the
+/// factorisation reads nalgebra's column-major storage as the rows of the symmetric M). Returns false if M is not positive
 /// definite (then `b` is zeroed). Checks the shapes and that `data` fits the model.
 pub fn solve_mass_matrix(
     model: &Model,
