@@ -46,18 +46,16 @@ pub fn sin_cos_one(x: f64) -> (f64, f64) {
     let z = r * r;
     let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
     let cos_r = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-    let (s, c) = if quadrant & 1 == 0 {
-        (sin_r, cos_r)
-    } else {
-        (cos_r, sin_r)
-    };
-    let s = if quadrant & 2 == 0 { s } else { -s };
-    let c = if quadrant.wrapping_add(1) & 2 == 0 {
-        c
-    } else {
-        -c
-    };
-    (s, c)
+    // The quadrant applied with bit masks, as in the array form: with q of a moving robot the
+    // quadrant is as good as random, and branches on it would be mispredicted half the time.
+    let swap = 0u64.wrapping_sub(quadrant & 1);
+    let (sin_bits, cos_bits) = (sin_r.to_bits(), cos_r.to_bits());
+    let s = (sin_bits & !swap) | (cos_bits & swap);
+    let c = (cos_bits & !swap) | (sin_bits & swap);
+    (
+        f64::from_bits(s ^ ((quadrant & 2) << 62)),
+        f64::from_bits(c ^ ((quadrant.wrapping_add(1) & 2) << 62)),
+    )
 }
 
 /// 1.5 · 2^52: adding it rounds to an integer that then sits in the low mantissa bits.
