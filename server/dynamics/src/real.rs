@@ -3,20 +3,15 @@
 //! and the same text then computes every configuration of the block at once.
 //!
 //! Only what an algorithm needs of its numbers is here: arithmetic, a fused multiply-add, sin
-//! and cos, a reciprocal, a square root, an element-wise map (for what has a branch, such as
+//! and cos, a reciprocal, an element-wise map (for what has a branch, such as
 //! Coulomb friction's sign), and a positivity test that marks a value as failed (NaN) where a
 //! scalar algorithm would branch: a lane cannot take a branch of its own.
 
-use std::ops::{Add, Div, Mul, Neg, Sub};
+use std::ops::{Add, Mul, Neg, Sub};
 
 /// A real number, or a vector of them computed element-wise.
 pub trait Real:
-    Copy
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
 {
     /// Zero in every element.
     const ZERO: Self;
@@ -46,8 +41,6 @@ pub trait Real:
     /// 1 / self, NaN where self is not strictly positive (a pivot of a factorisation that
     /// is not positive definite).
     fn positive_recip(self) -> Self;
-    /// √self.
-    fn sqrt(self) -> Self;
 }
 
 impl Real for f64 {
@@ -72,11 +65,6 @@ impl Real for f64 {
         } else {
             f64::NAN
         }
-    }
-
-    #[inline(always)]
-    fn sqrt(self) -> f64 {
-        f64::sqrt(self)
     }
 
     #[inline(always)]

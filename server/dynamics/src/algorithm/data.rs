@@ -1,25 +1,17 @@
 //! [`Data`]: the preallocated per-worker workspace of the one-configuration algorithms.
 
-use nalgebra::DMatrix;
-
 use super::workspace::Workspace;
 use crate::model::Model;
 
 /// Preallocated workspace for one worker: the kernels write here and never allocate.
 #[derive(Debug, Clone)]
 pub struct Data {
-    /// The recursions' workspace (Newton–Euler, gravity, the mass matrix), for one
-    /// configuration.
+    /// The recursions' workspace (Newton–Euler, gravity, the mass matrix and its
+    /// factorisation for forward dynamics), for one configuration.
     pub(crate) work: Workspace<f64>,
     /// One configuration's result (τ or q̈: `dof` values; M: `dof²`), where a batch
     /// evaluation computes it before writing it to the batch's output.
     pub(crate) result: Vec<f64>,
-    /// M(q) for forward dynamics (n × n), factorised in place.
-    pub(crate) mass: DMatrix<f64>,
-    /// 1 / D of M's factor U D Uᵀ (n).
-    pub(crate) inverse_pivots: Vec<f64>,
-    /// Workspace of the factorisation (n).
-    pub(crate) scaled_row: Vec<f64>,
     /// n zeros (q̈ = 0 for the nonlinear effects).
     pub(crate) zeros: Vec<f64>,
 }
@@ -31,9 +23,6 @@ impl Data {
         Data {
             work: Workspace::new(model),
             result: Vec::with_capacity(n * n),
-            mass: DMatrix::zeros(n, n),
-            inverse_pivots: vec![0.0; n],
-            scaled_row: vec![0.0; n],
             zeros: vec![0.0; n],
         }
     }

@@ -81,18 +81,19 @@ pub fn forward_dynamics_loaded_unchecked(
     for (rhs, &t) in qdd.iter_mut().zip(&tau[..n]) {
         *rhs = t - *rhs;
     }
-    let mut mass = std::mem::replace(&mut data.mass, DMatrix::zeros(0, 0));
-    mass_matrix_unchecked(model, data, q, mass.as_mut_slice());
-    let solved = solve_in_place(model, data, mass.as_mut_slice(), qdd);
-    data.mass = mass;
+    // The workspace's matrix moves out for the calls (a pointer swap, no copy).
+    let mut mass = std::mem::take(&mut data.work.mass);
+    mass_matrix_unchecked(model, data, q, &mut mass);
+    let solved = solve_in_place(model, data, &mut mass, qdd);
+    data.work.mass = mass;
     solved
 }
 
 /// Solves M x = b for x, in place in `b`, with the factor U D Uᵀ of M(q) (the mass matrix of
 /// `model`, n × n: every entry off the tree's pattern is ignored). `mass` is overwritten: its
 /// diagonal holds D afterwards and, below it, entry (i, j) holds U's entry (j, i) (the
-/// factorisation reads nalgebra's column-major storage as the rows of the symmetric M). Returns false if M is not positive
-/// definite (then `b` is zeroed). Checks the shapes and that `data` fits the model.
+/// factorisation reads nalgebra's column-major storage as the rows of the symmetric M).
+/// Returns false if M is not positive definite (then `b` is zeroed). Checks the shapes and that `data` fits the model.
 pub fn solve_mass_matrix(
     model: &Model,
     data: &mut Data,
@@ -123,12 +124,13 @@ pub fn solve_mass_matrix(
 /// vectors; false (and `b` zeroed) where a pivot is not positive.
 fn solve_in_place(model: &Model, data: &mut Data, mass: &mut [f64], b: &mut [f64]) -> bool {
     let tree = model.plan().sparsity();
-    tree_ldl::factor(tree, mass, &mut data.inverse_pivots, &mut data.scaled_row);
-    if !data.inverse_pivots.iter().all(|p| p.is_finite()) {
+    let work = &mut data.work;
+    tree_ldl::factor(tree, mass, &mut work.inverse_pivots, &mut work.scaled_row);
+    if !work.inverse_pivots.iter().all(|p| p.is_finite()) {
         b.fill(0.0);
         return false;
     }
-    tree_ldl::solve(tree, mass, &data.inverse_pivots, b);
+    tree_ldl::solve(tree, mass, &work.inverse_pivots, b);
     true
 }
 

@@ -80,8 +80,8 @@ pub fn rnea_loaded_unchecked(
     tau[..n].copy_from_slice(&work.tau[..n]);
 }
 
-/// cos q and sin q of every revolute joint, into `data.cos_sin` (one configuration; the lane
-/// kernels use their instruction set's own).
+/// cos q and sin q of every revolute joint, into `data.cos_sin`, by the number type's sin and
+/// cos (an instruction set may have its own: `simd::instruction_set`).
 #[inline(always)]
 pub(crate) fn update_cos_sin<T: Real>(model: &Model, data: &mut Workspace<T>) {
     for (i, joint) in model.constants().iter().enumerate() {

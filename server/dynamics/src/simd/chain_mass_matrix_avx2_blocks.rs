@@ -206,7 +206,7 @@ impl BlockChainConstants {
 
 /// M(q) for the block in `data.input`, row-major into `data.mass`, for the chain `k` of the
 /// block's model. `data.cos_sin` must hold cos q and sin q of every revolute joint (see
-/// `joint::update_cos_sin`).
+/// `InstructionSet::update_cos_sin`).
 ///
 /// # Safety
 /// The processor must have AVX2 and FMA.

@@ -12,7 +12,7 @@
 use std::mem::MaybeUninit;
 
 use super::data::{CosSin, SimdData};
-use super::lanes::{lanes_sin_cos, Lanes, W};
+use super::lanes::{Lanes, W};
 use crate::model::{Model, Motion};
 
 /// The primitives of one instruction set.
@@ -35,12 +35,7 @@ pub(crate) trait InstructionSet: Copy {
     /// cos q and sin q of every revolute joint of the block into `data.cos_sin`.
     #[inline(always)]
     fn update_cos_sin(self, model: &Model, data: &mut SimdData) {
-        for (i, joint) in model.constants().iter().enumerate() {
-            if joint.motion == Motion::Revolute {
-                let (sin, cos) = lanes_sin_cos(data.q(i));
-                data.cos_sin[i] = CosSin { cos, sin };
-            }
-        }
+        crate::algorithm::rnea::update_cos_sin(model, data)
     }
 
     /// M(q) of the block by a kernel of this instruction set's own, where it has one for the

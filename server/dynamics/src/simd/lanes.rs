@@ -2,7 +2,7 @@
 //! plain loops over fixed-size arrays. Inlined into a function compiled for AVX-512 each
 //! operation is one instruction on a zmm register; for AVX2 two on ymm; otherwise scalar.
 
-use std::ops::{Add, Div, Mul, Neg, Sub};
+use std::ops::{Add, Mul, Neg, Sub};
 
 /// Configurations per block.
 pub const W: usize = 8;
@@ -95,14 +95,6 @@ impl Mul for Lanes {
     }
 }
 
-impl Div for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn div(self, b: Lanes) -> Lanes {
-        self.zip(b, |x, y| x / y)
-    }
-}
-
 impl crate::real::Real for Lanes {
     const ZERO: Lanes = Lanes::ZERO;
 
@@ -125,11 +117,6 @@ impl crate::real::Real for Lanes {
     fn positive_recip(self) -> Lanes {
         // A select per lane, no branch.
         self.map(|x| if x > 0.0 { 1.0 / x } else { f64::NAN })
-    }
-
-    #[inline(always)]
-    fn sqrt(self) -> Lanes {
-        self.map(f64::sqrt)
     }
 
     #[inline(always)]
