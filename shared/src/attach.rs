@@ -25,6 +25,8 @@ pub struct AttachRequest {
     /// server that serves another model under that name refuses, so that no client sends
     /// vectors of the wrong length to a model it does not know.
     pub dof: usize,
+    /// The length of q as the client knows it (`dof`, or `dof + 1` for a free-flyer).
+    pub nq: usize,
     /// The client's own service, which must exist with the protocol's QoS and hold the client's
     /// port.
     pub service: String,

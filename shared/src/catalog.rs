@@ -24,8 +24,14 @@ pub struct CatalogModel {
     /// The iceoryx2 service a client asks to be served this model over a service of its own
     /// (see [`crate::attach`]).
     pub service: String,
-    /// Degrees of freedom: the length of every q, q̇, q̈ and τ vector.
+    /// Degrees of freedom: the length of every q̇, q̈ and τ vector (nv), and of q where the
+    /// base is fixed.
     pub dof: usize,
+    /// The length of q: `dof`, or `dof + 1` with a free-flyer (its quaternion).
+    pub nq: usize,
+    /// `fixed` (the root link welded to the world) or `free-flyer` (a floating base whose 7
+    /// configuration and 6 velocity values come first, in Pinocchio's layout).
+    pub root_joint: String,
     /// Gravitational acceleration in the world frame (m/s²).
     pub gravity: [f64; 3],
     /// Mass of all links (kg).
@@ -57,6 +63,17 @@ pub struct CatalogPayload {
     /// Inertia about the centre of mass in the link's axes (kg·m²): ixx, ixy, ixz, iyy, iyz,
     /// izz.
     pub inertia: [f64; 6],
+}
+
+impl CatalogModel {
+    /// The model's vector lengths.
+    pub fn shape(&self) -> crate::protocol::Shape {
+        crate::protocol::Shape {
+            nq: self.nq,
+            nv: self.dof,
+            free_flyer: self.root_joint == "free-flyer",
+        }
+    }
 }
 
 /// What a server holds and how it runs.

@@ -8,12 +8,13 @@
 //!
 //! # Payload layout
 //! A request for `count` configurations of a `dof`-joint model carries, per configuration:
-//! - inverse dynamics: `[q (dof) | q̇ (dof) | q̈ (dof)]`, `3·dof` values;
-//! - gravity: `[q (dof)]`;
+//! - inverse dynamics: `[q (nq) | q̇ (dof) | q̈ (dof)]`, `nq + 2·dof` values;
+//! - gravity: `[q (nq)]`;
 //! - echo: at least `count·dof` values; the reply has `count·dof` of them and no computation
 //!   (the transport baseline), never more than the request carried.
 //!
-//! The response carries τ per configuration, `count·dof` values, configuration-major.
+//! The response carries τ per configuration, `count·dof` values, configuration-major. A model
+//! with a fixed base has nq = dof; a free-flyer's q has one more value ([`protocol::Shape`]).
 
 #![warn(missing_docs)]
 
@@ -24,7 +25,7 @@ pub mod root_path;
 pub mod services;
 
 pub use catalog::{Catalog, CatalogJoint, CatalogModel};
-pub use protocol::{Operation, RequestHeader, ResponseHeader, Status, PROTOCOL_VERSION};
+pub use protocol::{Operation, RequestHeader, ResponseHeader, Shape, Status, PROTOCOL_VERSION};
 pub use services::{
     attach_service, catalog_service, client_model_service_name, iceoryx_config, model_service,
     validate_instance, wake_event_service, ATTACH_SERVICE_NAME, CATALOG_SERVICE_NAME,

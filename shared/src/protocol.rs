@@ -4,7 +4,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever a header, a payload layout or the services change (4: a service per
 /// client handle, attached on request).
-pub const PROTOCOL_VERSION: u32 = 4;
+pub const PROTOCOL_VERSION: u32 = 5;
 
 /// What a request asks for.
 #[repr(u32)]
@@ -33,7 +33,25 @@ pub enum Operation {
     /// (every client's when the server runs with `--shared-payloads`). The reply has no
     /// values; its `model_version` is the new one.
     SetPayload = 7,
+    /// Placements world_from_link of the links named after the configurations (`links`
+    /// values: link indices in the catalog's `links`); payload `[q]` per configuration, reply
+    /// per configuration and link R (9 values, row-major) then p (3, m).
+    Frames = 8,
+    /// The frame Jacobian of the one link named after the configurations, 6 × dof row-major
+    /// (rows [linear; angular]) in the reference frame `reference` ([`REFERENCE_WORLD`],
+    /// [`REFERENCE_LOCAL`], [`REFERENCE_LOCAL_WORLD_ALIGNED`]); payload `[q]`.
+    Jacobian = 9,
+    /// The centre of mass in the world (3 values, m), then its Jacobian (3 × dof row-major);
+    /// payload `[q]`.
+    CenterOfMass = 10,
 }
+
+/// [`RequestHeader::reference`]: the world frame (Pinocchio's WORLD).
+pub const REFERENCE_WORLD: u32 = 0;
+/// [`RequestHeader::reference`]: the link's own frame (LOCAL).
+pub const REFERENCE_LOCAL: u32 = 1;
+/// [`RequestHeader::reference`]: at the link's origin, world axes (LOCAL_WORLD_ALIGNED).
+pub const REFERENCE_LOCAL_WORLD_ALIGNED: u32 = 2;
 
 /// Values of a [`Operation::SetPayload`] request.
 pub const PAYLOAD_VALUES: usize = 11;
@@ -61,6 +79,9 @@ impl Operation {
             5 => Some(Operation::NonlinearEffects),
             6 => Some(Operation::ForwardDynamics),
             7 => Some(Operation::SetPayload),
+            8 => Some(Operation::Frames),
+            9 => Some(Operation::Jacobian),
+            10 => Some(Operation::CenterOfMass),
             _ => None,
         }
     }
@@ -74,9 +95,11 @@ impl Operation {
         )
     }
 
-    /// Request values per configuration (`None` for echo, which takes any length).
-    pub fn input_stride(self, dof: usize) -> Option<usize> {
-        self.input_fields().map(|fields| fields.len() * dof)
+    /// Request values per configuration of a model of `shape` (`None` for echo, which takes
+    /// any length): q has nq values, q̇, q̈ and τ nv each.
+    pub fn input_stride(self, shape: Shape) -> Option<usize> {
+        self.input_fields()
+            .map(|fields| shape.nq + (fields.len() - 1) * shape.nv)
     }
 
     /// The request's fields per configuration, in layout order, as indices into
@@ -87,29 +110,83 @@ impl Operation {
             Operation::Gravity | Operation::MassMatrix => Some(&[0]),
             Operation::NonlinearEffects => Some(&[0, 1]),
             Operation::ForwardDynamics => Some(&[0, 1, 3]),
+            Operation::Frames | Operation::Jacobian | Operation::CenterOfMass => Some(&[0]),
             Operation::Echo | Operation::SetPayload => None,
         }
     }
 
     /// Reply values per configuration: dof·dof for the mass matrix, none for set-payload, dof
-    /// otherwise.
+    /// for the dynamics, 6·dof for a Jacobian, 3 + 3·dof for the centre of mass and 12 per
+    /// link for frames (see [`Operation::output_stride_for`]; here for one link).
     pub fn output_stride(self, dof: usize) -> usize {
+        self.output_stride_for(dof, 1)
+    }
+
+    /// [`Operation::output_stride`] of a request naming `links` links (frames).
+    pub fn output_stride_for(self, dof: usize, links: usize) -> usize {
         match self {
             Operation::MassMatrix => dof * dof,
             Operation::SetPayload => 0,
+            Operation::Frames => 12 * links,
+            Operation::Jacobian => 6 * dof,
+            Operation::CenterOfMass => 3 + 3 * dof,
             _ => dof,
         }
+    }
+
+    /// Whether it computes kinematics (frames, a Jacobian, the centre of mass): link indices
+    /// may follow its configurations (`RequestHeader::links`).
+    pub fn is_kinematics(self) -> bool {
+        matches!(
+            self,
+            Operation::Frames | Operation::Jacobian | Operation::CenterOfMass
+        )
     }
 
     /// The most configurations one request of this operation may carry when the server
     /// accepts `max_batch`: every response slot holds [`response_slot_len`] values, so the
     /// mass matrix (dof² values per configuration) takes max(max_batch, dof) / dof.
     pub fn max_count(self, dof: usize, max_batch: usize) -> usize {
-        let out_stride = self.output_stride(dof);
+        self.max_count_for(dof, 1, max_batch)
+    }
+
+    /// [`Operation::max_count`] of a request naming `links` links (frames).
+    pub fn max_count_for(self, dof: usize, links: usize, max_batch: usize) -> usize {
+        let out_stride = self.output_stride_for(dof, links);
         if out_stride > dof {
             response_slot_len(max_batch, dof) / out_stride
         } else {
             max_batch
+        }
+    }
+}
+
+/// Names of a free-flyer's six entries of q̇, q̈ and τ, before the joints': the base's linear
+/// then angular velocity (or acceleration, or the force then the moment on it), base frame.
+pub const FREE_FLYER_DOF_NAMES: [&str; 6] = [
+    "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+];
+
+/// The vector lengths of a model: q has `nq` values, q̇, q̈, τ `nv` (its dof). They differ by
+/// one for a free-flyer, whose base takes 7 values in q ([x, y, z, qx, qy, qz, qw]) and 6 in
+/// the others ([linear, angular], base frame), before the joints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shape {
+    /// Entries of q.
+    pub nq: usize,
+    /// Entries of q̇, q̈ and τ: the degrees of freedom.
+    pub nv: usize,
+    /// Whether the root joint is a free-flyer (whose quaternion must be a unit one).
+    pub free_flyer: bool,
+}
+
+impl Shape {
+    /// A fixed-base model of `dof` joints.
+    pub fn fixed(dof: usize) -> Shape {
+        Shape {
+            nq: dof,
+            nv: dof,
+            free_flyer: false,
         }
     }
 }
@@ -168,6 +245,13 @@ pub enum Status {
     /// payload that is not `count · stride + wrench_count · WRENCH_VALUES` values is a
     /// `PayloadSizeMismatch`.)
     InvalidLoads = 13,
+    /// A free-flyer model's base quaternion (q[3..7]) is not a unit one: its norm is off 1 by
+    /// more than 1e-6. `detail_config` names the configuration.
+    NotUnitQuaternion = 14,
+    /// A kinematics request names no link where it needs some (frames: at least one, a
+    /// Jacobian: exactly one), links where it takes none, or a reference frame that does not
+    /// exist.
+    InvalidQuery = 15,
 }
 
 impl Status {
@@ -187,6 +271,8 @@ impl Status {
             11 => Status::UnknownLink,
             12 => Status::InvalidPayload,
             13 => Status::InvalidLoads,
+            14 => Status::NotUnitQuaternion,
+            15 => Status::InvalidQuery,
             _ => Status::Internal,
         }
     }
@@ -208,6 +294,8 @@ impl Status {
             Status::UnknownLink => "unknown link",
             Status::InvalidPayload => "invalid payload",
             Status::InvalidLoads => "invalid loads",
+            Status::NotUnitQuaternion => "not a unit quaternion",
+            Status::InvalidQuery => "invalid kinematics query",
         }
     }
 }
@@ -288,6 +376,12 @@ pub struct RequestHeader {
     /// External wrenches after the configurations ([`WRENCH_VALUES`] values each), applied to
     /// every configuration of the request.
     pub wrench_count: u32,
+    /// Kinematics: link indices after the configurations (one value each; frames: at least
+    /// one, a Jacobian: exactly one, the centre of mass: none).
+    pub links: u32,
+    /// A Jacobian's reference frame: [`REFERENCE_WORLD`], [`REFERENCE_LOCAL`] or
+    /// [`REFERENCE_LOCAL_WORLD_ALIGNED`].
+    pub reference: u32,
 }
 
 impl Default for RequestHeader {
@@ -300,6 +394,8 @@ impl Default for RequestHeader {
             request_id: 0,
             friction: FRICTION_MODEL_DEFAULT,
             wrench_count: 0,
+            links: 0,
+            reference: REFERENCE_LOCAL_WORLD_ALIGNED,
         }
     }
 }

@@ -166,6 +166,7 @@ fn attach(node: &Node<ipc::Service>, model: &str, dof: usize, service: &str) -> 
     let request = serde_json::to_vec(&AttachRequest {
         model: model.to_string(),
         dof,
+        nq: dof,
         service: service.to_string(),
     })
     .unwrap();
@@ -334,7 +335,12 @@ fn bad_attach_requests_are_refused_and_departed_handles_free_their_lines() {
         .unwrap();
     for (model, dof, service, reason) in [
         ("atlas", 7, name.as_str(), "no model named 'atlas'"),
-        ("panda", 6, name.as_str(), "has 7 degrees of freedom here"),
+        (
+            "panda",
+            6,
+            name.as_str(),
+            "has 7 degrees of freedom and 7 configuration values here",
+        ),
         ("panda", 7, "torqued/catalog", "is not a client's"),
         (
             "panda",
@@ -1125,10 +1131,10 @@ fn expected_status(
         return Status::VersionMismatch;
     }
     // Inverse dynamics, gravity, echo, mass matrix, nonlinear effects, forward dynamics,
-    // set-payload.
+    // set-payload, frames, Jacobian, centre of mass.
     let stride = match header.operation {
         1 | 6 => Some(3 * dof),
-        2 | 4 => Some(dof),
+        2 | 4 | 8 | 9 | 10 => Some(dof),
         3 | 7 => None,
         5 => Some(2 * dof),
         _ => return Status::UnknownOperation,
@@ -1139,9 +1145,28 @@ fn expected_status(
     if count == 0 {
         return Status::EmptyBatch;
     }
-    // A response slot holds max(max_batch, dof) · dof values; M has dof² per configuration.
-    let limit = if header.operation == 4 {
-        max_batch.max(dof as u32) / dof as u32
+    // Kinematics names its links after the configurations: frames at least one, a Jacobian
+    // one (and a known reference frame), everything else none.
+    let named = header.links as usize;
+    let query_fits = match header.operation {
+        8 => named >= 1,
+        9 => named == 1 && header.reference <= 2,
+        _ => named == 0,
+    };
+    if !query_fits {
+        return Status::InvalidQuery;
+    }
+    // A response slot holds max(max_batch, dof) · dof values; M has dof² per configuration,
+    // frames 12 per link, a Jacobian 6 · dof, the centre of mass 3 + 3 · dof.
+    let out_stride = match header.operation {
+        4 => dof * dof,
+        8 => 12 * named,
+        9 => 6 * dof,
+        10 => 3 + 3 * dof,
+        _ => dof,
+    };
+    let limit = if out_stride > dof {
+        (max_batch.max(dof as u32) as usize * dof / out_stride) as u32
     } else {
         max_batch
     };
@@ -1149,6 +1174,7 @@ fn expected_status(
         return Status::BatchTooLarge;
     }
     let takes_loads = matches!(header.operation, 1 | 5 | 6);
+    let named_links = &payload[payload.len().saturating_sub(named)..];
     if header.friction > 2 || (!takes_loads && (header.friction != 0 || header.wrench_count != 0)) {
         return Status::InvalidLoads;
     }
@@ -1159,7 +1185,7 @@ fn expected_status(
         (_, None) if payload.len() < count * dof => return Status::PayloadSizeMismatch,
         (_, None) => payload.len(),
     };
-    if payload.len() != configs_len + 7 * header.wrench_count as usize {
+    if payload.len() != configs_len + 7 * header.wrench_count as usize + named {
         return Status::PayloadSizeMismatch;
     }
     let is_link = |v: f64| v >= 0.0 && v.fract() == 0.0 && v < links as f64;
@@ -1174,7 +1200,7 @@ fn expected_status(
             Status::InvalidPayload
         };
     }
-    for wrench in payload[configs_len..].chunks(7) {
+    for wrench in payload[configs_len..payload.len() - named].chunks(7) {
         if wrench.iter().any(|v| !v.is_finite()) {
             return Status::NonFiniteInput;
         }
@@ -1184,6 +1210,9 @@ fn expected_status(
     }
     if header.operation == 3 {
         return Status::Ok; // echo computes nothing, checks no value
+    }
+    if named_links.iter().any(|&v| !is_link(v)) {
+        return Status::UnknownLink;
     }
     if payload[..configs_len].iter().any(|v| !v.is_finite()) {
         Status::NonFiniteInput
@@ -1218,6 +1247,7 @@ fn randomised_attach_requests_are_refused_with_a_reason() {
         serde_json::to_vec(&AttachRequest {
             model,
             dof,
+            nq: dof,
             service,
         })
         .unwrap()
@@ -1273,7 +1303,7 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
     // Weighted towards valid fields, so that each check is reached with the others passing.
     let strategy = (
         prop_oneof![8 => Just(PROTOCOL_VERSION), 1 => Just(0u32), 1 => Just(PROTOCOL_VERSION + 1)],
-        prop_oneof![4 => 1u32..=7, 1 => field.clone()],
+        prop_oneof![4 => 1u32..=10, 1 => field.clone()],
         prop_oneof![3 => 1u32..=MAX_BATCH, 1 => field.clone()],
         prop_oneof![4 => Just(7u32), 1 => field],
         any::<u64>(),
@@ -1326,6 +1356,9 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
                     request_id,
                     friction,
                     wrench_count,
+                    // Kinematics requests: the centre of mass names no link; frames and a
+                    // Jacobian without one are refused.
+                    ..RequestHeader::default()
                 };
                 let mut payload: Vec<f64> = (0..len)
                     .map(|i| ((i * 37) % 200) as f64 / 100.0 - 1.0)
@@ -1350,7 +1383,12 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
                     len
                 );
                 let want_len = if want == Status::Ok {
-                    count as usize * if operation == 4 { 49 } else { 7 }
+                    count as usize
+                        * match operation {
+                            4 => 49,
+                            10 => 24,
+                            _ => 7,
+                        }
                 } else {
                     0
                 };
@@ -1382,6 +1420,7 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
         Status::EmptyBatch,
         Status::UnknownLink,
         Status::InvalidLoads,
+        Status::InvalidQuery,
     ] {
         assert!(
             seen.contains_key(&(status as u32)),

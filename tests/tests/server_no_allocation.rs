@@ -37,7 +37,11 @@ fn batches(panda: &ModelHandle, operation: Operation, count: usize, times: usize
 fn answering_requests_does_not_allocate_on_the_service_thread() {
     let instance = torqued_tests::unique_instance("noalloc");
     let settings = Settings {
-        models: vec!["panda".into()],
+        models: vec![torqued_server::config::ModelChoice {
+            spec: "panda".into(),
+            root_joint: None,
+        }],
+        root_joints: Vec::new(),
         mode: Mode::Spin,
         workers: 2,
         max_batch: 1 << 16,

@@ -47,7 +47,9 @@ impl ModelHandle {
             return Err(ClientError::BatchSize { got: count, max });
         }
         // An echo carries an inverse-dynamics-sized payload: the same bytes, no computation.
-        let stride = operation.input_stride(self.dof()).unwrap_or(3 * self.dof());
+        let stride = operation
+            .input_stride(self.shape())
+            .unwrap_or(3 * self.dof());
         // Every value of a large request is about to be written into pages that /dev/shm may
         // not be able to back (`shm_space` says what this cannot rule out).
         let wrench_values = loads.map_or(0, |l| l.wrenches.len() * WRENCH_VALUES);
@@ -94,6 +96,25 @@ impl std::fmt::Debug for BatchRequest<'_> {
 }
 
 impl<'h> BatchRequest<'h> {
+    /// A batch of `count` configurations of `stride` values in `request`, whose values after
+    /// the configurations are already written; `out_stride` values per configuration back.
+    pub(crate) fn new(
+        handle: &'h ModelHandle,
+        request: RequestUninit,
+        stride: usize,
+        out_stride: usize,
+        count: usize,
+    ) -> BatchRequest<'h> {
+        BatchRequest {
+            handle,
+            request,
+            stride,
+            out_stride,
+            count,
+            written: 0,
+        }
+    }
+
     /// The configurations' part of the loan (the wrenches follow it).
     fn configs(&mut self) -> &mut [MaybeUninit<f64>] {
         let len = self.count * self.stride;
@@ -137,12 +158,16 @@ impl<'h> BatchRequest<'h> {
     }
 
     /// Writes the next configuration from its fields, one slice per field in layout order
-    /// (`[q, q̇, q̈]`, `[q]`, ...), each of dof values: the same as [`push`](Self::push) of
+    /// (`[q, q̇, q̈]`, `[q]`, ...), q of nq values, the others of dof: the same as [`push`](Self::push) of
     /// their concatenation, without assembling it.
     pub fn push_fields(&mut self, fields: &[&[f64]]) -> Result<(), ClientError> {
         let total: usize = fields.iter().map(|f| f.len()).sum();
-        let dof = self.handle.dof();
-        if total != self.stride || fields.iter().any(|f| f.len() != dof) {
+        let (nq, dof) = (self.handle.nq(), self.handle.dof());
+        let lengths_fit = fields
+            .iter()
+            .enumerate()
+            .all(|(k, f)| f.len() == if k == 0 { nq } else { dof });
+        if total != self.stride || !lengths_fit {
             return Err(ClientError::WrongBatchLength {
                 what: "the configuration",
                 expected: self.stride,

@@ -239,12 +239,14 @@ impl Connection {
         &self,
         model: &str,
         dof: usize,
+        nq: usize,
         service: &str,
         deadline: Instant,
     ) -> Result<bool, ClientError> {
         let request = AttachRequest {
             model: model.to_string(),
             dof,
+            nq,
             service: service.to_string(),
         };
         let bytes = serde_json::to_vec(&request).map_err(|e| transport("attach request", e))?;

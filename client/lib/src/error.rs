@@ -64,6 +64,25 @@ pub enum ClientError {
         /// The length given.
         got: usize,
     },
+    /// A floating model's q has the wrong length: the message spells its layout.
+    #[error(
+        "q has {got} values, model '{model}' needs nq = {nq}: it floats (free-flyer), so q is \
+         the base's [x, y, z, qx, qy, qz, qw] (position in the world, unit quaternion \
+         world_from_base, scalar last) then the {joints} joint values; q̇, q̈ and τ have \
+         nv = {nv}, the base's linear and angular part (base frame) first"
+    )]
+    WrongConfigurationLength {
+        /// The model.
+        model: String,
+        /// The length given.
+        got: usize,
+        /// The length due.
+        nq: usize,
+        /// The model's dof.
+        nv: usize,
+        /// Its joints, the base's excluded.
+        joints: usize,
+    },
     /// A batch of no configuration, or of more than the server accepts.
     #[error("a batch needs at least one configuration and at most {max} (got {got})")]
     BatchSize {
@@ -209,6 +228,13 @@ fn describe(status: Status, header: &ResponseHeader) -> String {
             "{} ({} MiB available; retry later or with a smaller batch)",
             status.name(),
             header.detail_expected
+        ),
+        Status::NotUnitQuaternion => format!(
+            "{} at configuration {}: q[3..7], the base's quaternion (qx, qy, qz, qw), must be a \
+             unit one (norm within 1e-6 of 1; a free-flyer's q is [x, y, z, qx, qy, qz, qw | \
+             joints])",
+            status.name(),
+            header.detail_config
         ),
         Status::InvalidPayload => format!(
             "{}: {}",

@@ -60,7 +60,7 @@ impl ModelHandle {
             .map_err(|e| transport("the handle's service", e))?;
         let port = service
             .client_builder()
-            .initial_max_slice_len(3 * info.dof.max(1) * 1024)
+            .initial_max_slice_len(3 * info.nq.max(1) * 1024)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| transport("client port", e))?;
@@ -80,6 +80,7 @@ impl ModelHandle {
         if !handle.connection.attach(
             &handle.info.name,
             handle.dof(),
+            handle.nq(),
             &handle.service_name,
             deadline,
         )? {
@@ -91,7 +92,7 @@ impl ModelHandle {
         if handle.connection.wait_mode() {
             handle.wake = Some(handle.connection.wake_notifier()?);
         }
-        let q = vec![0.0; handle.dof()];
+        let q = vec![0.0; handle.nq()];
         let mut tau = vec![0.0; handle.dof()];
         for _ in 0..handle.connection.options.warmup_round_trips {
             handle.echo(&q, &mut tau)?;
@@ -104,9 +105,38 @@ impl ModelHandle {
         &self.info.name
     }
 
-    /// Its degrees of freedom: the length of every q, q̇, q̈ and τ vector.
+    /// Its degrees of freedom: the length of every q̇, q̈ and τ vector (nv), and of q where
+    /// the base is fixed.
     pub fn dof(&self) -> usize {
         self.info.dof
+    }
+
+    /// The length of q: [`ModelHandle::dof`], or one more with a free-flyer root joint
+    /// (q = [x, y, z, qx, qy, qz, qw | joints], the base's 6 entries first in q̇, q̈ and τ).
+    pub fn nq(&self) -> usize {
+        self.info.nq
+    }
+
+    /// The vector lengths as the protocol states them.
+    pub fn shape(&self) -> torqued_shared::Shape {
+        self.info.shape()
+    }
+
+    /// `fixed` or `free-flyer`.
+    pub fn root_joint(&self) -> &str {
+        &self.info.root_joint
+    }
+
+    /// A name for every entry of q̇, q̈ and τ: a free-flyer's six
+    /// ([`FREE_FLYER_DOF_NAMES`](torqued_shared::protocol::FREE_FLYER_DOF_NAMES)), then the
+    /// joints'.
+    pub fn dof_names(&self) -> Vec<String> {
+        let base = self.dof() - self.info.joints.len();
+        torqued_shared::protocol::FREE_FLYER_DOF_NAMES[..base.min(6)]
+            .iter()
+            .map(|s| s.to_string())
+            .chain(self.joint_names().map(str::to_string))
+            .collect()
     }
 
     /// Joint names in the order of every vector.
@@ -182,7 +212,8 @@ impl ModelHandle {
         )
     }
 
-    /// A round trip with no computation: the transport's own cost.
+    /// A round trip with no computation: the transport's own cost (q of nq values, as the
+    /// dynamics take it; `tau` gets its first dof values back).
     pub fn echo(&self, q: &[f64], tau: &mut [f64]) -> Result<(), ClientError> {
         self.single(Operation::Echo, &[("q", q)], ("tau", tau))
     }
@@ -209,6 +240,7 @@ impl ModelHandle {
             self.check_len(field, values.len())?;
         }
         let out_len = operation.output_stride(n);
+        let configs_len: usize = fields.iter().map(|(_, values)| values.len()).sum();
         if out.len() != out_len {
             return Err(ClientError::WrongLength {
                 model: self.info.name.clone(),
@@ -217,18 +249,15 @@ impl ModelHandle {
                 got: out.len(),
             });
         }
-        let configs_len = fields.len() * n;
         let mut request = self.loan_with_loads(operation, 1, configs_len, loads)?;
         let configs = &mut request.payload_mut()[..configs_len];
-        for (slot, &(_, values)) in configs.chunks_exact_mut(n.max(1)).zip(fields) {
-            for (dst, &src) in slot.iter_mut().zip(values) {
-                dst.write(src);
-            }
+        let values = fields.iter().flat_map(|(_, values)| values.iter());
+        for (dst, &src) in configs.iter_mut().zip(values) {
+            dst.write(src);
         }
         // SAFETY: the payload holds exactly configs_len values and then the wrenches, which
         // `loan_with_loads` wrote (it checked the length); the loop wrote the first
-        // configs_len = fields.len() · n: `fields` has fields.len() slices of n values each
-        // (every length checked against dof at the top), one per chunk of n.
+        // configs_len, the fields' values one after another: configs_len is their total.
         let request = unsafe { request.assume_init() };
         let pending = request.send().map_err(|e| transport("send", e))?;
         self.wake_server();
@@ -272,14 +301,34 @@ impl ModelHandle {
         Ok(self.model_version())
     }
 
+    /// Checks q's length (nq).
+    pub(crate) fn check_q(&self, got: usize) -> Result<(), ClientError> {
+        self.check_len("q", got)
+    }
+
+    /// The most configurations the server takes in one request.
+    pub(crate) fn connection_max_batch(&self) -> usize {
+        self.connection.catalog.max_batch
+    }
+
+    /// Checks a field's length: q has nq values, the others dof.
     fn check_len(&self, field: &'static str, got: usize) -> Result<(), ClientError> {
-        if got == self.dof() {
+        let expected = if field == "q" { self.nq() } else { self.dof() };
+        if got == expected {
             Ok(())
+        } else if field == "q" && self.root_joint() == "free-flyer" {
+            Err(ClientError::WrongConfigurationLength {
+                model: self.info.name.clone(),
+                got,
+                nq: self.nq(),
+                nv: self.dof(),
+                joints: self.info.joints.len(),
+            })
         } else {
             Err(ClientError::WrongLength {
                 model: self.info.name.clone(),
                 field,
-                expected: self.dof(),
+                expected,
                 got,
             })
         }
@@ -325,6 +374,7 @@ impl ModelHandle {
             let attached = self.connection.attach(
                 &self.info.name,
                 self.dof(),
+                self.nq(),
                 &self.service_name,
                 deadline,
             )?;

@@ -82,9 +82,10 @@ impl Batch {
         self.count
     }
 
-    /// The (n, dof) view of one input field (``q``, ``qd``, ``qdd`` or ``tau``).
+    /// The (n, width) view of one input field (``q``: width nq; ``qd``, ``qdd``, ``tau``:
+    /// dof).
     fn field<'py>(slf: Bound<'py, Self>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-        let (ptr, stride, dof, count, index) = {
+        let (ptr, stride, width, count, start) = {
             let mut this = slf.borrow_mut();
             let index = this.fields.iter().position(|f| *f == name).ok_or_else(|| {
                 PyValueError::new_err(format!(
@@ -93,23 +94,36 @@ impl Batch {
                     this.fields.join(", ")
                 ))
             })?;
-            let dof = this.handle.dof();
+            let (nq, dof) = (this.handle.nq(), this.handle.dof());
+            // q first (nq values), then each further field (dof values).
+            let (start, width) = if index == 0 {
+                (0, nq)
+            } else {
+                (nq + (index - 1) * dof, dof)
+            };
             let count = this.count;
             let request = this
                 .request
                 .as_mut()
                 .ok_or_else(|| PyRuntimeError::new_err("this batch was sent already"))?;
             let stride = request.stride();
-            (request.values_mut().as_mut_ptr(), stride, dof, count, index)
+            (
+                request.values_mut().as_mut_ptr(),
+                stride,
+                width,
+                count,
+                start,
+            )
         };
-        // SAFETY: the loan holds count · stride initialised values (zeroed at creation), field
-        // `index` of configuration k at k · stride + index · dof; the view covers exactly those.
+        // SAFETY: the loan holds count · stride initialised values (zeroed at creation), the
+        // field of configuration k at k · stride + start, `width` values (start + width ≤
+        // stride: the fields' widths add up to the stride); the view covers exactly those.
         // The memory stays mapped as long as the view's base (this Batch, which holds the
         // model handle and the loan) lives.
         let view = unsafe {
             ArrayView2::from_shape_ptr(
-                (count, dof).strides((stride, 1)),
-                ptr.add(index * dof) as *const f64,
+                (count, width).strides((stride, 1)),
+                ptr.add(start) as *const f64,
             )
         };
         // SAFETY: the memory is not reallocated while the Batch lives (it is shared memory).
@@ -176,6 +190,9 @@ impl Batch {
             Operation::ForwardDynamics => "forward",
             Operation::Echo => "echo",
             Operation::SetPayload => "set_payload",
+            Operation::Frames => "frames",
+            Operation::Jacobian => "jacobian",
+            Operation::CenterOfMass => "com",
         }
     }
 }

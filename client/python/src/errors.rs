@@ -35,6 +35,7 @@ pub(crate) fn to_py(py: Python<'_>, error: ClientError) -> PyErr {
         ClientError::ModelNotFound { .. } => raise(py, "ModelNotFound", message),
         ClientError::SharedMemoryFull { .. } => raise(py, "OutOfMemory", message),
         ClientError::WrongLength { .. }
+        | ClientError::WrongConfigurationLength { .. }
         | ClientError::UnknownLink { .. }
         | ClientError::BatchSize { .. }
         | ClientError::WrongBatchLength { .. } => PyValueError::new_err(message),
@@ -44,10 +45,14 @@ pub(crate) fn to_py(py: Python<'_>, error: ClientError) -> PyErr {
                 Status::NonFiniteResult => "NonFiniteResult",
                 Status::BatchTooLarge => "BatchTooLarge",
                 Status::OutOfMemory => "OutOfMemory",
+                Status::NotUnitQuaternion => "NotUnitQuaternion",
                 _ => "Rejected",
             };
-            let located = matches!(status, Status::NonFiniteInput | Status::NonFiniteResult);
-            let field = (*status == Status::NonFiniteInput)
+            let located = matches!(
+                status,
+                Status::NonFiniteInput | Status::NonFiniteResult | Status::NotUnitQuaternion
+            );
+            let field = matches!(status, Status::NonFiniteInput | Status::NotUnitQuaternion)
                 .then(|| FIELD_NAMES.get(header.detail_field as usize).copied())
                 .flatten();
             let made = py

@@ -2,7 +2,10 @@
 //! configuration or (n, dof) for a batch of n, and returns a new numpy array.
 
 use pyo3::prelude::*;
-use torqued_client::{ClientError, Friction, Loads, ModelHandle, Operation, Payload, Wrench};
+use torqued_client::{
+    ClientError, Friction, KinematicsQuery, Loads, ModelHandle, Operation, Payload, Reference,
+    Wrench,
+};
 
 use crate::arrays::{configurations, float_array, into_array, shape, values};
 use crate::batch::Batch;
@@ -46,10 +49,15 @@ impl Model {
             .iter()
             .map(|(name, value)| float_array(py, value, name))
             .collect::<PyResult<Vec<_>>>()?;
+        // q has nq values per configuration (one more than dof with a free-flyer), the others
+        // dof.
+        let width = |name: &str| if name == "q" { self.info.nq } else { dof };
         let first_shape = shape(&arrays[0]);
-        let batch = configurations(&first_shape, dof, inputs[0].0)?;
+        let batch = configurations(&first_shape, width(inputs[0].0), inputs[0].0)
+            .map_err(|e| self.explain_layout(py, e))?;
         for (array, (name, _)) in arrays.iter().zip(inputs).skip(1) {
-            if shape(array) != first_shape {
+            let this = configurations(&shape(array), width(name), name)?;
+            if this != batch {
                 return Err(pyo3::exceptions::PyValueError::new_err(format!(
                     "{name} has shape {:?} but {} has shape {first_shape:?}",
                     shape(array),
@@ -75,6 +83,65 @@ impl Model {
     }
 }
 
+impl Model {
+    /// A shape error about q, with the free-flyer's layout spelled out where the model has one.
+    fn explain_layout(&self, py: Python<'_>, error: PyErr) -> PyErr {
+        if self.info.root_joint != "free-flyer" {
+            return error;
+        }
+        let message = format!(
+            "{}; this model floats (free-flyer): q has nq = {} values per configuration, the \
+             base's [x, y, z, qx, qy, qz, qw] (unit quaternion, scalar last) then the {} \
+             joints, and q̇, q̈, τ have nv = {} (the base's linear and angular part first, base \
+             frame)",
+            error.value(py),
+            self.info.nq,
+            self.info.joints.len(),
+            self.info.dof
+        );
+        pyo3::exceptions::PyValueError::new_err(message)
+    }
+}
+
+/// What a kinematics call asks of the server.
+enum KinematicsCall {
+    Frame(String),
+    Jacobian(String, Reference),
+    CenterOfMass,
+}
+
+impl Model {
+    /// A kinematics call at q (shape (nq,) or (n, nq)): its flat results and the batch size.
+    fn kinematics_values(
+        &self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        call: &KinematicsCall,
+    ) -> PyResult<(Vec<f64>, Option<usize>)> {
+        let array = float_array(py, q, "q")?;
+        let batch = configurations(&shape(&array), self.info.nq, "q")
+            .map_err(|e| self.explain_layout(py, e))?;
+        let q = values(&array);
+        let (target, name) = (&self.target, self.info.name.as_str());
+        let result = py.allow_threads(|| {
+            with_handle(target, name, |handle| {
+                let query = match call {
+                    KinematicsCall::Frame(link) => handle.frames_query(&[link.as_str()])?,
+                    KinematicsCall::Jacobian(link, reference) => {
+                        handle.jacobian_query(link, *reference)?
+                    }
+                    KinematicsCall::CenterOfMass => KinematicsQuery::CenterOfMass,
+                };
+                let count = batch.unwrap_or(1);
+                let mut request = handle.kinematics_batch(&query, count)?;
+                request.write_all(q)?;
+                Ok(request.send()?.as_slice().to_vec())
+            })
+        });
+        Ok((result.map_err(|e| to_py(py, e))?, batch))
+    }
+}
+
 /// One request: a single configuration (`batch` None) or a batch, written field by field
 /// straight into the loaned request.
 fn run(
@@ -85,6 +152,9 @@ fn run(
     loads: Option<&Loads>,
 ) -> Result<Vec<f64>, ClientError> {
     let dof = handle.dof();
+    let widths: Vec<usize> = (0..fields.len())
+        .map(|k| if k == 0 { handle.nq() } else { dof })
+        .collect();
     // Without loads, the same requests as the plain calls (no friction switch, no wrench).
     let no_loads = Loads::default();
     let loads = loads.unwrap_or(&no_loads);
@@ -116,8 +186,8 @@ fn run(
         let end = (start + per_part).min(count);
         let mut request = handle.batch_with(op, end - start, loads)?;
         for k in start..end {
-            for (slice, field) in slices.iter_mut().zip(fields) {
-                *slice = &field[k * dof..(k + 1) * dof];
+            for ((slice, field), width) in slices.iter_mut().zip(fields).zip(&widths) {
+                *slice = &field[k * width..(k + 1) * width];
             }
             request.push_fields(&slices[..fields.len()])?;
         }
@@ -169,10 +239,32 @@ impl Model {
         &self.info.name
     }
 
-    /// Degrees of freedom: the length of every q, q̇, q̈ and τ vector.
+    /// Degrees of freedom: the length of every q̇, q̈ and τ vector (``nv``), and of q where
+    /// the base is fixed.
     #[getter]
     fn dof(&self) -> usize {
         self.info.dof
+    }
+
+    /// The length of q̇, q̈ and τ (the same as ``dof``).
+    #[getter]
+    fn nv(&self) -> usize {
+        self.info.dof
+    }
+
+    /// The length of q: ``dof``, or ``dof + 1`` with a free-flyer root joint, whose q is
+    /// ``[x, y, z, qx, qy, qz, qw, joints...]`` (base position in the world in m, unit
+    /// quaternion world_from_base, scalar last) and whose q̇, q̈, τ start with the base's
+    /// linear and angular entries in the base frame (Pinocchio's layout).
+    #[getter]
+    fn nq(&self) -> usize {
+        self.info.nq
+    }
+
+    /// ``"fixed"`` (the root link welded to the world) or ``"free-flyer"`` (a floating base).
+    #[getter]
+    fn root_joint(&self) -> &str {
+        &self.info.root_joint
     }
 
     /// Joint names, in the order of every vector (for URDF models Pinocchio's order).
@@ -237,6 +329,87 @@ impl Model {
             &[("q", q), ("qd", qd), ("qdd", qdd)],
             loads_of(wrenches, friction),
         )
+    }
+
+    /// The placement world_from_link of ``link`` in the world: ``(R, p)`` with R the rotation
+    /// (3, 3) (the link's axes are its columns) and p its origin (3,), m; for q of shape
+    /// (n, nq), ``(R (n, 3, 3), p (n, 3))``. Any link of ``links``, those merged into a body by
+    /// fixed joints included; an unknown name raises ``ValueError`` listing them.
+    fn frame_placement<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        link: String,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let (flat, batch) = self.kinematics_values(py, q, &KinematicsCall::Frame(link))?;
+        let rotation: Vec<f64> = flat.chunks(12).flat_map(|c| c[..9].to_vec()).collect();
+        let origin: Vec<f64> = flat.chunks(12).flat_map(|c| c[9..].to_vec()).collect();
+        let (r_shape, p_shape) = match batch {
+            None => (vec![3, 3], vec![3]),
+            Some(n) => (vec![n, 3, 3], vec![n, 3]),
+        };
+        Ok((
+            into_array(py, rotation, &r_shape)?,
+            into_array(py, origin, &p_shape)?,
+        ))
+    }
+
+    /// The frame Jacobian of ``link``: (6, nv), rows [linear (m/s); angular (rad/s)] per unit
+    /// of q̇, or (n, 6, nv) for q of shape (n, nq). ``reference`` is Pinocchio's
+    /// ``ReferenceFrame``: ``"world"``, ``"local"`` or ``"local-world-aligned"`` (the
+    /// default: the velocity of the link origin in world axes).
+    #[pyo3(signature = (q, link, reference="local-world-aligned"))]
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        link: String,
+        reference: &str,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let reference: Reference = reference
+            .parse()
+            .map_err(pyo3::exceptions::PyValueError::new_err)?;
+        let call = KinematicsCall::Jacobian(link, reference);
+        let (flat, batch) = self.kinematics_values(py, q, &call)?;
+        let n = self.info.dof;
+        let result_shape = match batch {
+            None => vec![6, n],
+            Some(count) => vec![count, 6, n],
+        };
+        into_array(py, flat, &result_shape)
+    }
+
+    /// The centre of mass of the moving bodies in the world (m): (3,), or (n, 3) for q of
+    /// shape (n, nq). A fixed root link is not counted, a floating base is (as Pinocchio's
+    /// ``centerOfMass``).
+    fn com<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (flat, batch) = self.kinematics_values(py, q, &KinematicsCall::CenterOfMass)?;
+        let stride = 3 + 3 * self.info.dof;
+        let com: Vec<f64> = flat.chunks(stride).flat_map(|c| c[..3].to_vec()).collect();
+        let result_shape = match batch {
+            None => vec![3],
+            Some(count) => vec![count, 3],
+        };
+        into_array(py, com, &result_shape)
+    }
+
+    /// The Jacobian of the centre of mass: (3, nv) (m/s per unit of q̇), or (n, 3, nv).
+    fn com_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (flat, batch) = self.kinematics_values(py, q, &KinematicsCall::CenterOfMass)?;
+        let n = self.info.dof;
+        let jacobian: Vec<f64> = flat
+            .chunks(3 + 3 * n)
+            .flat_map(|c| c[3..].to_vec())
+            .collect();
+        let result_shape = match batch {
+            None => vec![3, n],
+            Some(count) => vec![count, 3, n],
+        };
+        into_array(py, jacobian, &result_shape)
     }
 
     /// Gravity torques g(q) (N·m, N): q shape (dof,) or (n, dof); returns the same shape.

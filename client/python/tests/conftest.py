@@ -30,15 +30,17 @@ def torqued_binary():
 
 
 class Server:
-    def __init__(self, *models):
+    def __init__(self, *models, extra=()):
         self.instance = f"py_{os.getpid()}_{uuid.uuid4().hex[:8]}"
         self.models = models or ("panda", "ur5", "double_pendulum")
+        self.extra = list(extra)
         self.process = None
 
     def start(self):
         args = [str(torqued_binary()), "--instance", self.instance, "serve", "--mode", "wait"]
         for model in self.models:
             args += ["--model", model]
+        args += self.extra
         self.process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         deadline = time.monotonic() + 30
         while True:
@@ -89,6 +91,14 @@ def server():
 @pytest.fixture
 def fresh_server():
     server = Server("panda").start()
+    yield server
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def floating_server():
+    """solo12 with a free-flyer root joint, and the fixed Panda."""
+    server = Server("solo12", "panda", extra=("--root-joint", "solo12=free-flyer")).start()
     yield server
     server.stop()
 

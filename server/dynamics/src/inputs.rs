@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::model::Model;
+use crate::model::{Model, RootJoint};
 use crate::operation::Operation;
 
 /// A wire-layout batch: q within the joint limits (±π rad without), q̇ in ±2, q̈ in ±5.
@@ -19,7 +19,7 @@ pub fn random_wire_batch(model: &Model, op: Operation, count: usize, seed: u64) 
                 .unwrap_or((-std::f64::consts::PI, std::f64::consts::PI))
         })
         .collect();
-    random_batch_within(&limits, op, count, seed)
+    random_batch(&limits, model.root_joint(), op, count, seed)
 }
 
 /// [`random_wire_batch`] from joint ranges alone (q within `limits[j]`).
@@ -29,10 +29,36 @@ pub fn random_batch_within(
     count: usize,
     seed: u64,
 ) -> Vec<f64> {
-    let n = limits.len();
+    random_batch(limits, RootJoint::Fixed, op, count, seed)
+}
+
+/// [`random_batch_within`] for a model with `root_joint`: a free-flyer's base at a position
+/// within ±1 m and a uniformly random orientation (a normalised Gaussian quaternion), its
+/// velocity and acceleration as the joints'.
+pub fn random_batch(
+    limits: &[(f64, f64)],
+    root_joint: RootJoint,
+    op: Operation,
+    count: usize,
+    seed: u64,
+) -> Vec<f64> {
+    let n = limits.len() + root_joint.velocity_len();
+    let nq = limits.len() + root_joint.configuration_len();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut out = Vec::with_capacity(count * op.input_stride(n));
+    let mut out = Vec::with_capacity(count * op.input_stride(nq, n));
     for _ in 0..count {
+        if root_joint == RootJoint::FreeFlyer {
+            for _ in 0..3 {
+                out.push(rng.random_range(-1.0..1.0));
+            }
+            let quaternion: [f64; 4] = std::array::from_fn(|_| {
+                // Box–Muller: a Gaussian from two uniforms.
+                let (u, v): (f64, f64) = (rng.random_range(1e-12..1.0), rng.random::<f64>());
+                (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+            });
+            let norm = quaternion.iter().map(|c| c * c).sum::<f64>().sqrt();
+            out.extend(quaternion.iter().map(|c| c / norm));
+        }
         for &(lo, hi) in limits {
             out.push(if lo < hi {
                 rng.random_range(lo..hi)

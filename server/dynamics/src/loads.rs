@@ -21,7 +21,7 @@ pub enum FrictionSwitch {
 /// [`Loads::add_link_wrench`] moved it there from the link it was given on).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyWrench {
-    /// The dof whose body it acts on.
+    /// The body it acts on, by slot: 0 the root (a free-flyer's base), `i + 1` the body of joint `i`.
     pub body: usize,
     /// Force (N).
     pub force: DVec3,
@@ -75,8 +75,12 @@ impl Loads {
             link,
             links: model.link_frames().len(),
         })?;
-        let Some(body) = frame.body else {
-            return Ok(());
+        // A link fixed to the root moves with a free-flyer's base (slot 0); welded to the
+        // world, its wrench goes to the world and changes no joint's torque.
+        let body = match frame.body {
+            Some(joint) => joint + 1,
+            None if model.base().is_some() => 0,
+            None => return Ok(()),
         };
         let rotation = frame.body_from_link.matrix3;
         let force_in_body = rotation * force;

@@ -52,11 +52,19 @@ impl Operation {
         }
     }
 
-    /// Values per configuration in a batch's input (the wire layout): 3·dof for
-    /// `[q | q̇ | q̈]`, dof for `[q]`. The one place this layout is decided on the engine's side
-    /// (the protocol's `Operation::input_stride` is checked against it by a test).
-    pub fn input_stride(self, dof: usize) -> usize {
-        self.input_fields().len() * dof
+    /// Values of one configuration's input: q (nq values), then each further field (nv).
+    pub fn input_stride(self, nq: usize, nv: usize) -> usize {
+        nq + (self.input_fields().len() - 1) * nv
+    }
+
+    /// Where input field `k` (of [`Operation::input_fields`]) sits in one configuration's
+    /// input: q first (nq values), the others nv values each.
+    pub fn input_field(self, k: usize, nq: usize, nv: usize) -> std::ops::Range<usize> {
+        if k == 0 {
+            0..nq
+        } else {
+            nq + (k - 1) * nv..nq + k * nv
+        }
     }
 
     /// Values per configuration in a batch's output: n·n for M, n otherwise.

@@ -15,6 +15,8 @@ pub trait Real:
 {
     /// Zero in every element.
     const ZERO: Self;
+    /// One in every lane.
+    const ONE: Self;
     /// The same value in every element.
     fn splat(value: f64) -> Self;
     /// self · s for a constant s.
@@ -45,6 +47,7 @@ pub trait Real:
 
 impl Real for f64 {
     const ZERO: f64 = 0.0;
+    const ONE: f64 = 1.0;
 
     #[inline(always)]
     fn splat(value: f64) -> f64 {

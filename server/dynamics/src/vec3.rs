@@ -2,7 +2,7 @@
 //! (`V3<Lanes>`, the default) — and its products with constant matrices of the model, the
 //! vocabulary every recursion is written in. Every product is spelled as fused operations.
 
-use std::ops::Add;
+use std::ops::{Add, Sub};
 
 use glam::{DMat3, DVec3};
 
@@ -98,6 +98,18 @@ impl<T: Real> Add for V3<T> {
             x: self.x + b.x,
             y: self.y + b.y,
             z: self.z + b.z,
+        }
+    }
+}
+
+impl<T: Real> Sub for V3<T> {
+    type Output = V3<T>;
+    #[inline(always)]
+    fn sub(self, b: V3<T>) -> V3<T> {
+        V3 {
+            x: self.x - b.x,
+            y: self.y - b.y,
+            z: self.z - b.z,
         }
     }
 }

@@ -72,6 +72,20 @@ fn models() -> Vec<Arc<Model>> {
         "dh_stanford_std.json",
         common::nonphysical_allowed(),
     )));
+    // Floating bases: a quadruped, and the mixed tree (prismatic and skewed joints) on one.
+    let mut floating = LoadOptions::default();
+    floating.build.root_joint = torqued_dynamics::model::RootJoint::FreeFlyer;
+    models.push(Arc::new(load_model("solo12", floating).unwrap()));
+    // (Its base carries mass: a massless base with a slide beside it would make M singular.)
+    let heavy_base = MIXED_URDF.replace(
+        r#"<link name="base"/>"#,
+        r#"<link name="base"><inertial><origin xyz="0.05 -0.02 0.01"/><mass value="3.0"/>
+        <inertia ixx="0.05" ixy="0.002" ixz="0" iyy="0.06" iyz="0.001" izz="0.04"/></inertial></link>"#,
+    );
+    let heavy_base = parse_urdf(&heavy_base, UrdfOptions::default()).unwrap();
+    models.push(Arc::new(
+        Model::build_with(&heavy_base, floating.build).unwrap(),
+    ));
     models
 }
 
@@ -109,8 +123,7 @@ fn check(model: &Model, op: Operation, count: usize, seed: u64) -> Result<(), Te
             // q̈ = M⁻¹ (τ − nle) magnifies M's rounding by up to M's condition number; the
             // two paths compute M in a different order.
             let magnification = if op == Operation::ForwardDynamics {
-                let dof = model.dof();
-                let q = &input[k * op.input_stride(dof)..][..dof];
+                let q = &input[k * model.input_stride(op)..][..model.nq()];
                 condition_number(model, q)
             } else {
                 1.0
@@ -138,8 +151,9 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     #[test]
-    fn lanes_match_scalar(which in 0usize..10, count in 1usize..41, seed in 0u64..1000, which_op in 0usize..5) {
+    fn lanes_match_scalar(which in 0usize..12, count in 1usize..41, seed in 0u64..1000, which_op in 0usize..5) {
         let models = models();
+        prop_assert_eq!(models.len(), 12, "the range of `which` must cover every model");
         check(&models[which], Operation::ALL[which_op], count, seed)?;
     }
 }
@@ -195,8 +209,8 @@ fn split_over_workers_matches_one_thread() {
                 for (k, (a, b)) in one.chunks(n).zip(two.chunks(n)).enumerate() {
                     // As in `check`.
                     let magnification = if op == Operation::ForwardDynamics {
-                        let dof = model.dof();
-                        condition_number(&model, &input[k * op.input_stride(dof)..][..dof])
+                        let q = &input[k * model.input_stride(op)..][..model.nq()];
+                        condition_number(&model, q)
                     } else {
                         1.0
                     };
@@ -219,7 +233,7 @@ fn every_kernel_reports_a_non_finite_input_anywhere_in_the_batch() {
     let model = &models[5]; // chain17: a configuration spans several transposition groups
     let n = model.dof();
     for op in Operation::ALL {
-        let stride = op.input_stride(n);
+        let stride = model.input_stride(op);
         for count in [1, 8, 13, 300] {
             let clean = random_wire_batch(model, op, count, 5);
             let mut out = vec![0.0; count * op.output_stride(n)];

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use torqued_dynamics::model::builtin::default_model_names;
 use torqued_dynamics::model::source::LoadOptions;
 use torqued_dynamics::model::urdf::UrdfOptions;
-use torqued_dynamics::model::{BuildOptions, DofOrder, TriangleInequality};
+use torqued_dynamics::model::{BuildOptions, DofOrder, RootJoint, TriangleInequality};
 
 /// Default largest batch a request may carry.
 pub const DEFAULT_MAX_BATCH: usize = 1 << 20;
@@ -66,12 +66,43 @@ impl From<DofOrderSetting> for DofOrder {
     }
 }
 
+/// The config file's `models`: a list of specifications (built-in names, paths, NAME=PATH), or
+/// a table of named models, `[models.NAME] path = "…"` with per-model settings.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ModelsSetting {
+    /// `models = ["panda", "arm=/path/arm.urdf"]`.
+    List(Vec<String>),
+    /// `[models.NAME] path = "…", root_joint = "free-flyer"`.
+    Table(std::collections::BTreeMap<String, ModelEntry>),
+}
+
+/// One model of the config file's `[models.NAME]` table.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelEntry {
+    /// A built-in name or a model file.
+    pub path: String,
+    /// `fixed` (default) or `free-flyer`.
+    pub root_joint: Option<String>,
+}
+
+/// A model to serve: its specification (built-in name, path or NAME=PATH) and its root joint
+/// where one was chosen for it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ModelChoice {
+    /// Built-in name, path or NAME=PATH.
+    pub spec: String,
+    /// The root joint chosen for this model (`None`: fixed, unless `--root-joint` names it).
+    pub root_joint: Option<RootJoint>,
+}
+
 /// The `--config` file. Unknown keys are errors that name them.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConfigFile {
-    /// Models to serve: built-in names, paths or NAME=PATH.
-    pub models: Option<Vec<String>>,
+    /// Models to serve: built-in names, paths or NAME=PATH, or a `[models.NAME]` table.
+    pub models: Option<ModelsSetting>,
     /// `spin` or `wait`.
     pub mode: Option<Mode>,
     /// Threads that evaluate large batches, the service thread included.
@@ -119,6 +150,8 @@ impl ConfigFile {
 pub struct Overrides {
     /// `--model` (repeatable).
     pub models: Vec<String>,
+    /// `--root-joint NAME=KIND` (repeatable): the root joint of the model served as NAME.
+    pub root_joints: Vec<(String, RootJoint)>,
     /// `--config`.
     pub config: Option<PathBuf>,
     /// `--mode`.
@@ -154,8 +187,10 @@ pub struct Overrides {
 /// Resolved settings of `torqued serve`.
 #[derive(Debug, Clone)]
 pub struct Settings {
-    /// Model specifications: built-in names, paths or NAME=PATH.
-    pub models: Vec<String>,
+    /// The models: specifications (built-in names, paths or NAME=PATH) and root joints.
+    pub models: Vec<ModelChoice>,
+    /// `--root-joint NAME=KIND`: root joints by served name, over the config file's.
+    pub root_joints: Vec<(String, RootJoint)>,
     /// How the server waits for requests.
     pub mode: Mode,
     /// Threads that evaluate large batches, the service thread included.
@@ -189,15 +224,41 @@ impl Settings {
             Some(path) => ConfigFile::read(path)?,
             None => ConfigFile::default(),
         };
-        let models = if !choices.models.is_empty() {
-            choices.models.clone()
-        } else if let Some(models) = file.models {
-            models
-        } else {
-            default_model_names()
-                .iter()
-                .map(|s| s.to_string())
+        let listed = |specs: Vec<String>| -> Vec<ModelChoice> {
+            specs
+                .into_iter()
+                .map(|spec| ModelChoice {
+                    spec,
+                    root_joint: None,
+                })
                 .collect()
+        };
+        let models = if !choices.models.is_empty() {
+            listed(choices.models.clone())
+        } else {
+            match file.models {
+                Some(ModelsSetting::List(specs)) => listed(specs),
+                Some(ModelsSetting::Table(table)) => table
+                    .into_iter()
+                    .map(|(name, entry)| {
+                        let root_joint = entry
+                            .root_joint
+                            .map(|kind| kind.parse::<RootJoint>())
+                            .transpose()
+                            .map_err(|e| anyhow::anyhow!("[models.{name}] root_joint: {e}"))?;
+                        Ok(ModelChoice {
+                            spec: format!("{name}={}", entry.path),
+                            root_joint,
+                        })
+                    })
+                    .collect::<anyhow::Result<_>>()?,
+                None => listed(
+                    default_model_names()
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect(),
+                ),
+            }
         };
         anyhow::ensure!(!models.is_empty(), "no model to serve");
         let workers = choices.workers.or(file.workers).unwrap_or_else(|| {
@@ -236,6 +297,7 @@ impl Settings {
             choices.allow_nonphysical_inertia || file.allow_nonphysical_inertia.unwrap_or(false);
         Ok(Settings {
             models,
+            root_joints: choices.root_joints.clone(),
             mode: choices.mode.or(file.mode).unwrap_or_default(),
             workers,
             max_batch,
@@ -257,6 +319,7 @@ impl Settings {
                     },
                     armature: choices.armature || file.armature.unwrap_or(false),
                     friction: choices.friction || file.friction.unwrap_or(false),
+                    root_joint: RootJoint::Fixed,
                 },
             },
             housekeeping_period: file

@@ -5,7 +5,11 @@ pub mod bench;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use torqued_client::{Client, ClientOptions, Friction, Loads, Payload, Wrench};
-use torqued_dynamics::batch_json::{format_output, parse_batch, read_input, write_output};
+use torqued_client::{KinematicsQuery, Reference};
+use torqued_dynamics::batch_json::{
+    format_kinematics, format_output, parse_batch, read_input, write_output, KinematicsOutput,
+};
+use torqued_dynamics::model::RootJoint;
 use torqued_dynamics::Operation;
 
 /// torquectl: talk to a running torqued server: list its models, ask for torques, evaluate
@@ -87,6 +91,20 @@ pub enum Command {
         after_help = "Examples (a server started with --shared-payloads):\n  torquectl payload --model panda --link panda_hand --mass 1.5 --com 0,0,0.05\n  torquectl payload --model panda --link panda_hand --clear"
     )]
     Payload(PayloadArgs),
+    /// Placements world_from_link of links in the world for one configuration (R, p in m).
+    #[command(
+        after_help = "Example:\n  torquectl frames --model panda --q 0,0.1,0.2,-1,0,1,0.3 --links panda_link7,panda_hand"
+    )]
+    Frames(FramesArgs),
+    /// A link's frame Jacobian for one configuration: 6 × dof, rows [linear (m/s); angular
+    /// (rad/s)] per unit of q̇, in --reference.
+    #[command(
+        after_help = "Example:\n  torquectl jacobian --model panda --q 0,0.1,0.2,-1,0,1,0.3 --link panda_hand --reference world"
+    )]
+    Jacobian(JacobianArgs),
+    /// The centre of mass in the world (m) and its 3 × dof Jacobian for one configuration.
+    #[command(after_help = "Example:\n  torquectl com --model solo12 --q 0,0,0,0,0,0,0,0,0,0,0,0")]
+    Com(ComArgs),
     /// Evaluate a JSON batch on the server (same format as `torqued eval`).
     #[command(
         after_help = "Examples:\n  torquectl eval --model panda --input examples/panda_rnea.json\n  torquectl eval --model panda --op mass-matrix --input examples/panda_rnea.json --output M.json"
@@ -183,7 +201,16 @@ pub struct EvalFiles {
     pub output: String,
     /// What to compute.
     #[arg(long, value_enum, default_value = "rnea")]
-    pub op: OpArg,
+    pub op: EvalOp,
+    /// The links of --op frames, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "LINK,..")]
+    pub links: Vec<String>,
+    /// The link of --op jacobian.
+    #[arg(long, value_name = "LINK")]
+    pub link: Option<String>,
+    /// The reference frame of --op jacobian.
+    #[arg(long, value_enum, default_value = "local-world-aligned")]
+    pub reference: ReferenceArg,
 }
 
 #[derive(Debug, Args)]
@@ -328,6 +355,104 @@ pub struct GravityArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct FramesArgs {
+    #[command(flatten)]
+    pub at: ModelAt,
+    /// The links, comma-separated (`torquectl models --json` lists a model's links).
+    #[arg(long, value_delimiter = ',', required = true, value_name = "LINK,..")]
+    pub links: Vec<String>,
+    /// Print {"model", "frames": {link: \[{"R", "p"}\]}} (as `eval --op frames`) instead of
+    /// text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct JacobianArgs {
+    #[command(flatten)]
+    pub at: ModelAt,
+    /// The link.
+    #[arg(long, value_name = "LINK")]
+    pub link: String,
+    /// The reference frame of the velocity.
+    #[arg(long, value_enum, default_value = "local-world-aligned")]
+    pub reference: ReferenceArg,
+    /// Print {"model", "link", "reference", "J": \[\[6·dof\]\]} (as `eval --op jacobian`)
+    /// instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ComArgs {
+    #[command(flatten)]
+    pub at: ModelAt,
+    /// Print {"model", "com": \[\[3\]\], "Jcom": \[\[3·dof\]\]} (as `eval --op com`) instead of
+    /// text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A Jacobian's reference frame (`--reference`), Pinocchio's `ReferenceFrame`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum ReferenceArg {
+    /// World axes, at the point of the link that coincides with the world origin (WORLD).
+    World,
+    /// The link's own axes, at its origin (LOCAL).
+    Local,
+    /// World axes, at the link's origin (LOCAL_WORLD_ALIGNED): the usual end-effector
+    /// Jacobian.
+    #[default]
+    LocalWorldAligned,
+}
+
+impl From<ReferenceArg> for Reference {
+    fn from(arg: ReferenceArg) -> Reference {
+        match arg {
+            ReferenceArg::World => Reference::World,
+            ReferenceArg::Local => Reference::Local,
+            ReferenceArg::LocalWorldAligned => Reference::LocalWorldAligned,
+        }
+    }
+}
+
+/// What `eval` computes (`--op`): an operation of the dynamics, or kinematics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EvalOp {
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (RNEA).
+    Rnea,
+    /// Gravity torques g(q).
+    Gravity,
+    /// The joint-space mass matrix M(q) (dof × dof; kg·m², kg·m, kg), from q.
+    MassMatrix,
+    /// Nonlinear effects C(q, q̇) q̇ + g(q) (N·m, N), from q and q̇.
+    Nle,
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (rad/s², m/s²), from q, q̇ and τ.
+    Forward,
+    /// Placements world_from_link of --links in the world (R, p in m), from q.
+    Frames,
+    /// The frame Jacobian of --link (6 × dof: linear m/s, angular rad/s per unit of q̇) in
+    /// --reference, from q.
+    Jacobian,
+    /// The centre of mass in the world (m) and its 3 × dof Jacobian, from q.
+    Com,
+}
+
+impl EvalOp {
+    /// The dynamics operation, or `None` for kinematics.
+    pub fn dynamics(self) -> Option<Operation> {
+        match self {
+            EvalOp::Rnea => Some(Operation::InverseDynamics),
+            EvalOp::Gravity => Some(Operation::Gravity),
+            EvalOp::MassMatrix => Some(Operation::MassMatrix),
+            EvalOp::Nle => Some(Operation::NonlinearEffects),
+            EvalOp::Forward => Some(Operation::ForwardDynamics),
+            EvalOp::Frames | EvalOp::Jacobian | EvalOp::Com => None,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
 pub struct MassMatrixArgs {
     #[command(flatten)]
     pub at: ModelAt,
@@ -392,16 +517,28 @@ pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
 fn print_joint_values(model: &torqued_client::ModelHandle, key: &str, values: &[f64], json: bool) {
     let names: Vec<&str> = model.joint_names().collect();
     if json {
-        crate::out!(
-            "{}",
-            serde_json::json!({ "joints": names, key: values, "model_version": model.model_version() })
-        );
+        let mut document = serde_json::json!({
+            "joints": names, key: values, "model_version": model.model_version()
+        });
+        if model.root_joint() != "fixed" {
+            // The base's six entries come first in `key`; `joints` names the joints only.
+            document["root_joint"] = model.root_joint().into();
+        }
+        crate::out!("{document}");
     } else {
-        let joints: Vec<(&str, &str)> = model
-            .info()
-            .joints
+        // A free-flyer's rows first: linear ones in the units of a slide, angular of a turn.
+        let base = model.dof() - model.info().joints.len();
+        let joints: Vec<(&str, &str)> = torqued_shared::protocol::FREE_FLYER_DOF_NAMES[..base]
             .iter()
-            .map(|j| (j.name.as_str(), j.kind.as_str()))
+            .enumerate()
+            .map(|(k, name)| (*name, if k < 3 { "prismatic" } else { "revolute" }))
+            .chain(
+                model
+                    .info()
+                    .joints
+                    .iter()
+                    .map(|j| (j.name.as_str(), j.kind.as_str())),
+            )
             .collect();
         let table = if key == "qdd" {
             torqued_dynamics::report::acceleration_table(key, &joints, values)
@@ -410,6 +547,38 @@ fn print_joint_values(model: &torqued_client::ModelHandle, key: &str, values: &[
         };
         crate::out!("{}", table.trim_end());
     }
+}
+
+/// Values on one line, 6 significant digits each.
+fn row_text(values: &[f64]) -> String {
+    let cells: Vec<String> = values.iter().map(|v| format!("{v:>12.6}")).collect();
+    format!("[{}]", cells.join(" "))
+}
+
+/// The kinematics query of `eval --op frames|jacobian|com` (`None` for the dynamics).
+fn eval_query(
+    model: &torqued_client::ModelHandle,
+    args: &EvalFiles,
+) -> anyhow::Result<Option<KinematicsQuery>> {
+    Ok(Some(match args.op {
+        EvalOp::Frames => {
+            anyhow::ensure!(
+                !args.links.is_empty(),
+                "--op frames needs --links LINK,.. (the links whose placements to compute)"
+            );
+            let links: Vec<&str> = args.links.iter().map(String::as_str).collect();
+            model.frames_query(&links)?
+        }
+        EvalOp::Jacobian => {
+            let link = args
+                .link
+                .as_deref()
+                .ok_or_else(|| anyhow::anyhow!("--op jacobian needs --link LINK"))?;
+            model.jacobian_query(link, args.reference.into())?
+        }
+        EvalOp::Com => KinematicsQuery::CenterOfMass,
+        _ => return Ok(None),
+    }))
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -617,6 +786,75 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 if args.clear { "removed" } else { "set" }
             );
         }
+        Command::Frames(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.at.model)?;
+            let links: Vec<&str> = args.links.iter().map(String::as_str).collect();
+            let query = model.frames_query(&links)?;
+            let mut out = vec![0.0; query.output_stride(model.dof())];
+            model.kinematics(&query, &args.at.q.0, &mut out)?;
+            if args.json {
+                let what = KinematicsOutput::Frames(&links);
+                crate::out!(
+                    "{}",
+                    format_kinematics(model.name(), what, model.dof(), &out)
+                );
+            } else {
+                for (link, values) in links.iter().zip(out.chunks(12)) {
+                    crate::out!("{link}: p = {} m", row_text(&values[9..]));
+                    for row in values[..9].chunks(3) {
+                        crate::out!("  R  {}", row_text(row));
+                    }
+                }
+            }
+        }
+        Command::Jacobian(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.at.model)?;
+            let n = model.dof();
+            let reference = Reference::from(args.reference);
+            let mut jacobian = vec![0.0; 6 * n];
+            model.jacobian(&args.at.q.0, &args.link, reference, &mut jacobian)?;
+            if args.json {
+                let what = KinematicsOutput::Jacobian {
+                    link: &args.link,
+                    reference: reference.name(),
+                };
+                crate::out!("{}", format_kinematics(model.name(), what, n, &jacobian));
+            } else {
+                crate::out!(
+                    "J of {} ({}), columns in dof order ({}):",
+                    args.link,
+                    reference.name(),
+                    model.dof_names().join(", ")
+                );
+                let rows = ["vx", "vy", "vz", "wx", "wy", "wz"];
+                for (name, row) in rows.iter().zip(jacobian.chunks(n.max(1))) {
+                    crate::out!("  {name}  {}", row_text(row));
+                }
+            }
+        }
+        Command::Com(args) => {
+            let client = connect(&cli)?;
+            let model = client.model(&args.at.model)?;
+            let n = model.dof();
+            let (mut com, mut jacobian) = (vec![0.0; 3], vec![0.0; 3 * n]);
+            model.center_of_mass(&args.at.q.0, &mut com, &mut jacobian)?;
+            if args.json {
+                let values = [com, jacobian].concat();
+                let what = KinematicsOutput::CenterOfMass;
+                crate::out!("{}", format_kinematics(model.name(), what, n, &values));
+            } else {
+                crate::out!("com = {} m", row_text(&com));
+                crate::out!(
+                    "Jcom, columns in dof order ({}):",
+                    model.dof_names().join(", ")
+                );
+                for (name, row) in ["x", "y", "z"].iter().zip(jacobian.chunks(n.max(1))) {
+                    crate::out!("  {name}  {}", row_text(row));
+                }
+            }
+        }
         Command::Eval(EvalArgs { model, files: args }) => {
             let text =
                 read_input(&args.input).with_context(|| format!("cannot read {}", args.input))?;
@@ -624,15 +862,42 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let model = client.model(model)?;
             let n = model.dof();
             let joints: Vec<&str> = model.joint_names().collect();
-            let op = Operation::from(args.op);
-            let batch = parse_batch(&text, op, &joints).map_err(anyhow::Error::msg)?;
+            let root_joint: RootJoint = model.root_joint().parse().map_err(anyhow::Error::msg)?;
+            if let Some(query) = eval_query(&model, args)? {
+                // Kinematics reads q only, as gravity does.
+                let op = Operation::Gravity;
+                let batch =
+                    parse_batch(&text, op, &joints, root_joint).map_err(anyhow::Error::msg)?;
+                let mut request = model.kinematics_batch(&query, batch.count)?;
+                batch.write_wire(op, model.nq(), n, request.values_mut());
+                let response = request.send()?;
+                let names: Vec<&str>;
+                let what = match &query {
+                    KinematicsQuery::Frames(_) => {
+                        names = args.links.iter().map(String::as_str).collect();
+                        KinematicsOutput::Frames(&names)
+                    }
+                    KinematicsQuery::Jacobian { reference, .. } => KinematicsOutput::Jacobian {
+                        link: args.link.as_deref().unwrap_or(""),
+                        reference: reference.name(),
+                    },
+                    KinematicsQuery::CenterOfMass => KinematicsOutput::CenterOfMass,
+                };
+                let out = format_kinematics(model.name(), what, n, response.as_slice());
+                write_output(&args.output, &out)
+                    .with_context(|| format!("cannot write {}", args.output))?;
+                return Ok(());
+            }
+            let op = args.op.dynamics().expect("a dynamics operation");
+            let batch = parse_batch(&text, op, &joints, root_joint).map_err(anyhow::Error::msg)?;
             let mut request = model.batch(wire_operation(op), batch.count)?;
             // Written in place (the loan is zeroed first, then every value overwritten).
-            batch.write_wire(op, n, request.values_mut());
+            batch.write_wire(op, model.nq(), n, request.values_mut());
             let response = request.send()?;
             let out = format_output(
                 model.name(),
                 joints,
+                root_joint,
                 op,
                 response.as_slice(),
                 batch.columns.as_deref(),

@@ -18,6 +18,7 @@ from ._torqued import PROTOCOL_VERSION, Batch, BatchResult, Client, Model
 from .errors import (
     AttachRefused,
     BatchTooLarge,
+    NotUnitQuaternion,
     Error,
     ModelNotFound,
     NonFiniteInput,
@@ -45,5 +46,6 @@ __all__ = [
     "NonFiniteInput",
     "NonFiniteResult",
     "BatchTooLarge",
+    "NotUnitQuaternion",
     "OutOfMemory",
 ]

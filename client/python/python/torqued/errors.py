@@ -54,6 +54,11 @@ class NonFiniteResult(Rejected, ArithmeticError):
     matrix that is not positive definite)."""
 
 
+class NotUnitQuaternion(Rejected, ValueError):
+    """A free-flyer's base quaternion (``q[3:7]``, scalar last) is not a unit one: its norm is
+    off 1 by more than 1e-6 (``config`` names the configuration; ``field`` is ``"q"``)."""
+
+
 class BatchTooLarge(Rejected, ValueError):
     """More configurations than the server accepts in one request."""
 

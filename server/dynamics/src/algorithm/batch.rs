@@ -9,6 +9,7 @@ use super::crba::mass_matrix_unchecked;
 use super::data::Data;
 use super::forward::forward_dynamics_loaded_unchecked;
 use super::gravity::gravity_unchecked;
+pub use super::input::QUATERNION_TOLERANCE;
 use super::nle::nonlinear_effects_loaded_unchecked;
 use super::rnea::rnea_loaded_unchecked;
 use crate::loads::Loads;
@@ -30,15 +31,43 @@ pub struct NonFiniteInput {
 }
 
 /// Finds the first non-finite value of a wire-layout batch.
-pub fn find_non_finite(input: &[f64], op: Operation, dof: usize) -> Option<NonFiniteInput> {
-    let stride = op.input_stride(dof).max(1);
+pub fn find_non_finite(
+    input: &[f64],
+    op: Operation,
+    nq: usize,
+    nv: usize,
+) -> Option<NonFiniteInput> {
+    let stride = op.input_stride(nq, nv).max(1);
     let at = input.iter().position(|v| !v.is_finite())?;
     let within = at % stride;
+    let field = (0..op.input_fields().len())
+        .find(|&k| op.input_field(k, nq, nv).contains(&within))
+        .unwrap_or(0);
     Some(NonFiniteInput {
         config: at / stride,
-        field: within / dof.max(1),
-        index: within % dof.max(1),
+        field,
+        index: within - op.input_field(field, nq, nv).start,
     })
+}
+
+/// A configuration whose free-flyer quaternion (q[3..7]) is not a unit one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BadQuaternion {
+    /// The configuration's index in the batch.
+    pub config: usize,
+    /// The quaternion's norm.
+    pub norm: f64,
+}
+
+/// The first configuration of a free-flyer model's batch (`stride` values per configuration,
+/// q first) whose base quaternion's norm is off 1 by more than [`QUATERNION_TOLERANCE`].
+pub fn find_bad_quaternion(input: &[f64], stride: usize) -> Option<BadQuaternion> {
+    input
+        .chunks_exact(stride.max(7))
+        .enumerate()
+        .find_map(|(config, values)| {
+            super::input::quaternion_norm_error(values).map(|norm| BadQuaternion { config, norm })
+        })
 }
 
 /// The first non-finite value of a batch's output, as (configuration, index within the
@@ -102,8 +131,8 @@ pub fn evaluate_scalar_loaded_into(
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    let n = model.dof();
-    let (stride, out_stride) = (op.input_stride(n), op.output_stride(n));
+    let (n, nq) = (model.dof(), model.nq());
+    let (stride, out_stride) = (op.input_stride(nq, n), op.output_stride(n));
     if n == 0 {
         assert!(input.is_empty() && output.is_empty(), "batch lengths");
         return true;
@@ -119,7 +148,7 @@ pub fn evaluate_scalar_loaded_into(
         .chunks_exact(stride)
         .zip(output.chunks_exact_mut(out_stride))
     {
-        let field = |k: usize| &config[k * n..(k + 1) * n];
+        let field = |k: usize| &config[op.input_field(k, nq, n)];
         match op {
             Operation::InverseDynamics => rnea_loaded_unchecked(
                 model,

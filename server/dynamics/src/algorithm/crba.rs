@@ -67,7 +67,7 @@ pub fn mass_matrix_with_chain_kernel(
         return crate::simd::chain_mass_matrix_joints_in_lanes::mass_matrix_chain_on(
             isa,
             chain,
-            &q[..model.dof()],
+            &q[..model.nq()],
             out,
         );
     }
@@ -90,15 +90,17 @@ pub fn uses_chain_kernel(model: &Model) -> bool {
 /// [`mass_matrix_unchecked`] by `composite_rigid_body` on one configuration (any tree, any
 /// instruction set).
 pub fn mass_matrix_by_recursion(model: &Model, data: &mut Data, q: &[f64], out: &mut [f64]) {
-    let n = model.dof();
+    let (n, nq) = (model.dof(), model.nq());
     let work = &mut data.work;
-    work.input[..n].copy_from_slice(&q[..n]);
+    work.input[..nq].copy_from_slice(&q[..nq]);
     update_cos_sin(model, work);
     composite_rigid_body(model, work, &mut out[..n * n]);
 }
 
 /// M(q) for the configuration(s) in `data.input` (q only is read), row-major into `mass`
-/// (n · n); `data.cos_sin` must already hold cos q and sin q.
+/// (nv · nv); `data.cos_sin` must already hold cos q and sin q. A free-flyer's base is the
+/// root composite: its column of a joint is that joint's wrench carried to the base (force,
+/// moment, base frame), its 6 × 6 block the whole robot's spatial inertia at the base origin.
 #[inline(always)]
 pub(crate) fn composite_rigid_body<T: Real>(
     model: &Model,
@@ -106,12 +108,21 @@ pub(crate) fn composite_rigid_body<T: Real>(
     mass: &mut [T],
 ) {
     let n = model.dof();
-    let joints = &model.constants()[..n];
-    for (composite, joint) in data.composites.iter_mut().zip(joints) {
+    let base_dofs = model.base_dofs();
+    let floating = base_dofs > 0;
+    let joints = model.constants();
+    for (composite, joint) in data.composites[1..].iter_mut().zip(joints) {
         *composite = Composite {
             mass: T::splat(joint.mass),
             first_moment: V3::splat(joint.mass_com),
             inertia: Sym3::splat(&joint.inertia_about_origin),
+        };
+    }
+    if let Some(base) = model.base() {
+        data.composites[0] = Composite {
+            mass: T::splat(base.mass),
+            first_moment: V3::splat(base.mass_com),
+            inertia: Sym3::splat(&base.inertia_about_origin),
         };
     }
     // Entries of joints on different branches stay zero.
@@ -121,7 +132,7 @@ pub(crate) fn composite_rigid_body<T: Real>(
             mass: composite_mass,
             first_moment,
             inertia,
-        } = data.composites[i];
+        } = data.composites[i + 1];
         // The wrench (force, moment about the origin) that moves the composite body by the
         // joint's unit motion: a turn about z, or a slide along z.
         let (mut force, mut moment) = match joint.motion {
@@ -150,19 +161,73 @@ pub(crate) fn composite_rigid_body<T: Real>(
                 },
             ),
         };
-        mass[i * n + i] = along_axis(joint.motion, &force, &moment) + T::splat(joint.armature);
+        let column = base_dofs + i;
+        mass[column * n + column] =
+            along_axis(joint.motion, &force, &moment) + T::splat(joint.armature);
         // Down the chain: the same wrench at each ancestor's joint gives column i's entries.
         let mut j = i;
         while joints[j].parent_slot != 0 {
             (force, moment) = wrench_in_parent(&joints[j], data, j, force, moment);
             j = joints[j].parent_slot - 1;
             let value = along_axis(joints[j].motion, &force, &moment);
-            mass[i * n + j] = value;
-            mass[j * n + i] = value;
+            mass[column * n + base_dofs + j] = value;
+            mass[(base_dofs + j) * n + column] = value;
         }
-        if joint.parent_slot != 0 {
+        if floating {
+            (force, moment) = wrench_in_parent(&joints[j], data, j, force, moment);
+            let wrench = [force.x, force.y, force.z, moment.x, moment.y, moment.z];
+            for (k, value) in wrench.into_iter().enumerate() {
+                mass[column * n + k] = value;
+                mass[k * n + column] = value;
+            }
+        }
+        if joint.parent_slot != 0 || floating {
             add_to_parent(joint, data, i);
         }
+    }
+    if floating {
+        base_block(&data.composites[0], n, mass);
+    }
+}
+
+/// The 6 × 6 spatial inertia [[m E, −[h]×], [[h]×, I]] of the whole robot at the base origin
+/// (force = m a + ω̇ × h, moment = I ω̇ + h × a), into M's first rows and columns.
+#[inline(always)]
+fn base_block<T: Real>(composite: &Composite<T>, n: usize, mass: &mut [T]) {
+    let m = composite.mass;
+    let h = composite.first_moment;
+    let zero = T::ZERO;
+    let block = [
+        [m, zero, zero, zero, h.z, -h.y],
+        [zero, m, zero, -h.z, zero, h.x],
+        [zero, zero, m, h.y, -h.x, zero],
+        [
+            zero,
+            -h.z,
+            h.y,
+            composite.inertia.get(0, 0),
+            composite.inertia.get(0, 1),
+            composite.inertia.get(0, 2),
+        ],
+        [
+            h.z,
+            zero,
+            -h.x,
+            composite.inertia.get(1, 0),
+            composite.inertia.get(1, 1),
+            composite.inertia.get(1, 2),
+        ],
+        [
+            -h.y,
+            h.x,
+            zero,
+            composite.inertia.get(2, 0),
+            composite.inertia.get(2, 1),
+            composite.inertia.get(2, 2),
+        ],
+    ];
+    for (r, row) in block.iter().enumerate() {
+        mass[r * n..r * n + 6].copy_from_slice(row);
     }
 }
 
@@ -203,14 +268,15 @@ fn wrench_in_parent<T: Real>(
     (in_parent_axes(joint, force), in_parent_axes(joint, moment))
 }
 
-/// Adds body `i`'s composite inertia, moved to the parent's origin and axes, to the parent's.
+/// Adds joint `i`'s composite inertia, moved to the parent's origin and axes, to the parent's
+/// (the root's: a free-flyer's base).
 #[inline(always)]
 fn add_to_parent<T: Real>(joint: &JointConstants, data: &mut Workspace<T>, i: usize) {
     let Composite {
         mass,
         mut first_moment,
         mut inertia,
-    } = data.composites[i];
+    } = data.composites[i + 1];
     // Into the joint's zero-position axes.
     if joint.motion == Motion::Revolute {
         let turn = data.cos_sin[i];
@@ -244,9 +310,8 @@ fn add_to_parent<T: Real>(joint: &JointConstants, data: &mut Workspace<T>, i: us
         first_moment = first_moment + mp;
     }
     // Into the parent's axes, added to the parent's composite.
-    let parent = joint.parent_slot - 1;
     let first_moment = in_parent_axes(joint, first_moment);
-    let target = &mut data.composites[parent];
+    let target = &mut data.composites[joint.parent_slot];
     target.mass = target.mass + mass;
     target.first_moment = target.first_moment + first_moment;
     match joint.axes {

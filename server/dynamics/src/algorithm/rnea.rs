@@ -4,7 +4,10 @@
 //! acceleration −g of the fixed base. One text, `newton_euler`, for one configuration (`f64`)
 //! and for the lane blocks of a batch.
 
+use glam::{DMat3, DVec3};
+
 use super::data::Data;
+use super::free_flyer::{triple, world_from_base};
 use super::input::{check_call, InputError};
 use super::joint::{add_in_parent_axes, lever, to_joint_axes, turn_from_joint, turn_to_joint};
 use super::workspace::{CosSin, Workspace};
@@ -69,11 +72,11 @@ pub fn rnea_loaded_unchecked(
     loads: &Loads,
     tau: &mut [f64],
 ) {
-    let n = model.dof();
+    let (n, nq) = (model.dof(), model.nq());
     let work = &mut data.work;
-    work.input[..n].copy_from_slice(&q[..n]);
-    work.input[n..2 * n].copy_from_slice(&qd[..n]);
-    work.input[2 * n..3 * n].copy_from_slice(&qdd[..n]);
+    work.input[..nq].copy_from_slice(&q[..nq]);
+    work.input[nq..nq + n].copy_from_slice(&qd[..n]);
+    work.input[nq + n..nq + 2 * n].copy_from_slice(&qdd[..n]);
     update_cos_sin(model, work);
     newton_euler(model, loads, work);
     add_joint_terms(model, loads, work);
@@ -98,13 +101,15 @@ pub(crate) fn update_cos_sin<T: Real>(model: &Model, data: &mut Workspace<T>) {
 pub(crate) fn add_joint_terms<T: Real>(model: &Model, loads: &Loads, data: &mut Workspace<T>) {
     if model.has_armature() {
         for (j, joint) in model.constants().iter().enumerate() {
-            data.tau[j] = data.qdd(j).mul_add(T::splat(joint.armature), data.tau[j]);
+            let k = data.base_dofs + j;
+            data.tau[k] = data.qdd(j).mul_add(T::splat(joint.armature), data.tau[k]);
         }
     }
     if loads.applies_friction(model) {
         // Its Coulomb part has a sign: element by element.
         for (j, joint) in model.constants().iter().enumerate() {
-            data.tau[j] = data.tau[j] + data.qd(j).map(|qd| joint.friction.torque(qd));
+            let k = data.base_dofs + j;
+            data.tau[k] = data.tau[k] + data.qd(j).map(|qd| joint.friction.torque(qd));
         }
     }
 }
@@ -116,16 +121,16 @@ pub(crate) fn add_joint_terms<T: Real>(model: &Model, loads: &Loads, data: &mut 
 /// Each body's Newton–Euler wrench is taken about the body-frame origin rather than the centre
 /// of mass (inertia moved there by the parallel-axis theorem when the model is built):
 /// f = m a + ω̇ × h + ω × (ω × h), n = I_o ω̇ + ω × (I_o ω) + h × a with h = m c — Craig's
-/// equations with fewer operations, every product fused. The parent's motion is first read in
-/// the joint's zero-position axes (see `algorithm::joint`), where the joint origin's
-/// acceleration is formed, then turned by q.
+/// equations with fewer operations, every product fused; a is the classical acceleration of
+/// the body origin. The parent's motion is first read in the joint's zero-position axes (see
+/// `algorithm::joint`), where the joint origin's acceleration is formed, then turned by q.
+/// A free-flyer's base is the root body: its motion comes from the input, its wrench is τ's
+/// first six entries (force, moment, base frame).
 #[inline(always)]
 pub(crate) fn newton_euler<T: Real>(model: &Model, loads: &Loads, data: &mut Workspace<T>) {
-    let n = model.dof();
-    let joints = &model.constants()[..n];
-    data.bodies[0].omega = V3::ZERO;
-    data.bodies[0].omega_dot = V3::ZERO;
-    data.bodies[0].accel = V3::splat(-model.gravity());
+    let joints = model.constants();
+    let base_dofs = model.base_dofs();
+    start_at_root(model, data);
     for (i, joint) in joints.iter().enumerate() {
         let q = data.q(i);
         let (qd, qdd) = (data.qd(i), data.qdd(i));
@@ -171,39 +176,32 @@ pub(crate) fn newton_euler<T: Real>(model: &Model, loads: &Loads, data: &mut Wor
                 (w, w_dot, accel)
             }
         };
-
-        let mass = T::splat(joint.mass);
-        let first_moment = V3::splat(joint.mass_com);
-        let inertia = &joint.inertia_about_origin;
-        let linear = accel.times(mass);
         let body = &mut data.bodies[i + 1];
         body.omega = omega;
         body.omega_dot = omega_dot;
         body.accel = accel;
-        body.force = omega.cross_add(
-            omega.cross(first_moment),
-            omega_dot.cross_add(first_moment, linear),
-        );
-        body.moment = first_moment.cross_add(
+        (body.force, body.moment) = body_wrench(
+            joint.mass,
+            joint.mass_com,
+            &joint.inertia_about_origin,
+            omega,
+            omega_dot,
             accel,
-            omega.cross_add(
-                const_mat_mul(inertia, omega),
-                const_mat_mul(inertia, omega_dot),
-            ),
         );
     }
     // What the environment applies to a body, it need not get from its joint.
     for wrench in loads.wrenches() {
-        let body = &mut data.bodies[wrench.body + 1];
+        let body = &mut data.bodies[wrench.body];
         body.force = V3::splat(-wrench.force) + body.force;
         body.moment = V3::splat(-wrench.moment) + body.moment;
     }
+    let floating = base_dofs > 0;
     for (i, joint) in joints.iter().enumerate().rev() {
         let body = &data.bodies[i + 1];
         let (force, moment) = (body.force, body.moment);
         let (force_zero, moment_zero) = match joint.motion {
             Motion::Revolute => {
-                data.tau[i] = moment.z;
+                data.tau[base_dofs + i] = moment.z;
                 let CosSin { cos, sin } = data.cos_sin[i];
                 (
                     turn_from_joint(cos, sin, force),
@@ -211,11 +209,11 @@ pub(crate) fn newton_euler<T: Real>(model: &Model, loads: &Loads, data: &mut Wor
                 )
             }
             Motion::Prismatic => {
-                data.tau[i] = force.z;
+                data.tau[base_dofs + i] = force.z;
                 (force, moment)
             }
         };
-        if joint.parent_slot == 0 {
+        if joint.parent_slot == 0 && !floating {
             continue; // the fixed base takes the wrench; nothing is computed for it
         }
         // The wrench about the parent's origin, still in the joint's zero-position axes.
@@ -228,4 +226,70 @@ pub(crate) fn newton_euler<T: Real>(model: &Model, loads: &Loads, data: &mut Wor
         add_in_parent_axes(joint, force_zero, &mut parent.force);
         add_in_parent_axes(joint, moment_zero, &mut parent.moment);
     }
+    if floating {
+        let root = &data.bodies[0];
+        let (force, moment) = (root.force, root.moment);
+        data.tau[..6].copy_from_slice(&[force.x, force.y, force.z, moment.x, moment.y, moment.z]);
+    }
+}
+
+/// The root body's motion (and, for a free-flyer's base, its own wrench): the fixed world
+/// accelerates by −g (gravity as a base acceleration); a free-flyer's base moves as q̇[0..6],
+/// q̈[0..6] say, in its own frame, and its origin's classical acceleration is
+/// a + ω × v − Rᵀ g.
+#[inline(always)]
+fn start_at_root<T: Real>(model: &Model, data: &mut Workspace<T>) {
+    let gravity = V3::splat(-model.gravity());
+    let Some(base) = model.base() else {
+        let root = &mut data.bodies[0];
+        root.omega = V3::ZERO;
+        root.omega_dot = V3::ZERO;
+        root.accel = gravity;
+        return;
+    };
+    let base_from_world_gravity = world_from_base(data).apply_transposed(gravity);
+    let velocity = triple(|k| data.velocity(k), 0);
+    let omega = triple(|k| data.velocity(k), 3);
+    let accel = triple(|k| data.acceleration(k), 0);
+    let omega_dot = triple(|k| data.acceleration(k), 3);
+    let accel = omega.cross_add(velocity, accel) + base_from_world_gravity;
+    let root = &mut data.bodies[0];
+    root.omega = omega;
+    root.omega_dot = omega_dot;
+    root.accel = accel;
+    (root.force, root.moment) = body_wrench(
+        base.mass,
+        base.mass_com,
+        &base.inertia_about_origin,
+        omega,
+        omega_dot,
+        accel,
+    );
+}
+
+/// The Newton–Euler wrench (force, moment about the origin) that gives a rigid body of `mass`,
+/// first mass moment h and inertia I_o about its origin the motion (ω, ω̇, a).
+#[inline(always)]
+fn body_wrench<T: Real>(
+    mass: f64,
+    mass_com: DVec3,
+    inertia_about_origin: &DMat3,
+    omega: V3<T>,
+    omega_dot: V3<T>,
+    accel: V3<T>,
+) -> (V3<T>, V3<T>) {
+    let first_moment = V3::splat(mass_com);
+    let linear = accel.times(T::splat(mass));
+    let force = omega.cross_add(
+        omega.cross(first_moment),
+        omega_dot.cross_add(first_moment, linear),
+    );
+    let moment = first_moment.cross_add(
+        accel,
+        omega.cross_add(
+            const_mat_mul(inertia_about_origin, omega),
+            const_mat_mul(inertia_about_origin, omega_dot),
+        ),
+    );
+    (force, moment)
 }

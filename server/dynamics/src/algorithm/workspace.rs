@@ -2,6 +2,7 @@
 //! configuration (`Workspace<f64>`) or a block of them, one per lane (`Workspace<Lanes>`, the
 //! lane kernels' [`SimdData`](crate::simd::SimdData)).
 
+use super::kinematics::Placement;
 use crate::model::Model;
 use crate::real::Real;
 use crate::simd::Lanes;
@@ -82,12 +83,21 @@ pub(crate) struct Composite<T = Lanes> {
 }
 
 /// Per-worker workspace of the recursions: one configuration, or one block of configurations
-/// as structure of arrays. Slot 0 of `bodies` is the fixed world body, slot `i + 1` body `i`,
-/// so the recursions need no branch for bodies attached to the world.
+/// as structure of arrays. Slot 0 of `bodies` is the root body (the fixed world, or a
+/// free-flyer's base), slot `i + 1` the body of joint `i`, so the recursions need no branch
+/// for bodies attached to the root.
+///
+/// Vectors of the dofs (τ, M's rows and columns) hold the base's six entries first where it
+/// floats: joint `i`'s entry is at `base_dofs + i`.
 #[derive(Debug, Clone)]
 pub struct Workspace<T = Lanes> {
-    /// The block's inputs, one vector per wire field: q, then q̇, then q̈ (gravity: q only).
+    /// The block's inputs as the wire lays them out: q (nq), then q̇ (nv), then q̈ or τ (nv);
+    /// gravity and the mass matrix read q only.
     pub(crate) input: Vec<T>,
+    /// Entries of q (nq) and of the base in q (0 or 7) and in q̇ (0 or 6).
+    pub(crate) nq: usize,
+    pub(crate) base_q: usize,
+    pub(crate) base_dofs: usize,
     pub(crate) tau: Vec<T>,
     pub(crate) cos_sin: Vec<CosSin<T>>,
     /// The turns of a chain's re-chosen frames (`chain_mass_matrix_avx2_blocks`): q plus a constant.
@@ -103,12 +113,18 @@ pub struct Workspace<T = Lanes> {
     pub(crate) inverse_pivots: Vec<T>,
     /// Workspace of the factorisation, n.
     pub(crate) scaled_row: Vec<T>,
+    /// world_from_body of the root (slot 0) and of every joint's body (kinematics).
+    pub(crate) placements: Vec<Placement<T>>,
+    /// A kinematics query's results (grown to the largest query asked, then reused).
+    pub(crate) results: Vec<T>,
 }
 
 impl<T: Real> Workspace<T> {
     /// A workspace sized for `model`.
     pub fn new(model: &Model) -> Workspace<T> {
         let n = model.dof();
+        let joints = model.joint_count();
+        let nq = model.nq();
         let still = Body {
             omega: V3::ZERO,
             omega_dot: V3::ZERO,
@@ -117,14 +133,17 @@ impl<T: Real> Workspace<T> {
             moment: V3::ZERO,
         };
         Workspace {
-            input: vec![T::ZERO; 3 * n],
+            input: vec![T::ZERO; nq + 2 * n],
+            nq,
+            base_q: model.root_joint().configuration_len(),
+            base_dofs: model.base_dofs(),
             tau: vec![T::ZERO; n],
             cos_sin: vec![
                 CosSin {
                     cos: T::splat(1.0),
                     sin: T::ZERO,
                 };
-                n
+                joints
             ],
             chain_cos_sin: vec![
                 CosSin {
@@ -133,39 +152,58 @@ impl<T: Real> Workspace<T> {
                 };
                 n
             ],
-            bodies: vec![still; n + 1],
+            bodies: vec![still; joints + 1],
             composites: vec![
                 Composite {
                     mass: T::ZERO,
                     first_moment: V3::ZERO,
                     inertia: Sym3([T::ZERO; 6]),
                 };
-                n
+                joints + 1
             ],
             mass: vec![T::ZERO; n * n],
             rhs: vec![T::ZERO; n],
             inverse_pivots: vec![T::ZERO; n],
             scaled_row: vec![T::ZERO; n],
+            placements: vec![Placement::IDENTITY; joints + 1],
+            results: vec![T::ZERO; 3 + 3 * n],
         }
     }
 
     /// Whether this workspace was made for a model of this size.
     pub fn fits(&self, model: &Model) -> bool {
         self.tau.len() == model.dof()
+            && self.nq == model.nq()
+            && self.bodies.len() == model.joint_count() + 1
     }
 
+    /// Joint `i`'s q.
     #[inline(always)]
     pub(crate) fn q(&self, i: usize) -> T {
-        self.input[i]
+        self.input[self.base_q + i]
     }
 
+    /// Joint `i`'s q̇.
     #[inline(always)]
     pub(crate) fn qd(&self, i: usize) -> T {
-        self.input[self.tau.len() + i]
+        self.input[self.nq + self.base_dofs + i]
     }
 
+    /// Joint `i`'s q̈ (τ for forward dynamics).
     #[inline(always)]
     pub(crate) fn qdd(&self, i: usize) -> T {
-        self.input[2 * self.tau.len() + i]
+        self.input[self.nq + self.tau.len() + self.base_dofs + i]
+    }
+
+    /// Entry `k` of the second field (q̇), the base's included.
+    #[inline(always)]
+    pub(crate) fn velocity(&self, k: usize) -> T {
+        self.input[self.nq + k]
+    }
+
+    /// Entry `k` of the third field (q̈), the base's included.
+    #[inline(always)]
+    pub(crate) fn acceleration(&self, k: usize) -> T {
+        self.input[self.nq + self.tau.len() + k]
     }
 }

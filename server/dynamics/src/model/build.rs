@@ -73,6 +73,8 @@ impl Model {
         let mut armatures: Vec<f64> = Vec::new();
         let mut frictions: Vec<Friction> = Vec::new();
         let mut body_inertial: Vec<Inertial> = Vec::new();
+        // The root link and the links fixed to it, in the root frame (a floating base's body).
+        let mut root_inertial = desc.links[root].inertial;
         let mut link_frames = vec![
             LinkFrame {
                 body: None,
@@ -136,11 +138,12 @@ impl Model {
                 body: child_slot.checked_sub(1),
                 body_from_link: body_from_child,
             };
-            if child_slot > 0 {
-                let inertial = desc.links[joint.child_link]
-                    .inertial
-                    .transformed(&body_from_child);
-                body_inertial[child_slot - 1] = body_inertial[child_slot - 1].combined(&inertial);
+            let inertial = desc.links[joint.child_link]
+                .inertial
+                .transformed(&body_from_child);
+            match child_slot.checked_sub(1) {
+                Some(body) => body_inertial[body] = body_inertial[body].combined(&inertial),
+                None => root_inertial = root_inertial.combined(&inertial),
             }
             stack.extend(
                 children[joint.child_link]
@@ -240,16 +243,27 @@ impl Model {
                 }
             })
             .collect();
-        let plan = super::plan::Plan::of(&constants);
+        let total_mass: f64 = desc.links.iter().map(|l| l.inertial.mass).sum();
+        let base = match options.root_joint {
+            super::RootJoint::Fixed => None,
+            super::RootJoint::FreeFlyer => Some(super::BaseBody {
+                mass: root_inertial.mass,
+                mass_com: root_inertial.com * root_inertial.mass,
+                inertia_about_origin: root_inertial.inertia_about_point(DVec3::ZERO),
+                subtree_mass: total_mass,
+            }),
+        };
+        let plan = super::plan::Plan::of(&constants, options.root_joint);
         Ok(Model {
             name: desc.name.clone(),
             gravity: desc.gravity,
             joints,
             constants,
+            base,
             root_link: desc.links[root].name.clone(),
             link_names: desc.links.iter().map(|l| l.name.clone()).collect(),
             link_frames,
-            total_mass: desc.links.iter().map(|l| l.inertial.mass).sum(),
+            total_mass,
             friction_by_default: options.friction,
             armature_given: armatures.iter().any(|&a| a != 0.0),
             friction_given: frictions.iter().any(|f| !f.is_zero()),

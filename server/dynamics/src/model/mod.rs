@@ -18,6 +18,7 @@ pub mod info;
 pub mod joint_parameters;
 pub mod payload;
 pub mod plan;
+pub mod root_joint;
 pub mod source;
 pub mod urdf;
 pub mod validate;
@@ -27,6 +28,7 @@ use glam::{DMat3, DVec3};
 pub use axes::JointAxes;
 pub use description::{Friction, Inertial, JointKind, Limits, RobotDescription, Transform};
 pub use error::ModelError;
+pub use root_joint::{BaseBody, RootJoint};
 pub use validate::TriangleInequality;
 
 /// The order of the degrees of freedom, i.e. of every q, q̇, q̈ and τ vector.
@@ -65,6 +67,8 @@ pub struct BuildOptions {
     /// `Tc` columns) to τ: `Friction::torque(q̇)`, unless a request switches it off. Off by
     /// default (a request can switch it on).
     pub friction: bool,
+    /// How the root link is joined to the world: welded (default) or a free-flyer.
+    pub root_joint: RootJoint,
 }
 
 /// How a degree of freedom moves its body along/about the local z axis.
@@ -97,8 +101,10 @@ pub struct Model {
     gravity: DVec3,
     /// One per dof, in dof order.
     joints: Vec<JointInfo>,
-    /// One per dof, in dof order: the only copy of what the kernels read.
+    /// One per joint body, in dof order: the only copy of what the kernels read.
     constants: Vec<JointConstants>,
+    /// The floating base of a free-flyer model (`None`: the root is welded to the world).
+    base: Option<BaseBody>,
     root_link: String,
     link_names: Vec<String>,
     /// Where each link (same order as `link_names`) is fixed: its body and pose there.
@@ -181,9 +187,45 @@ impl Model {
         self
     }
 
-    /// Degrees of freedom (= moving bodies).
+    /// Degrees of freedom: entries of q̇, q̈ and τ (nv). A free-flyer's six come first.
     pub fn dof(&self) -> usize {
+        self.base_dofs() + self.constants.len()
+    }
+
+    /// Entries of q (nq): [`Model::dof`], plus one for a free-flyer (its quaternion).
+    pub fn nq(&self) -> usize {
+        self.root_joint().configuration_len() + self.constants.len()
+    }
+
+    /// Values of one configuration's input to `op` in the wire layout: q (nq), then q̇, q̈ or
+    /// τ (nv each) as the operation reads them.
+    pub fn input_stride(&self, op: crate::operation::Operation) -> usize {
+        op.input_stride(self.nq(), self.dof())
+    }
+
+    /// Joints that move a body (one dof each), the base excluded.
+    pub fn joint_count(&self) -> usize {
         self.constants.len()
+    }
+
+    /// How the root link is joined to the world.
+    pub fn root_joint(&self) -> RootJoint {
+        if self.base.is_some() {
+            RootJoint::FreeFlyer
+        } else {
+            RootJoint::Fixed
+        }
+    }
+
+    /// The base's entries at the start of q̇, q̈ and τ: 6 for a free-flyer, else 0.
+    #[inline(always)]
+    pub fn base_dofs(&self) -> usize {
+        self.root_joint().velocity_len()
+    }
+
+    /// The floating base body, where the root joint is a free-flyer.
+    pub fn base(&self) -> Option<&BaseBody> {
+        self.base.as_ref()
     }
 
     /// Whether any joint carries an armature (built with `BuildOptions::armature` from a
@@ -250,17 +292,30 @@ impl Model {
         &self.joints
     }
 
+    /// A name for every dof, in order: a free-flyer's six (`base_vx`, `base_vy`, `base_vz`,
+    /// `base_wx`, `base_wy`, `base_wz`: linear then angular, base frame), then the joints'.
+    pub fn dof_names(&self) -> Vec<String> {
+        const BASE: [&str; 6] = [
+            "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+        ];
+        BASE[..self.base_dofs()]
+            .iter()
+            .map(|s| s.to_string())
+            .chain(self.joints.iter().map(|j| j.name.clone()))
+            .collect()
+    }
+
     /// Joint names in dof order.
     pub fn joint_names(&self) -> impl Iterator<Item = &str> {
         self.joints.iter().map(|j| j.name.as_str())
     }
 
-    /// What the kernels read, one record per dof, in dof order.
+    /// What the kernels read, one record per joint body, in dof order (the base excluded).
     pub fn constants(&self) -> &[JointConstants] {
         &self.constants
     }
 
-    /// The root (fixed) link's name.
+    /// The root link's name (welded to the world, or the floating base).
     pub fn root_link(&self) -> &str {
         &self.root_link
     }
@@ -275,9 +330,10 @@ impl Model {
         self.total_mass
     }
 
-    /// Mass of the bodies that move (the root link excluded), kg.
+    /// Mass of the bodies that move (the root link excluded unless it floats), kg.
     pub fn moving_mass(&self) -> f64 {
-        self.constants.iter().map(|c| c.mass).sum()
+        self.base.as_ref().map_or(0.0, |b| b.mass)
+            + self.constants.iter().map(|c| c.mass).sum::<f64>()
     }
 
     /// The order of the degrees of freedom.

@@ -2,7 +2,7 @@
 //! kept beside its constants (never in its description): the tree's sparsity pattern for
 //! factorising M, and the constants of the chain kernels of the mass matrix.
 
-use super::JointConstants;
+use super::{JointConstants, RootJoint};
 use crate::algorithm::tree_ldl::TreeSparsity;
 
 /// The per-model precomputation of the kernels.
@@ -20,16 +20,30 @@ pub struct Plan {
 
 impl Plan {
     /// The plan of a model with these joint constants (dof order).
-    pub fn of(constants: &[JointConstants]) -> Plan {
-        let parents: Vec<usize> = constants.iter().map(|c| c.parent_slot).collect();
+    pub fn of(constants: &[JointConstants], root_joint: RootJoint) -> Plan {
+        // A free-flyer's six dofs come first and carry everything: in M's pattern they are a
+        // chain of six (a dense 6 × 6 block) on which the root's children hang.
+        let base = root_joint.velocity_len();
+        let parents: Vec<usize> = (0..base)
+            .chain(constants.iter().map(|c| {
+                if c.parent_slot == 0 {
+                    base
+                } else {
+                    c.parent_slot + base
+                }
+            }))
+            .collect();
+        let floating = base > 0;
         Plan {
             sparsity: TreeSparsity::new(&parents),
             #[cfg(target_arch = "x86_64")]
-            chain: crate::simd::chain_mass_matrix_joints_in_lanes::ChainConstants::of(constants),
+            chain: crate::simd::chain_mass_matrix_joints_in_lanes::ChainConstants::of(constants)
+                .filter(|_| !floating),
             #[cfg(target_arch = "x86_64")]
             block_chain: crate::simd::chain_mass_matrix_avx2_blocks::BlockChainConstants::of(
                 constants,
-            ),
+            )
+            .filter(|_| !floating),
         }
     }
 

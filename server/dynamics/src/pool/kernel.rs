@@ -59,6 +59,25 @@ impl Workspace {
         }
     }
 
+    /// A kinematics query over a batch, in lane blocks (see
+    /// [`crate::simd::evaluate_kinematics_simd_into`]).
+    pub(crate) fn kinematics(
+        &mut self,
+        model: &Model,
+        query: &crate::algorithm::kinematics::KinematicsQuery,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
+        crate::simd::evaluate_kinematics_simd_into(
+            detected_isa(),
+            model,
+            &mut self.lanes,
+            query,
+            input,
+            output,
+        )
+    }
+
     /// Evaluates, writing every value of `output`; returns whether every input and every
     /// output value was finite (otherwise the output is meaningless).
     pub(crate) fn run(

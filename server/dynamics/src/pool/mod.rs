@@ -229,7 +229,7 @@ impl Pool {
             version.is_none_or(|v| v.dof() == n),
             "a version of another dof"
         );
-        let stride = op.input_stride(n).max(1);
+        let stride = self.models[model].input_stride(op).max(1);
         assert!(
             input.len().is_multiple_of(stride)
                 && output.len() == input.len() / stride * op.output_stride(n),
@@ -324,9 +324,24 @@ impl Pool {
         if n == 0 || input.is_empty() {
             return true;
         }
-        let kernel = self.kernel_for(input.len() / op.input_stride(n));
+        let kernel = self.kernel_for(input.len() / self.models[model].input_stride(op).max(1));
         let version = version.unwrap_or(&self.models[model]);
         self.local[model].run(version, kernel, op, loads, input, output)
+    }
+
+    /// A kinematics query (`query`'s links must exist) for every configuration of `input` (q
+    /// only), on this thread, in lane blocks, with `version` instead of the pool's model
+    /// `model` if given; false if an input or a result is not finite.
+    pub fn evaluate_kinematics_here_as(
+        &mut self,
+        model: usize,
+        version: Option<&Model>,
+        query: &crate::algorithm::kinematics::KinematicsQuery,
+        input: &[f64],
+        output: &mut [MaybeUninit<f64>],
+    ) -> bool {
+        let version = version.unwrap_or(&self.models[model]);
+        self.local[model].kinematics(version, query, input, output)
     }
 
     /// Whether every input and every result of a batch was finite; meaningful once

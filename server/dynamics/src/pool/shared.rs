@@ -128,7 +128,7 @@ impl Shared {
         } else {
             Kernel::Simd
         };
-        let (stride, out_stride) = (op.input_stride(model.dof()), op.output_stride(model.dof()));
+        let (stride, out_stride) = (model.input_stride(op), op.output_stride(model.dof()));
         // SAFETY: the publisher keeps both buffers alive and untouched until the whole batch
         // is reported done, which cannot happen before this range is; claimed ranges never
         // overlap, so this is the only reference to this part of the output. The output is

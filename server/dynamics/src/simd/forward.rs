@@ -21,10 +21,11 @@ pub(crate) fn forward_block<I: InstructionSet>(
     loads: &Loads,
     data: &mut SimdData,
 ) {
-    let n = model.dof();
+    let (n, nq) = (model.dof(), model.nq());
     // The τ lanes move aside; Newton–Euler then runs at q̈ = 0, giving the nonlinear effects.
-    data.rhs[..n].copy_from_slice(&data.input[2 * n..3 * n]);
-    data.input[2 * n..3 * n].fill(Lanes::ZERO);
+    let tau = nq + n..nq + 2 * n;
+    data.rhs[..n].copy_from_slice(&data.input[tau.clone()]);
+    data.input[tau].fill(Lanes::ZERO);
     isa.update_cos_sin(model, data);
     newton_euler(model, loads, data);
     add_joint_terms(model, loads, data);

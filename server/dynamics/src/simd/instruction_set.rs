@@ -156,8 +156,9 @@ impl InstructionSet for Avx2 {
         for (i, joint) in model.constants().iter().enumerate() {
             if joint.motion == Motion::Revolute {
                 let CosSin { cos, sin } = &mut data.cos_sin[i];
+                let q = &data.input[data.base_q + i].0;
                 // SAFETY: as in `rows_to_lanes`. Same results as the portable form, to the bit.
-                unsafe { crate::sincos::avx2::sin_cos8(&data.input[i].0, &mut sin.0, &mut cos.0) };
+                unsafe { crate::sincos::avx2::sin_cos8(q, &mut sin.0, &mut cos.0) };
             }
         }
     }

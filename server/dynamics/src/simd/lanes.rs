@@ -97,6 +97,7 @@ impl Mul for Lanes {
 
 impl crate::real::Real for Lanes {
     const ZERO: Lanes = Lanes::ZERO;
+    const ONE: Lanes = Lanes([1.0; W]);
 
     #[inline(always)]
     fn splat(value: f64) -> Lanes {

@@ -12,6 +12,7 @@ mod lanes;
 mod transpose;
 mod transpose_avx2;
 
+use crate::algorithm::kinematics::{self, KinematicsQuery};
 use crate::algorithm::{gravity, rnea};
 pub use data::SimdData;
 #[cfg(target_arch = "x86_64")]
@@ -140,7 +141,7 @@ pub fn evaluate_simd_loaded_into(
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    let stride = op.input_stride(model.dof());
+    let stride = model.input_stride(op);
     if model.dof() == 0 {
         assert!(input.is_empty() && output.is_empty(), "batch lengths");
         return true;
@@ -154,7 +155,7 @@ pub fn evaluate_simd_loaded_into(
         return true;
     }
     assert!(data.fits(model), "SimdData made for another model");
-    dispatch::<false>(isa, model, data, op, loads, input, output)
+    dispatch::<false>(isa, model, data, Work::Dynamics(op, loads), input, output)
 }
 
 /// Only the layout work of [`evaluate_simd`]: wire layout into lanes and lanes back out, no
@@ -172,26 +173,68 @@ pub fn transpose_only(
     assert!(data.fits(model), "SimdData made for another model");
     assert_eq!(
         output.len(),
-        input.len() / op.input_stride(model.dof()) * model.dof(),
+        input.len() / model.input_stride(op) * model.dof(),
         "batch lengths"
     );
     dispatch::<true>(
         detected_isa(),
         model,
         data,
-        op,
-        &Loads::NONE,
+        Work::Dynamics(op, &Loads::NONE),
         input,
         as_output(output),
     );
+}
+
+/// What a block loop computes: an operation of the dynamics (with its loads), or kinematics.
+#[derive(Clone, Copy)]
+enum Work<'a> {
+    Dynamics(Operation, &'a Loads),
+    Kinematics(&'a KinematicsQuery),
+}
+
+impl Work<'_> {
+    /// Input values per configuration.
+    fn input_stride(self, model: &Model) -> usize {
+        match self {
+            Work::Dynamics(op, _) => model.input_stride(op),
+            Work::Kinematics(_) => model.nq(),
+        }
+    }
+}
+
+/// `query` for every configuration of `input` (q only, nq values each) into `output`
+/// (`query.output_stride(dof)` values each), by the block loop compiled for `isa` (a choice
+/// the processor cannot run falls back as [`evaluate_simd_on`] does); false if an input or a
+/// result is not finite. The query's links must exist (`KinematicsQuery::check`).
+pub fn evaluate_kinematics_simd_into(
+    isa: Isa,
+    model: &Model,
+    data: &mut SimdData,
+    query: &KinematicsQuery,
+    input: &[f64],
+    output: &mut [MaybeUninit<f64>],
+) -> bool {
+    let (stride, out_stride) = (model.nq(), query.output_stride(model.dof()));
+    assert!(
+        input.len().is_multiple_of(stride) && output.len() == input.len() / stride * out_stride,
+        "batch lengths"
+    );
+    if input.is_empty() {
+        return true;
+    }
+    assert!(data.fits(model), "SimdData made for another model");
+    if data.results.len() < out_stride {
+        data.results.resize(out_stride, Lanes::ZERO);
+    }
+    dispatch::<false>(isa, model, data, Work::Kinematics(query), input, output)
 }
 
 fn dispatch<const LAYOUT_ONLY: bool>(
     isa: Isa,
     model: &Model,
     data: &mut SimdData,
-    op: Operation,
-    loads: &Loads,
+    work: Work<'_>,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
@@ -202,7 +245,7 @@ fn dispatch<const LAYOUT_ONLY: bool>(
                 // SAFETY: the processor has every feature the function is compiled for
                 // (`detect` checked them).
                 return unsafe {
-                    blocks_avx512::<LAYOUT_ONLY>(avx512, model, data, op, loads, input, output)
+                    blocks_avx512::<LAYOUT_ONLY>(avx512, model, data, work, input, output)
                 };
             }
         }
@@ -210,13 +253,13 @@ fn dispatch<const LAYOUT_ONLY: bool>(
             if let Some(avx2) = Avx2::detect() {
                 // SAFETY: as above.
                 return unsafe {
-                    blocks_avx2::<LAYOUT_ONLY>(avx2, model, data, op, loads, input, output)
+                    blocks_avx2::<LAYOUT_ONLY>(avx2, model, data, work, input, output)
                 };
             }
         }
     }
     let _ = isa;
-    blocks::<LAYOUT_ONLY, _>(Portable, model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, _>(Portable, model, data, work, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -225,12 +268,11 @@ fn blocks_avx512<const LAYOUT_ONLY: bool>(
     isa: Avx512,
     model: &Model,
     data: &mut SimdData,
-    op: Operation,
-    loads: &Loads,
+    work: Work<'_>,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    blocks::<LAYOUT_ONLY, _>(isa, model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, _>(isa, model, data, work, input, output)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -239,12 +281,11 @@ fn blocks_avx2<const LAYOUT_ONLY: bool>(
     isa: Avx2,
     model: &Model,
     data: &mut SimdData,
-    op: Operation,
-    loads: &Loads,
+    work: Work<'_>,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    blocks::<LAYOUT_ONLY, _>(isa, model, data, op, loads, input, output)
+    blocks::<LAYOUT_ONLY, _>(isa, model, data, work, input, output)
 }
 
 /// The block loop, the same text for every instruction set `I` (inlined into each variant
@@ -254,52 +295,59 @@ fn blocks<const LAYOUT_ONLY: bool, I: InstructionSet>(
     isa: I,
     model: &Model,
     data: &mut SimdData,
-    op: Operation,
-    loads: &Loads,
+    work: Work<'_>,
     input: &[f64],
     output: &mut [MaybeUninit<f64>],
 ) -> bool {
-    let stride = op.input_stride(model.dof());
+    let stride = work.input_stride(model);
     let count = input.len() / stride;
     let mut base = 0;
     // Every input value is multiplied by zero and added into `non_finite`: one fused
     // operation per field vector marks any non-finite input.
     let mut non_finite = Lanes::ZERO;
-    let n = model.dof();
-    if op == Operation::NonlinearEffects {
+    let (n, nq) = (model.dof(), model.nq());
+    if let Work::Dynamics(Operation::NonlinearEffects, _) = work {
         // C(q, q̇) q̇ + g(q) is inverse dynamics at q̈ = 0: the q̈ lanes, which an `[q | q̇]`
         // batch never loads, stay zero.
-        data.input[2 * n..3 * n].fill(Lanes::ZERO);
+        data.input[nq + n..nq + 2 * n].fill(Lanes::ZERO);
     }
     while base < count {
         prefetch_ahead(input, (base + PREFETCH_BLOCKS * W) * stride, W * stride);
-        let valid = load_block(isa, model, data, op, input, base, count, &mut non_finite);
+        let valid = load_block(isa, data, stride, input, base, count, &mut non_finite);
         if LAYOUT_ONLY {
-            for j in 0..n {
-                data.tau[j] = data.q(j) + data.qd(j);
+            for j in 0..model.joint_count() {
+                data.tau[model.base_dofs() + j] = data.q(j) + data.qd(j);
             }
         } else {
-            match op {
-                Operation::InverseDynamics | Operation::NonlinearEffects => {
+            match work {
+                Work::Dynamics(op, loads) => match op {
+                    Operation::InverseDynamics | Operation::NonlinearEffects => {
+                        isa.update_cos_sin(model, data);
+                        rnea::newton_euler(model, loads, data);
+                        // q̈ = 0 for nle, so its armature term vanishes.
+                        rnea::add_joint_terms(model, loads, data);
+                    }
+                    Operation::Gravity => gravity::gravity_recursion(model, data),
+                    Operation::MassMatrix => {
+                        isa.update_cos_sin(model, data);
+                        mass_matrix_block(isa, model, data);
+                    }
+                    Operation::ForwardDynamics => forward::forward_block(isa, model, loads, data),
+                },
+                Work::Kinematics(query) => {
                     isa.update_cos_sin(model, data);
-                    rnea::newton_euler(model, loads, data);
-                    // q̈ = 0 for nle, so its armature term vanishes.
-                    rnea::add_joint_terms(model, loads, data);
+                    let mut results = std::mem::take(&mut data.results);
+                    kinematics::kinematics(model, data, query, &mut results);
+                    data.results = results;
                 }
-                Operation::Gravity => gravity::gravity_recursion(model, data),
-                Operation::MassMatrix => {
-                    isa.update_cos_sin(model, data);
-                    mass_matrix_block(isa, model, data);
-                }
-                Operation::ForwardDynamics => forward::forward_block(isa, model, loads, data),
             }
         }
-        let results = if op == Operation::MassMatrix && !LAYOUT_ONLY {
-            &data.mass[..n * n]
-        } else {
-            &data.tau[..n]
+        let results = match work {
+            _ if LAYOUT_ONLY => &data.tau[..n],
+            Work::Dynamics(Operation::MassMatrix, _) => &data.mass[..n * n],
+            Work::Dynamics(..) => &data.tau[..n],
+            Work::Kinematics(query) => &data.results[..query.output_stride(n)],
         };
-        // The results too: finite inputs can overflow (q̇ = 1e200 gives NaN/∞ in τ).
         let out = &mut output[base * results.len()..(base + valid) * results.len()];
         non_finite = non_finite + isa.lanes_to_rows(results, out, valid);
         base += W;
@@ -364,19 +412,16 @@ fn prefetch_ahead(input: &[f64], start: usize, len: usize) {
 
 /// Wire layout → lanes for the block starting at configuration `base`; returns how many lanes
 /// hold real configurations (the rest repeat the last one).
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn load_block<I: InstructionSet>(
     isa: I,
-    model: &Model,
     data: &mut SimdData,
-    op: Operation,
+    stride: usize,
     input: &[f64],
     base: usize,
     count: usize,
     non_finite: &mut Lanes,
 ) -> usize {
-    let stride = op.input_stride(model.dof());
     let valid = (count - base).min(W);
     if valid == W {
         let block = &input[base * stride..(base + W) * stride];

@@ -37,6 +37,8 @@ pub struct BenchArgs {
     pub json: bool,
     #[command(flatten)]
     pub load: ModelLoadArgs,
+    #[command(flatten)]
+    pub root: super::RootJointArgs,
 }
 
 #[derive(Debug, Serialize)]
@@ -67,7 +69,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         args.seconds > 0.0 && args.seconds.is_finite(),
         "--seconds must be positive"
     );
-    let model = std::sync::Arc::new(args.load.load(&args.model)?);
+    let model = std::sync::Arc::new(args.load.load_as(&args.model, args.root)?);
     let report = measure(model, args)?;
     if args.json {
         crate::out!("{}", serde_json::to_string(&report)?);
@@ -94,7 +96,7 @@ fn measure(model: std::sync::Arc<Model>, args: &BenchArgs) -> anyhow::Result<Ben
     let n = model.dof();
     // Enough distinct inputs that the timing is not of one cached configuration.
     let sets = (4096 / args.batch).clamp(1, 64);
-    let stride = Operation::from(args.op).input_stride(n);
+    let stride = model.input_stride(Operation::from(args.op));
     let inputs: Vec<Vec<f64>> = (0..sets)
         .map(|s| random_wire_batch(&model, args.op.into(), args.batch, s as u64 + 1))
         .collect();

@@ -15,10 +15,12 @@ pub struct InspectArgs {
     pub json: bool,
     #[command(flatten)]
     pub load: ModelLoadArgs,
+    #[command(flatten)]
+    pub root: super::RootJointArgs,
 }
 
 pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
-    let model = args.load.load(&args.model)?;
+    let model = args.load.load_as(&args.model, args.root)?;
     let summary = ModelSummary::of(&model);
     if args.json {
         crate::out!("{}", serde_json::to_string_pretty(&summary)?);

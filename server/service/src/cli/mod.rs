@@ -9,7 +9,9 @@ use clap::{Args, Parser, Subcommand};
 
 use torqued_dynamics::model::source::{load_model, LoadOptions};
 use torqued_dynamics::model::urdf::UrdfOptions;
-use torqued_dynamics::model::{BuildOptions, DofOrder, Model, ModelError, TriangleInequality};
+use torqued_dynamics::model::{
+    BuildOptions, DofOrder, Model, ModelError, RootJoint, TriangleInequality,
+};
 use torqued_dynamics::{KernelChoice, Operation};
 use torqued_server::config::{Mode, Overrides, Settings};
 
@@ -157,6 +159,12 @@ pub struct ServeArgs {
     /// other client's answers change. Config key `shared_payloads = true`.
     #[arg(long)]
     pub shared_payloads: bool,
+    /// The root joint of the model served as NAME (repeatable): NAME=free-flyer floats its
+    /// base (q = [x, y, z, qx, qy, qz, qw | joints], q̇ and τ with the base's 6 first, in
+    /// Pinocchio's layout), NAME=fixed welds it (the default). Config key
+    /// `[models.NAME] path = "…", root_joint = "free-flyer"`.
+    #[arg(long = "root-joint", value_name = "NAME=KIND", value_parser = parse_named_root_joint)]
+    pub root_joints: Vec<(String, RootJoint)>,
     #[command(flatten)]
     pub load: ModelLoadArgs,
 }
@@ -202,6 +210,66 @@ impl From<OpArg> for Operation {
             OpArg::MassMatrix => Operation::MassMatrix,
             OpArg::Nle => Operation::NonlinearEffects,
             OpArg::Forward => Operation::ForwardDynamics,
+        }
+    }
+}
+
+/// What `eval` computes (`--op`): an operation of the dynamics, or kinematics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EvalOp {
+    /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (RNEA).
+    Rnea,
+    /// Gravity torques g(q).
+    Gravity,
+    /// The joint-space mass matrix M(q) (dof × dof; kg·m², kg·m, kg), from q.
+    MassMatrix,
+    /// Nonlinear effects C(q, q̇) q̇ + g(q) (N·m, N), from q and q̇.
+    Nle,
+    /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) (rad/s², m/s²), from q, q̇ and τ.
+    Forward,
+    /// Placements world_from_link of --links in the world (R, p in m), from q.
+    Frames,
+    /// The frame Jacobian of --link (6 × dof: linear m/s, angular rad/s per unit of q̇) in
+    /// --reference, from q.
+    Jacobian,
+    /// The centre of mass in the world (m) and its 3 × dof Jacobian, from q.
+    Com,
+}
+
+impl EvalOp {
+    /// The dynamics operation, or `None` for kinematics.
+    pub fn dynamics(self) -> Option<Operation> {
+        match self {
+            EvalOp::Rnea => Some(Operation::InverseDynamics),
+            EvalOp::Gravity => Some(Operation::Gravity),
+            EvalOp::MassMatrix => Some(Operation::MassMatrix),
+            EvalOp::Nle => Some(Operation::NonlinearEffects),
+            EvalOp::Forward => Some(Operation::ForwardDynamics),
+            EvalOp::Frames | EvalOp::Jacobian | EvalOp::Com => None,
+        }
+    }
+}
+
+/// A Jacobian's reference frame (`--reference`), Pinocchio's `ReferenceFrame`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum ReferenceArg {
+    /// World axes, at the point of the link that coincides with the world origin (WORLD).
+    World,
+    /// The link's own axes, at its origin (LOCAL).
+    Local,
+    /// World axes, at the link's origin (LOCAL_WORLD_ALIGNED): the usual end-effector
+    /// Jacobian.
+    #[default]
+    LocalWorldAligned,
+}
+
+impl From<ReferenceArg> for torqued_dynamics::algorithm::kinematics::Reference {
+    fn from(arg: ReferenceArg) -> Self {
+        use torqued_dynamics::algorithm::kinematics::Reference;
+        match arg {
+            ReferenceArg::World => Reference::World,
+            ReferenceArg::Local => Reference::Local,
+            ReferenceArg::LocalWorldAligned => Reference::LocalWorldAligned,
         }
     }
 }
@@ -273,7 +341,57 @@ pub struct ModelLoadArgs {
     pub friction: bool,
 }
 
+/// `--root-joint` of the commands that load one model in this process (`eval`, `inspect`,
+/// `bench`).
+#[derive(Debug, Clone, Copy, Args, Default)]
+pub struct RootJointArgs {
+    /// How the root link is joined to the world. fixed (default): welded. free-flyer: a
+    /// floating base in Pinocchio's layout: q = [x, y, z, qx, qy, qz, qw | joints] (base
+    /// position in the world, m; unit quaternion world_from_base, scalar last), q̇, q̈ and τ
+    /// = [linear, angular of the base in the base frame (m/s, rad/s; N, N·m) | joints].
+    #[arg(long, value_enum, value_name = "KIND", default_value = "fixed")]
+    pub root_joint: RootJointArg,
+}
+
+/// A root joint on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum RootJointArg {
+    /// The root link welded to the world.
+    #[default]
+    Fixed,
+    /// A floating base (Pinocchio's JointModelFreeFlyer).
+    FreeFlyer,
+}
+
+impl From<RootJointArg> for RootJoint {
+    fn from(arg: RootJointArg) -> RootJoint {
+        match arg {
+            RootJointArg::Fixed => RootJoint::Fixed,
+            RootJointArg::FreeFlyer => RootJoint::FreeFlyer,
+        }
+    }
+}
+
+/// `--root-joint NAME=KIND` of `serve`.
+fn parse_named_root_joint(text: &str) -> Result<(String, RootJoint), String> {
+    let (name, kind) = text.split_once('=').ok_or_else(|| {
+        format!("'{text}': expected NAME=KIND (e.g. solo12=free-flyer), KIND fixed or free-flyer")
+    })?;
+    if name.is_empty() {
+        return Err(format!("'{text}': the model name is empty"));
+    }
+    Ok((name.to_string(), kind.parse()?))
+}
+
 impl ModelLoadArgs {
+    /// Loads `spec` (a built-in name, a model file or NAME=PATH) with these options and the
+    /// root joint `root_joint`.
+    pub fn load_as(self, spec: &str, root_joint: RootJointArgs) -> Result<Model, ModelError> {
+        let mut options = self.options();
+        options.build.root_joint = root_joint.root_joint.into();
+        load_model(spec, options)
+    }
+
     pub fn options(self) -> LoadOptions {
         LoadOptions {
             urdf: UrdfOptions {
@@ -288,12 +406,9 @@ impl ModelLoadArgs {
                 },
                 armature: self.armature,
                 friction: self.friction,
+                root_joint: RootJoint::Fixed,
             },
         }
-    }
-
-    pub fn load(self, spec: &str) -> Result<Model, ModelError> {
-        load_model(spec, self.options())
     }
 }
 
@@ -301,6 +416,7 @@ impl ModelLoadArgs {
 pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
     let settings = Settings::resolve(&Overrides {
         models: args.models.clone(),
+        root_joints: args.root_joints.clone(),
         config: args.config.clone(),
         mode: args.mode.map(Mode::from),
         workers: args.workers,

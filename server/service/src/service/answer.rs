@@ -6,12 +6,12 @@ use std::time::Instant;
 use iceoryx2::port::LoanError;
 
 use torqued_dynamics::output::write_values;
-use torqued_shared::protocol::{ResponseHeader, Status};
+use torqued_shared::protocol::{ResponseHeader, Status, WRENCH_VALUES};
 use tracing::{debug, warn};
 
 use super::batches::InFlight;
 use super::ports::{ActiveRequest, LoanedResponse};
-use super::request::{self, check_request, read_loads, Accepted};
+use super::request::{self, check_request, read_loads, read_query, Accepted};
 use super::Server;
 use torqued_dynamics::operation::Operation;
 
@@ -53,7 +53,8 @@ impl Server {
     fn answer(&mut self, k: usize, active: ActiveRequest) {
         let header = *active.user_header();
         let (index, handle) = (self.handles[k].model, self.handles[k].id);
-        let dof = self.pool.models()[index].dof();
+        let shape = super::catalog::shape(&self.pool.models()[index]);
+        let dof = shape.nv;
         let model_version = self.handles[k].model_version(self.catalog.models[index].version);
         // Every answer says which version of the model it comes from.
         let stamp = |header: ResponseHeader| ResponseHeader {
@@ -62,7 +63,7 @@ impl Server {
         };
         let payload: &[f64] = active.payload();
         let (accepted, mut response_header) =
-            match check_request(&header, payload, dof, self.max_batch) {
+            match check_request(&header, payload, shape, self.max_batch) {
                 Ok(accepted) => (
                     Some(accepted),
                     ResponseHeader {
@@ -92,12 +93,26 @@ impl Server {
             return;
         }
         let own_model = self.handles[k].own_model.as_deref();
-        if let Err(rejected) = read_loads(
+        let model = own_model.unwrap_or(&self.pool.models()[index]);
+        let wrenches = header.wrench_count as usize * WRENCH_VALUES;
+        let loaded = read_loads(
             &header,
-            &payload[configs_len..],
-            own_model.unwrap_or(&self.pool.models()[index]),
+            &payload[configs_len..configs_len + wrenches],
+            model,
             &mut self.loads,
-        ) {
+        );
+        let queried = if operation.is_kinematics() {
+            read_query(
+                &header,
+                operation,
+                &payload[configs_len + wrenches..],
+                model,
+                &mut self.query,
+            )
+        } else {
+            Ok(())
+        };
+        if let Err(rejected) = loaded.and(queried) {
             send_header_only(&active, stamp(rejected));
             return;
         }
@@ -140,6 +155,29 @@ impl Server {
         let out = response.payload_mut();
         let started = Instant::now();
         match op {
+            None if operation.is_kinematics() => {
+                // On this thread, in lane blocks (kinematics costs a fraction of dynamics).
+                if !self.pool.evaluate_kinematics_here_as(
+                    index,
+                    self.handles[k].own_model.as_deref(),
+                    &self.query,
+                    payload,
+                    out,
+                ) {
+                    let stride = self.query.output_stride(dof);
+                    // SAFETY: the evaluation has returned, having written every value.
+                    unsafe {
+                        reject_non_finite_kinematics(
+                            &active,
+                            response,
+                            shape,
+                            stride,
+                            model_version,
+                        )
+                    };
+                    return;
+                }
+            }
             None => {
                 // Echo: the request's first count · dof values back, no computation (its payload
                 // holds at least that many: `check_request`).
@@ -160,7 +198,7 @@ impl Server {
                         response,
                         started,
                         op,
-                        dof,
+                        shape,
                         loads,
                         request: active,
                     });
@@ -176,7 +214,7 @@ impl Server {
                     out,
                 ) {
                     // SAFETY: `Pool::evaluate` has returned, having written every value.
-                    unsafe { reject_non_finite(&active, response, op, dof, model_version) };
+                    unsafe { reject_non_finite(&active, response, op, shape, model_version) };
                     return;
                 }
             }
@@ -190,6 +228,40 @@ impl Server {
     }
 }
 
+/// [`reject_non_finite`] for a kinematics request (q only; `out_stride` values per
+/// configuration).
+///
+/// # Safety
+/// Every value of `response`'s payload must have been written.
+unsafe fn reject_non_finite_kinematics(
+    active: &ActiveRequest,
+    response: LoanedResponse,
+    shape: torqued_shared::Shape,
+    out_stride: usize,
+    model_version: u32,
+) {
+    let written = response.payload();
+    // SAFETY: every value is initialised (the caller's promise), and `MaybeUninit<f64>` has the
+    // layout of `f64`, so the slice may be read as `[f64]`.
+    let output =
+        unsafe { std::slice::from_raw_parts(written.as_ptr().cast::<f64>(), written.len()) };
+    let header = active.user_header();
+    let configs = &active.payload()[..header.count as usize * shape.nq];
+    let rejection = ResponseHeader {
+        model_version,
+        ..request::non_finite_rejection_of(
+            header,
+            configs,
+            output,
+            Operation::Gravity,
+            shape,
+            out_stride,
+        )
+    };
+    drop(response);
+    send_header_only(active, rejection);
+}
+
 /// Answers a request whose evaluation met a non-finite input or result with where it was (the
 /// loaned full-size response is dropped unsent).
 ///
@@ -200,7 +272,7 @@ pub(crate) unsafe fn reject_non_finite(
     active: &ActiveRequest,
     response: LoanedResponse,
     op: Operation,
-    dof: usize,
+    shape: torqued_shared::Shape,
     model_version: u32,
 ) {
     let written = response.payload();
@@ -210,10 +282,10 @@ pub(crate) unsafe fn reject_non_finite(
         unsafe { std::slice::from_raw_parts(written.as_ptr().cast::<f64>(), written.len()) };
     let header = active.user_header();
     // The configurations only (the wrenches after them were checked when they were read).
-    let configs = &active.payload()[..header.count as usize * op.input_stride(dof)];
+    let configs = &active.payload()[..header.count as usize * op.input_stride(shape.nq, shape.nv)];
     let rejection = ResponseHeader {
         model_version,
-        ..request::non_finite_rejection(header, configs, output, op, dof)
+        ..request::non_finite_rejection(header, configs, output, op, shape)
     };
     drop(response);
     send_header_only(active, rejection);

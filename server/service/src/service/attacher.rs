@@ -32,6 +32,7 @@ use super::ports::{ByteServer, Ipc};
 pub(crate) struct ServedModel {
     pub(crate) name: String,
     pub(crate) dof: usize,
+    pub(crate) nq: usize,
 }
 
 /// Everything the attacher thread owns.
@@ -195,13 +196,15 @@ impl Attacher {
                 served.join(", ")
             ));
         };
-        let dof = self.models[model].dof;
-        if request.dof != dof {
+        let (dof, nq) = (self.models[model].dof, self.models[model].nq);
+        if request.dof != dof || request.nq != nq {
             return Err(format!(
-                "model '{}' has {dof} degrees of freedom here, the client expected {}: open \
-                 a new handle (the server was restarted with another model under this name)",
+                "model '{}' has {dof} degrees of freedom and {nq} configuration values here, \
+                 the client expected {} and {}: open a new handle (the server was restarted \
+                 with another model under this name)",
                 echoed(&request.model),
-                request.dof
+                request.dof,
+                request.nq
             ));
         }
         if !request.service.starts_with(CLIENT_SERVICE_PREFIX) {

@@ -47,7 +47,7 @@ pub(crate) struct InFlight {
     pub(crate) response: LoanedResponse,
     pub(crate) started: Instant,
     pub(crate) op: Operation,
-    pub(crate) dof: usize,
+    pub(crate) shape: torqued_shared::Shape,
     /// The request's wrenches and friction switch, if any (the workers read them: boxed, so
     /// that they stay where they are while this record moves).
     pub(crate) loads: Option<Box<Loads>>,
@@ -103,9 +103,9 @@ impl InFlight {
         if *next >= *count {
             return false;
         }
-        let (op, dof) = (self.op, self.dof);
+        let (op, dof) = (self.op, self.shape.nv);
         let len = service_bite(op).min(*count - *next);
-        let stride = op.input_stride(dof);
+        let stride = op.input_stride(self.shape.nq, dof);
         let input = &self.request.payload()[*next * stride..(*next + len) * stride];
         let out_stride = op.output_stride(dof);
         let out = &mut self.response.payload_mut()[*next * out_stride..(*next + len) * out_stride];
@@ -250,7 +250,7 @@ impl Server {
                         &done.request,
                         done.response,
                         done.op,
-                        done.dof,
+                        done.shape,
                         done.header.model_version,
                     )
                 };

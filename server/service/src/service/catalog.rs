@@ -4,12 +4,23 @@ use torqued_dynamics::model::Model;
 use torqued_shared::catalog::{CatalogJoint, CatalogModel, CatalogPayload};
 use torqued_shared::services::ATTACH_SERVICE_NAME;
 
+/// The vector lengths of `model` as the protocol states them.
+pub(crate) fn shape(model: &Model) -> torqued_shared::Shape {
+    torqued_shared::Shape {
+        nq: model.nq(),
+        nv: model.dof(),
+        free_flyer: model.base().is_some(),
+    }
+}
+
 /// The catalog entry of `model` at version `version`.
 pub(crate) fn catalog_entry(model: &Model, version: u32) -> CatalogModel {
     CatalogModel {
         name: model.name().to_string(),
         service: ATTACH_SERVICE_NAME.to_string(),
         dof: model.dof(),
+        nq: model.nq(),
+        root_joint: model.root_joint().name().to_string(),
         gravity: model.gravity().to_array(),
         total_mass: model.total_mass(),
         joints: model

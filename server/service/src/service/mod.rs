@@ -27,7 +27,7 @@ use std::thread::JoinHandle;
 use anyhow::{anyhow, Context};
 use iceoryx2::prelude::*;
 use torqued_dynamics::model::source::load_model;
-use torqued_dynamics::model::Model;
+use torqued_dynamics::model::{Model, RootJoint};
 use torqued_dynamics::pool::{KernelChoice, Pool};
 use torqued_shared::attach::MAX_ATTACH_ANSWER;
 use torqued_shared::catalog::Catalog;
@@ -126,18 +126,48 @@ fn server_port_error(
     }
 }
 
+/// Loads every model of `settings`, each with its root joint: `--root-joint NAME=KIND` for the
+/// name it is served under, else the config file's `root_joint`, else fixed. A `--root-joint`
+/// that names no served model is an error that lists them.
+fn load_models(settings: &Settings) -> anyhow::Result<Vec<Arc<Model>>> {
+    let mut models = Vec::with_capacity(settings.models.len());
+    for choice in &settings.models {
+        let spec = &choice.spec;
+        let load = |root_joint: RootJoint| {
+            let mut options = settings.load;
+            options.build.root_joint = root_joint;
+            load_model(spec, options).with_context(|| format!("model '{spec}'"))
+        };
+        let mut model = load(choice.root_joint.unwrap_or_default())?;
+        // The served name is known once the model is loaded (a URDF names its robot).
+        if let Some((_, root_joint)) = settings
+            .root_joints
+            .iter()
+            .rev()
+            .find(|(name, _)| name == model.name())
+        {
+            if *root_joint != model.root_joint() {
+                model = load(*root_joint)?;
+            }
+        }
+        models.push(Arc::new(model));
+    }
+    for (name, _) in &settings.root_joints {
+        if !models.iter().any(|m| m.name() == name) {
+            let served: Vec<&str> = models.iter().map(|m| m.name()).collect();
+            anyhow::bail!(
+                "--root-joint {name}=…: no model is served as '{name}' (served: {})",
+                served.join(", ")
+            );
+        }
+    }
+    Ok(models)
+}
+
 /// `torqued serve`: loads the models, then serves until SIGINT/SIGTERM.
 pub fn run(instance: &str, settings: &Settings) -> anyhow::Result<()> {
     crate::logging::init_logging();
-    let models: Vec<Arc<Model>> = settings
-        .models
-        .iter()
-        .map(|spec| {
-            load_model(spec, settings.load)
-                .map(Arc::new)
-                .with_context(|| format!("model '{spec}'"))
-        })
-        .collect::<anyhow::Result<_>>()?;
+    let models = load_models(settings)?;
     for model in &models {
         for warning in model.warnings() {
             warn!(model = %model.name(), "{warning}");
@@ -187,6 +217,9 @@ pub struct Server {
     catalog_capacity: usize,
     /// The current request's loads (reused: no allocation per request).
     loads: torqued_dynamics::loads::Loads,
+    /// The kinematics query of the request being answered (reused: its link list keeps its
+    /// allocation).
+    query: torqued_dynamics::algorithm::kinematics::KinematicsQuery,
     wake_listener: Option<iceoryx2::port::listener::Listener<Ipc>>,
     pool: Pool,
     memory: memory::MemoryGuard,
@@ -324,6 +357,7 @@ impl Server {
                 .map(|m| ServedModel {
                     name: m.name().to_string(),
                     dof: m.dof(),
+                    nq: m.nq(),
                 })
                 .collect(),
             max_batch: settings.max_batch,
@@ -396,6 +430,7 @@ impl Server {
             catalog_json,
             catalog_capacity,
             loads: torqued_dynamics::loads::Loads::default(),
+            query: torqued_dynamics::algorithm::kinematics::KinematicsQuery::Frames(Vec::new()),
             wake_listener,
             pool,
             memory: memory::MemoryGuard::new(instance, settings.max_shared_memory),

@@ -5,13 +5,17 @@
 //! when something was wrong.
 
 use glam::{DMat3, DVec3};
-use torqued_dynamics::algorithm::batch::{find_non_finite, find_non_finite_output};
+use torqued_dynamics::algorithm::batch::{
+    find_bad_quaternion, find_non_finite, find_non_finite_output,
+};
+use torqued_dynamics::algorithm::kinematics::{KinematicsQuery, Reference};
 use torqued_dynamics::loads::{FrictionSwitch, Loads};
 use torqued_dynamics::model::{Inertial, Model};
 use torqued_dynamics::Operation;
 use torqued_shared::protocol::{
-    self as wire, RequestHeader, ResponseHeader, Status, FRICTION_MODEL_DEFAULT, FRICTION_OFF,
-    FRICTION_ON, PAYLOAD_VALUES, PROTOCOL_VERSION, WRENCH_VALUES,
+    self as wire, RequestHeader, ResponseHeader, Shape, Status, FRICTION_MODEL_DEFAULT,
+    FRICTION_OFF, FRICTION_ON, PAYLOAD_VALUES, PROTOCOL_VERSION, REFERENCE_LOCAL,
+    REFERENCE_LOCAL_WORLD_ALIGNED, REFERENCE_WORLD, WRENCH_VALUES,
 };
 
 /// `FIELD_NAMES` index of a wrench's values.
@@ -19,8 +23,8 @@ const WRENCH_FIELD: u32 = 4;
 /// `FIELD_NAMES` index of a set-payload request's values.
 pub(crate) const PAYLOAD_FIELD: u32 = 5;
 
-/// The computation a protocol operation asks for (`None` for echo and set-payload, which
-/// compute nothing).
+/// The dynamics computation a protocol operation asks for (`None` for echo and set-payload,
+/// which compute nothing, and for kinematics: [`read_query`]).
 pub fn computation(operation: wire::Operation) -> Option<Operation> {
     match operation {
         wire::Operation::InverseDynamics => Some(Operation::InverseDynamics),
@@ -28,7 +32,11 @@ pub fn computation(operation: wire::Operation) -> Option<Operation> {
         wire::Operation::MassMatrix => Some(Operation::MassMatrix),
         wire::Operation::NonlinearEffects => Some(Operation::NonlinearEffects),
         wire::Operation::ForwardDynamics => Some(Operation::ForwardDynamics),
-        wire::Operation::Echo | wire::Operation::SetPayload => None,
+        wire::Operation::Echo
+        | wire::Operation::SetPayload
+        | wire::Operation::Frames
+        | wire::Operation::Jacobian
+        | wire::Operation::CenterOfMass => None,
     }
 }
 
@@ -41,7 +49,8 @@ pub struct Accepted {
     pub op: Option<Operation>,
     /// Configurations in the request.
     pub count: usize,
-    /// Values of the configurations (the wrenches follow them).
+    /// Values of the configurations (the wrenches, or a kinematics request's links, follow
+    /// them).
     pub configs_len: usize,
     /// Values in the response payload: count · output stride (dof, or dof² for M).
     pub response_len: usize,
@@ -56,13 +65,14 @@ pub fn rejection(request: &RequestHeader, status: Status) -> ResponseHeader {
     }
 }
 
-/// Checks header and payload of a request for a `dof`-joint model.
+/// Checks header and payload of a request for a model of `shape`.
 pub fn check_request(
     header: &RequestHeader,
     payload: &[f64],
-    dof: usize,
+    shape: Shape,
     max_batch: usize,
 ) -> Result<Accepted, ResponseHeader> {
+    let dof = shape.nv;
     let reject = |status: Status, expected: usize| ResponseHeader {
         detail_expected: expected.min(u32::MAX as usize) as u32,
         ..rejection(header, status)
@@ -80,7 +90,18 @@ pub fn check_request(
     if count == 0 {
         return Err(reject(Status::EmptyBatch, 0));
     }
-    let limit = operation.max_count(dof, max_batch);
+    let links = header.links as usize;
+    let links_fit = match operation {
+        wire::Operation::Frames => links >= 1,
+        wire::Operation::Jacobian => {
+            links == 1 && header.reference <= REFERENCE_LOCAL_WORLD_ALIGNED
+        }
+        _ => links == 0,
+    };
+    if !links_fit {
+        return Err(reject(Status::InvalidQuery, 0));
+    }
+    let limit = operation.max_count_for(dof, links, max_batch);
     if count > limit {
         return Err(reject(Status::BatchTooLarge, limit));
     }
@@ -91,7 +112,7 @@ pub fn check_request(
     {
         return Err(reject(Status::InvalidLoads, 0));
     }
-    let configs_len = match (operation, operation.input_stride(dof)) {
+    let configs_len = match (operation, operation.input_stride(shape)) {
         (wire::Operation::SetPayload, _) => {
             if count != 1 {
                 return Err(reject(Status::BatchTooLarge, 1));
@@ -108,16 +129,28 @@ pub fn check_request(
             payload.len()
         }
     };
-    let due = configs_len + header.wrench_count as usize * WRENCH_VALUES;
+    let due = configs_len + header.wrench_count as usize * WRENCH_VALUES + links;
     if payload.len() != due {
         return Err(reject(Status::PayloadSizeMismatch, due));
+    }
+    if shape.free_flyer && operation.input_fields().is_some() {
+        let configs = &payload[..configs_len];
+        let stride = configs_len / count;
+        if let Some(bad) = find_bad_quaternion(configs, stride) {
+            return Err(ResponseHeader {
+                detail_config: bad.config as u32,
+                detail_field: 0,
+                detail_index: 3,
+                ..rejection(header, Status::NotUnitQuaternion)
+            });
+        }
     }
     Ok(Accepted {
         operation,
         op,
         count,
         configs_len,
-        response_len: count * operation.output_stride(dof),
+        response_len: count * operation.output_stride_for(dof, links),
     })
 }
 
@@ -125,6 +158,57 @@ pub fn check_request(
 fn link_index(value: f64, model: &Model) -> Option<usize> {
     let links = model.link_names().len();
     (value >= 0.0 && value.fract() == 0.0 && value < links as f64).then_some(value as usize)
+}
+
+/// Fills `query` with what an accepted kinematics request asks for: the links after its
+/// configurations (`links`, as many as its header says) and a Jacobian's reference frame.
+pub fn read_query(
+    header: &RequestHeader,
+    operation: wire::Operation,
+    links: &[f64],
+    model: &Model,
+    query: &mut KinematicsQuery,
+) -> Result<(), ResponseHeader> {
+    let index = |k: usize| {
+        link_index(links[k], model).ok_or(ResponseHeader {
+            detail_config: k as u32,
+            detail_expected: model.link_names().len() as u32,
+            ..rejection(header, Status::UnknownLink)
+        })
+    };
+    match operation {
+        wire::Operation::Frames => {
+            // The list is reused from request to request: no allocation once it is long enough.
+            let mut list = match std::mem::replace(query, KinematicsQuery::CenterOfMass) {
+                KinematicsQuery::Frames(list) => list,
+                _ => Vec::new(),
+            };
+            list.clear();
+            for k in 0..links.len() {
+                match index(k) {
+                    Ok(link) => list.push(link),
+                    Err(rejected) => {
+                        *query = KinematicsQuery::Frames(list);
+                        return Err(rejected);
+                    }
+                }
+            }
+            *query = KinematicsQuery::Frames(list);
+        }
+        wire::Operation::Jacobian => {
+            let reference = match header.reference {
+                REFERENCE_WORLD => Reference::World,
+                REFERENCE_LOCAL => Reference::Local,
+                _ => Reference::LocalWorldAligned,
+            };
+            *query = KinematicsQuery::Jacobian {
+                link: index(0)?,
+                reference,
+            };
+        }
+        _ => *query = KinematicsQuery::CenterOfMass,
+    }
+    Ok(())
 }
 
 /// Fills `loads` with what an accepted request asks for: its friction switch and the wrenches
@@ -212,9 +296,29 @@ pub fn non_finite_rejection(
     payload: &[f64],
     output: &[f64],
     op: Operation,
-    dof: usize,
+    shape: Shape,
 ) -> ResponseHeader {
-    if let Some(bad) = find_non_finite(payload, op, dof) {
+    non_finite_rejection_of(
+        header,
+        payload,
+        output,
+        op,
+        shape,
+        op.output_stride(shape.nv),
+    )
+}
+
+/// [`non_finite_rejection`] for results of `out_stride` values per configuration, from inputs
+/// laid out as `op`'s.
+pub fn non_finite_rejection_of(
+    header: &RequestHeader,
+    payload: &[f64],
+    output: &[f64],
+    op: Operation,
+    shape: Shape,
+    out_stride: usize,
+) -> ResponseHeader {
+    if let Some(bad) = find_non_finite(payload, op, shape.nq, shape.nv) {
         // The engine counts fields within the operation's layout; the protocol names them.
         let name = op.input_fields()[bad.field];
         let field = wire::FIELD_NAMES
@@ -228,7 +332,7 @@ pub fn non_finite_rejection(
             ..rejection(header, Status::NonFiniteInput)
         };
     }
-    let (config, index) = find_non_finite_output(output, op.output_stride(dof)).unwrap_or((0, 0));
+    let (config, index) = find_non_finite_output(output, out_stride).unwrap_or((0, 0));
     ResponseHeader {
         detail_config: config as u32,
         detail_index: index as u32,
@@ -252,7 +356,19 @@ mod tests {
         ] {
             let op = computation(wire_op).unwrap();
             for dof in [0, 1, 7, 256] {
-                assert_eq!(wire_op.input_stride(dof), Some(op.input_stride(dof)));
+                assert_eq!(
+                    wire_op.input_stride(Shape::fixed(dof)),
+                    Some(op.input_stride(dof, dof))
+                );
+                let floating = Shape {
+                    nq: dof + 1,
+                    nv: dof,
+                    free_flyer: true,
+                };
+                assert_eq!(
+                    wire_op.input_stride(floating),
+                    Some(op.input_stride(dof + 1, dof))
+                );
                 assert_eq!(wire_op.output_stride(dof), op.output_stride(dof));
             }
             let names: Vec<&str> = wire_op
@@ -291,63 +407,75 @@ mod tests {
         let ok = vec![0.1; 2 * 3 * 7];
         let id = wire::Operation::InverseDynamics;
         assert_eq!(
-            status(check_request(&header(id, 2, 7), &ok, 7, 10)),
+            status(check_request(&header(id, 2, 7), &ok, Shape::fixed(7), 10)),
             Status::Ok
         );
         assert_eq!(
-            status(check_request(&header(id, 2, 6), &ok, 7, 10)),
+            status(check_request(&header(id, 2, 6), &ok, Shape::fixed(7), 10)),
             Status::DofMismatch
         );
         assert_eq!(
-            status(check_request(&header(id, 0, 7), &[], 7, 10)),
+            status(check_request(&header(id, 0, 7), &[], Shape::fixed(7), 10)),
             Status::EmptyBatch
         );
         assert_eq!(
-            status(check_request(&header(id, 11, 7), &ok, 7, 10)),
+            status(check_request(&header(id, 11, 7), &ok, Shape::fixed(7), 10)),
             Status::BatchTooLarge
         );
         assert_eq!(
-            status(check_request(&header(id, 3, 7), &ok, 7, 10)),
+            status(check_request(&header(id, 3, 7), &ok, Shape::fixed(7), 10)),
             Status::PayloadSizeMismatch
         );
         let mut unknown = header(id, 2, 7);
         unknown.operation = 99;
         assert_eq!(
-            status(check_request(&unknown, &ok, 7, 10)),
+            status(check_request(&unknown, &ok, Shape::fixed(7), 10)),
             Status::UnknownOperation
         );
         let mut old = header(id, 2, 7);
         old.version = 0;
         assert_eq!(
-            status(check_request(&old, &ok, 7, 10)),
+            status(check_request(&old, &ok, Shape::fixed(7), 10)),
             Status::VersionMismatch
         );
         let mut nan = ok.clone();
         nan[21 + 7 + 3] = f64::NAN; // configuration 1, qd[3]
-        assert!(check_request(&header(id, 2, 7), &nan, 7, 10).is_ok());
+        assert!(check_request(&header(id, 2, 7), &nan, Shape::fixed(7), 10).is_ok());
         let h = non_finite_rejection(
             &header(id, 2, 7),
             &nan,
             &[0.0; 14],
             Operation::InverseDynamics,
-            7,
+            Shape::fixed(7),
         );
         assert_eq!(Status::from_u32(h.status), Status::NonFiniteInput);
         assert_eq!((h.detail_config, h.detail_field, h.detail_index), (1, 1, 3));
         // Finite inputs, a non-finite result: where it is.
         let mut tau = [0.0; 14];
         tau[7 + 5] = f64::INFINITY;
-        let h = non_finite_rejection(&header(id, 2, 7), &ok, &tau, Operation::InverseDynamics, 7);
+        let h = non_finite_rejection(
+            &header(id, 2, 7),
+            &ok,
+            &tau,
+            Operation::InverseDynamics,
+            Shape::fixed(7),
+        );
         assert_eq!(Status::from_u32(h.status), Status::NonFiniteResult);
         assert_eq!((h.detail_config, h.detail_index), (1, 5));
         // Echo answers count · dof values, never more than its request carries.
-        let echo = check_request(&header(wire::Operation::Echo, 4, 7), &[1.0; 28], 7, 10).unwrap();
+        let echo = check_request(
+            &header(wire::Operation::Echo, 4, 7),
+            &[1.0; 28],
+            Shape::fixed(7),
+            10,
+        )
+        .unwrap();
         assert_eq!(echo.response_len, 28);
         assert_eq!(
             status(check_request(
                 &header(wire::Operation::Echo, 4, 7),
                 &[1.0],
-                7,
+                Shape::fixed(7),
                 10
             )),
             Status::PayloadSizeMismatch

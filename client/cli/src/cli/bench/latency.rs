@@ -171,12 +171,13 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
     };
     let client = Client::connect_with(instance, options)?;
     let handle: ModelHandle = client.model(&args.model)?;
-    let n = handle.dof();
+    let (n, nq) = (handle.dof(), handle.nq());
     // The same model in this process, for the socket peer and the in-process kernel.
     let local = local_model(&handle, args.model_file.as_deref())?;
     let op = Operation::from(args.op);
     let inputs = served_inputs(&handle, Operation::InverseDynamics, PAYLOADS, 42);
-    let config = |i: usize| &inputs[(i % PAYLOADS) * 3 * n..][..3 * n];
+    let stride = nq + 2 * n;
+    let config = |i: usize| &inputs[(i % PAYLOADS) * stride..][..stride];
     let mut tau = vec![0.0; n];
     // The operation's result (dof² values for M) and, in process, its workspaces.
     let mut result = vec![0.0; op.output_stride(n)];
@@ -184,13 +185,13 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
 
     let echo = measure("echo", args.n, args.warmup, args.rate, |i| {
         let c = config(i);
-        Ok(handle.echo(&c[..n], &mut tau)?)
+        Ok(handle.echo(&c[..nq], &mut tau)?)
     })?;
     // Forward dynamics reads the third field as τ.
     let torqued = measure("torqued", args.n, args.warmup, args.rate, |i| {
         let (q, qd, third) = {
             let c = config(i);
-            (&c[..n], &c[n..2 * n], &c[2 * n..])
+            (&c[..nq], &c[nq..nq + n], &c[nq + n..])
         };
         match op {
             Operation::InverseDynamics => handle.inverse_dynamics(q, qd, third, &mut result)?,
@@ -202,7 +203,8 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
         Ok(())
     })?;
     let uds = match &local {
-        Some(local) if !args.no_uds && op == Operation::InverseDynamics => {
+        // (The socket peer loads the model welded: fixed-base models only.)
+        Some(local) if !args.no_uds && op == Operation::InverseDynamics && nq == n => {
             let mut peer = UdsPeer::start(&local.spec, n)?;
             Some(measure("uds", args.n, args.warmup, args.rate, |i| {
                 peer.round_trip(config(i), &mut tau)
@@ -215,7 +217,7 @@ pub fn run(instance: &str, options: ClientOptions, args: &LatencyArgs) -> anyhow
             let mut data = Data::new(&local.model);
             Some(measure("in-process", args.n, args.warmup, None, |i| {
                 let c = config(i);
-                let (q, qd, third) = (&c[..n], &c[n..2 * n], &c[2 * n..]);
+                let (q, qd, third) = (&c[..nq], &c[nq..nq + n], &c[nq + n..]);
                 let model = &local.model;
                 match op {
                     Operation::InverseDynamics => {

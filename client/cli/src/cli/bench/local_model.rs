@@ -4,8 +4,9 @@
 //! benchmarked through the server even without a local copy.
 
 use torqued_client::ModelHandle;
-use torqued_dynamics::inputs::random_batch_within;
+use torqued_dynamics::inputs::random_batch;
 use torqued_dynamics::model::source::{load_model, LoadOptions};
+use torqued_dynamics::model::RootJoint;
 use torqued_dynamics::{Model, Operation};
 
 /// A local copy of the served model and where it came from (a built-in name or a file path,
@@ -25,10 +26,15 @@ pub fn local_model(
 ) -> anyhow::Result<Option<LocalModel>> {
     let served: Vec<&str> = handle.joint_names().collect();
     let matches = |model: &Model| {
-        model.dof() == handle.dof() && model.joint_names().eq(served.iter().copied())
+        model.dof() == handle.dof()
+            && model.nq() == handle.nq()
+            && model.joint_names().eq(served.iter().copied())
     };
+    // Loaded with the served model's root joint (a welded or a floating base).
+    let mut options = LoadOptions::default();
+    options.build.root_joint = root_joint(handle);
     if let Some(path) = model_file {
-        let model = load_model(path, LoadOptions::default())?;
+        let model = load_model(path, options)?;
         anyhow::ensure!(
             matches(&model),
             "{path} is not the served model '{}' (its dofs: {}; served: {})",
@@ -41,7 +47,7 @@ pub fn local_model(
             spec: path.to_string(),
         }));
     }
-    match load_model(handle.name(), LoadOptions::default()) {
+    match load_model(handle.name(), options) {
         Ok(model) if matches(&model) => Ok(Some(LocalModel {
             model,
             spec: handle.name().to_string(),
@@ -69,5 +75,10 @@ pub fn served_inputs(handle: &ModelHandle, op: Operation, count: usize, seed: u6
             _ => (-std::f64::consts::PI, std::f64::consts::PI),
         })
         .collect();
-    random_batch_within(&limits, op, count, seed)
+    random_batch(&limits, root_joint(handle), op, count, seed)
+}
+
+/// The served model's root joint.
+fn root_joint(handle: &ModelHandle) -> RootJoint {
+    handle.root_joint().parse().unwrap_or_default()
 }

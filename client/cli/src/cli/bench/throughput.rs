@@ -102,7 +102,7 @@ pub fn measure_server(
 ) -> anyhow::Result<Point> {
     anyhow::ensure!((1..=16).contains(&in_flight), "--in-flight must be 1..16");
     let n = handle.dof();
-    let stride = op.input_stride(n);
+    let stride = op.input_stride(handle.nq(), n);
     anyhow::ensure!(
         inputs.len() == batch * stride,
         "inputs do not fit the batch"
