@@ -245,3 +245,35 @@ fn a_fixed_model_is_unchanged_by_the_free_flyer_code() {
     .unwrap();
     assert!(relative_error(&tau_floating[6..], &tau) < 1e-13);
 }
+
+/// An unactuated floating robot in free fall: forward dynamics with no wrench on the base
+/// (τ[0:6] = 0, any joint torques), then inverse dynamics of that motion, gives back a base
+/// wrench of zero and the joint torques.
+#[test]
+fn the_base_wrench_of_a_free_fall_is_zero() {
+    for spec in [
+        "solo12",
+        data_path("humanoid_unsorted.urdf").to_str().unwrap(),
+    ] {
+        let model = floating_model(spec);
+        let (n, nq) = (model.dof(), model.nq());
+        let mut data = Data::new(&model);
+        let mut q: Vec<f64> = (0..nq).map(|i| 0.4 * (0.7 * i as f64).cos()).collect();
+        let norm = q[3..7].iter().map(|v| v * v).sum::<f64>().sqrt();
+        q[3..7].iter_mut().for_each(|v| *v /= norm);
+        let qd: Vec<f64> = (0..n).map(|i| 0.5 * (1.1 * i as f64).sin()).collect();
+        let mut tau: Vec<f64> = (0..n).map(|i| (0.9 * i as f64).cos()).collect();
+        tau[..6].fill(0.0);
+        let mut qdd = vec![0.0; n];
+        forward_dynamics(&model, &mut data, &q, &qd, &tau, &mut qdd).unwrap();
+        let mut back = vec![0.0; n];
+        rnea(&model, &mut data, &q, &qd, &qdd, &mut back).unwrap();
+        let scale = back.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        for (k, (got, want)) in back.iter().zip(&tau).enumerate() {
+            assert!(
+                (got - want).abs() <= 1e-10 * scale,
+                "{spec} dof {k}: {got} vs {want}"
+            );
+        }
+    }
+}

@@ -212,3 +212,84 @@ fn a_quaternion_off_unit_is_refused() {
         Err(InputError::NotUnitQuaternion { .. })
     ));
 }
+
+/// q moved along q̇ for time h: joints by q̇ h, a free-flyer's base by its velocity in the base
+/// frame (the position by R v h, the quaternion by the turn ω h).
+fn advanced(model: &Model, q: &[f64], qd: &[f64], h: f64) -> Vec<f64> {
+    let base = model.base_dofs();
+    let mut moved = q.to_vec();
+    if base > 0 {
+        let rotation = glam::DQuat::from_xyzw(q[3], q[4], q[5], q[6]);
+        let linear = rotation * glam::DVec3::new(qd[0], qd[1], qd[2]) * h;
+        for k in 0..3 {
+            moved[k] += linear[k];
+        }
+        let turn = glam::DVec3::new(qd[3], qd[4], qd[5]) * h;
+        let turned = rotation * glam::DQuat::from_scaled_axis(turn);
+        moved[3..7].copy_from_slice(&[turned.x, turned.y, turned.z, turned.w]);
+    }
+    let skip = model.nq() - model.joint_count();
+    for j in 0..model.joint_count() {
+        moved[skip + j] += qd[base + j] * h;
+    }
+    moved
+}
+
+/// J q̇ is the frame's velocity: its origin's (central differences of p) and its angular
+/// velocity (of R), for every link of a floating quadruped and a fixed arm.
+#[test]
+fn the_jacobian_times_q_dot_is_the_frames_velocity() {
+    for (model, q_len) in [
+        (load("solo12", RootJoint::FreeFlyer), 19),
+        (load("panda", RootJoint::Fixed), 7),
+    ] {
+        assert_eq!(model.nq(), q_len);
+        let mut data = Data::new(&model);
+        let n = model.dof();
+        let mut q: Vec<f64> = (0..model.nq()).map(|i| 0.3 * (i as f64).sin()).collect();
+        if model.base().is_some() {
+            let norm = q[3..7].iter().map(|v| v * v).sum::<f64>().sqrt();
+            q[3..7].iter_mut().for_each(|v| *v /= norm);
+        }
+        let qd: Vec<f64> = (0..n).map(|i| 0.7 * (1.3 * i as f64 + 0.4).cos()).collect();
+        let h = 1e-6;
+        for link in 0..model.link_names().len() {
+            let query = KinematicsQuery::Frames(vec![link]);
+            let mut placement = |q: &[f64]| {
+                let mut out = vec![0.0; 12];
+                kinematics_at(&model, &mut data, q, &query, &mut out).unwrap();
+                out
+            };
+            let (ahead, behind, now) = (
+                placement(&advanced(&model, &q, &qd, h)),
+                placement(&advanced(&model, &q, &qd, -h)),
+                placement(&q),
+            );
+            let rate: Vec<f64> = (0..12)
+                .map(|k| (ahead[k] - behind[k]) / (2.0 * h))
+                .collect();
+            // ω× = Ṙ Rᵀ
+            let r = |k: usize, m: usize| now[3 * k + m];
+            let dr = |k: usize, m: usize| rate[3 * k + m];
+            let spin = |a: usize, b: usize| (0..3).map(|m| dr(a, m) * r(b, m)).sum::<f64>();
+            let omega = [spin(2, 1), spin(0, 2), spin(1, 0)];
+            let want = [rate[9], rate[10], rate[11], omega[0], omega[1], omega[2]];
+            let mut jacobian = vec![0.0; 6 * n];
+            let query = KinematicsQuery::Jacobian {
+                link,
+                reference: Reference::LocalWorldAligned,
+            };
+            kinematics_at(&model, &mut data, &q, &query, &mut jacobian).unwrap();
+            let got: Vec<f64> = (0..6)
+                .map(|row| (0..n).map(|j| jacobian[row * n + j] * qd[j]).sum())
+                .collect();
+            let e = relative_error(&got, &want);
+            assert!(
+                e < 1e-6,
+                "{} {}: J q̇ {got:?} vs {want:?}",
+                model.name(),
+                model.link_names()[link]
+            );
+        }
+    }
+}

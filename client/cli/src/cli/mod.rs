@@ -644,6 +644,16 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                         m.total_mass,
                         joints.join(" ")
                     );
+                    if m.root_joint == "free-flyer" {
+                        crate::out!(
+                            "{:<16} free-flyer: q has {} values, [x, y, z, qx, qy, qz, qw] of the \
+                             base then the joints; q̇, q̈, τ {}, the base's [linear, angular] \
+                             (base frame) first",
+                            "",
+                            m.nq,
+                            m.dof
+                        );
+                    }
                     crate::out!("{:<16} links: {}", "", m.links.join(", "));
                     // Tool changes since the server started.
                     for p in &m.payloads {

@@ -28,6 +28,12 @@ pub struct ModelSummary {
     pub name: String,
     /// Degrees of freedom.
     pub dof: usize,
+    /// Entries of q: `dof`, or one more with a free-flyer.
+    #[serde(default)]
+    pub nq: usize,
+    /// `fixed` or `free-flyer`.
+    #[serde(default)]
+    pub root_joint: String,
     /// The root (fixed) link.
     pub root_link: String,
     /// Gravity in the world frame (m/s²).
@@ -58,6 +64,8 @@ impl ModelSummary {
         ModelSummary {
             name: model.name().to_string(),
             dof: model.dof(),
+            nq: model.nq(),
+            root_joint: model.root_joint().name().to_string(),
             root_link: model.root_link().to_string(),
             gravity: model.gravity().to_array(),
             total_mass: model.total_mass(),
@@ -94,6 +102,12 @@ impl ModelSummary {
             self.gravity[1],
             self.gravity[2]
         );
+        if self.root_joint == "free-flyer" {
+            out.push_str(&format!(
+                "root joint: free-flyer: q has nq = {} values, [x, y, z, qx, qy, qz, qw] of the base (position in the world, m; unit quaternion world_from_base, scalar last) then the joints; q̇, q̈, τ have nv = {}, the base's [linear, angular] (base frame) first\n",
+                self.nq, self.dof
+            ));
+        }
         out.push_str(&format!(
             "dof order: {} (the order of every q, q̇, q̈ and τ vector); limits in rad (revolute) or m (prismatic)\n",
             self.dof_order
