@@ -18,6 +18,8 @@ OPS = [
     ("mass-matrix", "crba_ns", "mass matrix (CRBA)"),
     ("nle", "nle_ns", "nonlinear effects"),
     ("forward", "aba_ns", "forward dynamics (Pinocchio: ABA)"),
+    ("jacobian", "jacobian_ns", "one frame Jacobian (Pinocchio: computeJointJacobians + getFrameJacobian)"),
+    ("frames", "placements_ns", "placements of the links (Pinocchio: forwardKinematics + updateFramePlacements)"),
 ]
 
 
@@ -54,7 +56,9 @@ def main(path):
         for name in names:
             rounds = sorted(r for (n, r) in pinocchio if n == name)
             for op, field, label in OPS:
-                pin = [pinocchio[(name, r)][field] for r in rounds]
+                pin = [pinocchio[(name, r)].get(field, 0) for r in rounds]
+                if not all(pin):
+                    continue  # not measured for this model (kinematics: links given only)
                 cells = [f"{statistics.median(pin):.0f}"]
                 for batch in (1, 4096):
                     ours = [torqued.get((build, name, r, op, batch)) for r in rounds]

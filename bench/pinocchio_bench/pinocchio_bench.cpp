@@ -1,12 +1,17 @@
 // Pinocchio's C++ algorithms timed on one thread, for same-run comparisons with
 // `torqued bench` (see bench/run.sh): RNEA, gravity, CRBA (with the lower
 // triangle filled, as torqued returns the whole matrix), nonlinear effects and ABA on a URDF
-// model, over 64 distinct random configurations, median of timed rounds. Prints one JSON
-// line.
+// model, over 64 distinct random configurations, median of timed rounds; with LINKS, also
+// one frame Jacobian (computeJointJacobians + getFrameJacobian of the first link,
+// LOCAL_WORLD_ALIGNED) and the placements of every link (forwardKinematics +
+// updateFramePlacements). Prints one JSON line.
 //
-//   pinocchio_bench MODEL.urdf [SECONDS]
+//   pinocchio_bench MODEL.urdf [SECONDS] [fixed|free-flyer] [LINK,LINK,...]
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody.hpp>
 
@@ -17,6 +22,7 @@
 #include <cstdio>
 #include <functional>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -41,12 +47,21 @@ static double median_ns(const std::function<void(int)> &call, double seconds) {
 
 int main(int argc, char **argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: pinocchio_bench MODEL.urdf [SECONDS]\n");
+    std::fprintf(stderr, "usage: pinocchio_bench MODEL.urdf [SECONDS] [fixed|free-flyer] [LINK,...]\n");
     return 2;
   }
   double seconds = argc > 2 ? std::stod(argv[2]) : 1.0;
+  bool floating = argc > 3 && std::string(argv[3]) == "free-flyer";
+  std::vector<std::string> links;
+  if (argc > 4) {
+    std::stringstream list(argv[4]);
+    for (std::string link; std::getline(list, link, ',');) links.push_back(link);
+  }
   pin::Model model;
-  pin::urdf::buildModel(argv[1], model);
+  if (floating)
+    pin::urdf::buildModel(argv[1], pin::JointModelFreeFlyer(), model);
+  else
+    pin::urdf::buildModel(argv[1], model);
   pin::Data data(model);
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
@@ -68,8 +83,27 @@ int main(int argc, char **argv) {
   }, seconds);
   double nle = median_ns([&](int k) { sink += pin::nonLinearEffects(model, data, q[k % sets], v[k % sets])[0]; }, seconds);
   double aba = median_ns([&](int k) { sink += pin::aba(model, data, q[k % sets], v[k % sets], tau[k % sets])[0]; }, seconds);
-  std::printf("{\"model\": \"%s\", \"dof\": %d, \"rnea_ns\": %.1f, \"gravity_ns\": %.1f, \"crba_ns\": %.1f, "
-              "\"nle_ns\": %.1f, \"aba_ns\": %.1f, \"sink\": %g}\n",
-              argv[1], model.nv, rnea, gravity, crba, nle, aba, sink);
+  double jacobian = 0, placements = 0;
+  if (!links.empty()) {
+    std::vector<pin::FrameIndex> frames;
+    for (const auto &link : links) frames.push_back(model.getFrameId(link, pin::BODY));
+    pin::Data::Matrix6x J(6, model.nv);
+    jacobian = median_ns([&](int k) {
+      J.setZero();
+      pin::computeJointJacobians(model, data, q[k % sets]);
+      pin::getFrameJacobian(model, data, frames[0], pin::LOCAL_WORLD_ALIGNED, J);
+      sink += J(0, 0);
+    }, seconds);
+    placements = median_ns([&](int k) {
+      pin::forwardKinematics(model, data, q[k % sets]);
+      pin::updateFramePlacements(model, data);
+      for (auto f : frames) sink += data.oMf[f].translation()[0];
+    }, seconds);
+  }
+  std::printf("{\"model\": \"%s\", \"dof\": %d, \"root_joint\": \"%s\", \"rnea_ns\": %.1f, \"gravity_ns\": %.1f, "
+              "\"crba_ns\": %.1f, \"nle_ns\": %.1f, \"aba_ns\": %.1f, \"jacobian_ns\": %.1f, "
+              "\"placements_ns\": %.1f, \"links\": %d, \"sink\": %g}\n",
+              argv[1], model.nv, floating ? "free-flyer" : "fixed", rnea, gravity, crba, nle, aba,
+              jacobian, placements, (int)links.size(), sink);
   return 0;
 }

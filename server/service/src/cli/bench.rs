@@ -9,7 +9,10 @@ use super::ModelLoadArgs;
 use torqued_dynamics::inputs::random_wire_batch;
 use torqued_dynamics::{BatchEngine, KernelChoice, Model, Operation};
 
-use super::{KernelArg, OpArg};
+use super::{EvalOp, KernelArg, ReferenceArg};
+use torqued_dynamics::algorithm::kinematics::{kinematics_unchecked, KinematicsQuery};
+use torqued_dynamics::algorithm::Data;
+use torqued_dynamics::simd::{detected_isa, evaluate_kinematics_simd_into, SimdData};
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
@@ -26,9 +29,19 @@ pub struct BenchArgs {
     /// batches of at least one lane block, scalar otherwise.
     #[arg(long, value_enum, default_value = "auto")]
     pub kernel: KernelArg,
-    /// What to compute: rnea (inverse dynamics), gravity, mass-matrix, nle or forward.
+    /// What to compute: rnea (inverse dynamics), gravity, mass-matrix, nle, forward, or
+    /// kinematics (frames of --links, the jacobian of --link, com; one thread).
     #[arg(long, value_enum, default_value = "rnea")]
-    pub op: OpArg,
+    pub op: EvalOp,
+    /// The links of --op frames, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "LINK,..")]
+    pub links: Vec<String>,
+    /// The link of --op jacobian.
+    #[arg(long, value_name = "LINK")]
+    pub link: Option<String>,
+    /// The reference frame of --op jacobian.
+    #[arg(long, value_enum, default_value = "local-world-aligned")]
+    pub reference: ReferenceArg,
     /// Measuring time after a warm-up of a quarter of it.
     #[arg(long, default_value_t = 2.0)]
     pub seconds: f64,
@@ -92,68 +105,154 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn measure(model: std::sync::Arc<Model>, args: &BenchArgs) -> anyhow::Result<BenchReport> {
-    let n = model.dof();
-    // Enough distinct inputs that the timing is not of one cached configuration.
-    let sets = (4096 / args.batch).clamp(1, 64);
-    let stride = model.input_stride(Operation::from(args.op));
-    let inputs: Vec<Vec<f64>> = (0..sets)
-        .map(|s| random_wire_batch(&model, args.op.into(), args.batch, s as u64 + 1))
-        .collect();
-    debug_assert!(inputs.iter().all(|b| b.len() == args.batch * stride));
-    let op = Operation::from(args.op);
-    let mut output = vec![0.0; args.batch * op.output_stride(n)];
-    let mut engine = BatchEngine::new(model.clone(), args.threads, KernelChoice::from(args.kernel));
-    let kernel = engine.kernel_for(args.batch).name().to_string();
+/// The kinematics query of --op frames, jacobian or com (`None` for the dynamics).
+fn kinematics_query(model: &Model, args: &BenchArgs) -> anyhow::Result<Option<KinematicsQuery>> {
+    let files = super::eval::EvalFiles {
+        input: String::new(),
+        output: String::new(),
+        op: args.op,
+        links: args.links.clone(),
+        link: args.link.clone(),
+        reference: args.reference,
+    };
+    files.kinematics_query(|link| {
+        model
+            .link_index(link)
+            .ok_or_else(|| super::eval::no_such_link(link, model.link_names()))
+    })
+}
 
-    // Each timed sample covers enough calls (≥ 1024 configurations) that the clock's own cost
-    // does not count.
-    let reps = 1024usize.div_ceil(args.batch);
-    let run_for =
-        |engine: &mut BatchEngine, output: &mut [f64], budget: Duration, times: &mut Vec<f64>| {
-            let start = Instant::now();
-            let mut k = 0;
-            while start.elapsed() < budget || times.is_empty() {
-                let t0 = Instant::now();
-                for _ in 0..reps {
-                    engine.evaluate(args.op.into(), &inputs[k % sets], output);
-                    k += 1;
-                }
-                times.push(t0.elapsed().as_nanos() as f64 / (reps * args.batch) as f64);
+/// Timed samples of `call(k, timed)` (each sample ≥ 1024 configurations, `batch` per call): a
+/// warm-up of a quarter of `seconds` (`timed` false), then `seconds` of samples; ns per
+/// configuration each.
+fn samples(batch: usize, seconds: f64, mut call: impl FnMut(usize, bool)) -> Vec<f64> {
+    let reps = 1024usize.div_ceil(batch);
+    let mut k = 0;
+    let mut run_for = |budget: Duration, times: &mut Vec<f64>, timed: bool| {
+        let start = Instant::now();
+        while start.elapsed() < budget || times.is_empty() {
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                call(k, timed);
+                k += 1;
             }
-        };
-    let mut warm = Vec::new();
+            times.push(t0.elapsed().as_nanos() as f64 / (reps * batch) as f64);
+        }
+    };
     run_for(
-        &mut engine,
-        &mut output,
-        Duration::from_secs_f64(args.seconds / 4.0),
-        &mut warm,
+        Duration::from_secs_f64(seconds / 4.0),
+        &mut Vec::new(),
+        false,
     );
     let mut times = Vec::with_capacity(1 << 16);
-    let sleeps_before = engine.worker_sleeps();
-    run_for(
-        &mut engine,
-        &mut output,
-        Duration::from_secs_f64(args.seconds),
-        &mut times,
+    run_for(Duration::from_secs_f64(seconds), &mut times, true);
+    times
+}
+
+/// `torqued bench --op frames|jacobian|com`: one configuration at a time by the scalar text,
+/// or batches in lane blocks (one thread).
+fn measure_kinematics(
+    model: &Model,
+    args: &BenchArgs,
+    query: &KinematicsQuery,
+) -> anyhow::Result<BenchReport> {
+    anyhow::ensure!(
+        args.threads == 1,
+        "kinematics runs on one thread: --threads 1"
     );
-    std::hint::black_box(&output);
-    let worker_sleeps = engine.worker_sleeps() - sleeps_before;
+    let n = model.dof();
+    let sets = (4096 / args.batch).clamp(1, 64);
+    let inputs: Vec<Vec<f64>> = (0..sets)
+        .map(|s| random_wire_batch(model, Operation::Gravity, args.batch, s as u64 + 1))
+        .collect();
+    let stride = query.output_stride(n);
+    let scalar = matches!(args.kernel, KernelArg::Scalar)
+        || (matches!(args.kernel, KernelArg::Auto) && args.batch < torqued_dynamics::simd::W);
+    let mut output = vec![std::mem::MaybeUninit::new(0.0); args.batch * stride];
+    let mut flat = vec![0.0; args.batch * stride];
+    let (mut data, mut lanes) = (Data::new(model), SimdData::new(model));
+    let nq = model.nq();
+    let times = samples(args.batch, args.seconds, |k, _| {
+        let input = &inputs[k % inputs.len()];
+        if scalar {
+            for (q, out) in input.chunks_exact(nq).zip(flat.chunks_exact_mut(stride)) {
+                kinematics_unchecked(model, &mut data, q, query, out);
+            }
+        } else {
+            let isa = detected_isa();
+            evaluate_kinematics_simd_into(isa, model, &mut lanes, query, input, &mut output);
+        }
+    });
+    std::hint::black_box((&output, &flat));
+    let kernel = if scalar {
+        "scalar"
+    } else {
+        detected_isa().name()
+    };
+    Ok(report(model, args, kernel.to_string(), times, 0))
+}
+
+/// The report of sorted-or-not `times` (ns per configuration).
+fn report(
+    model: &Model,
+    args: &BenchArgs,
+    kernel: String,
+    mut times: Vec<f64>,
+    worker_sleeps: u64,
+) -> BenchReport {
     times.sort_by(f64::total_cmp);
     let pick = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
     let median = pick(0.5);
-    Ok(BenchReport {
+    let op = match args.op.dynamics() {
+        Some(op) => op.name().to_string(),
+        None => match args.op {
+            EvalOp::Frames => "frames",
+            EvalOp::Jacobian => "jacobian",
+            _ => "com",
+        }
+        .to_string(),
+    };
+    BenchReport {
         model: model.name().to_string(),
-        dof: n,
+        dof: model.dof(),
         batch: args.batch,
         threads: args.threads,
         kernel,
-        op: Operation::from(args.op).name().to_string(),
+        op,
         ns_per_config: median,
         configs_per_s: 1e9 / median,
         ns_per_config_p10: pick(0.1),
         ns_per_config_p90: pick(0.9),
         samples: times.len(),
         worker_sleeps,
-    })
+    }
+}
+
+fn measure(model: std::sync::Arc<Model>, args: &BenchArgs) -> anyhow::Result<BenchReport> {
+    if let Some(query) = kinematics_query(&model, args)? {
+        return measure_kinematics(&model, args, &query);
+    }
+    let op = args.op.dynamics().expect("a dynamics operation");
+    let n = model.dof();
+    // Enough distinct inputs that the timing is not of one cached configuration.
+    let sets = (4096 / args.batch).clamp(1, 64);
+    let stride = model.input_stride(op);
+    let inputs: Vec<Vec<f64>> = (0..sets)
+        .map(|s| random_wire_batch(&model, op, args.batch, s as u64 + 1))
+        .collect();
+    debug_assert!(inputs.iter().all(|b| b.len() == args.batch * stride));
+    let mut output = vec![0.0; args.batch * op.output_stride(n)];
+    let mut engine = BatchEngine::new(model.clone(), args.threads, KernelChoice::from(args.kernel));
+    let kernel = engine.kernel_for(args.batch).name().to_string();
+    // The warm-up's sleeps do not count.
+    let mut sleeps_before = None;
+    let times = samples(args.batch, args.seconds, |k, timed| {
+        if timed {
+            sleeps_before.get_or_insert(engine.worker_sleeps());
+        }
+        engine.evaluate(op, &inputs[k % sets], &mut output);
+    });
+    std::hint::black_box(&output);
+    let worker_sleeps = engine.worker_sleeps() - sleeps_before.unwrap_or(0);
+    Ok(report(&model, args, kernel, times, worker_sleeps))
 }
