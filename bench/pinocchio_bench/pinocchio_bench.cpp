@@ -62,6 +62,12 @@ int main(int argc, char **argv) {
     pin::urdf::buildModel(argv[1], pin::JointModelFreeFlyer(), model);
   else
     pin::urdf::buildModel(argv[1], model);
+  if (floating) {
+    // The free-flyer's position is unbounded, and a random configuration within infinite
+    // bounds is not finite: the base within ±1 m, as torqued's benchmark inputs.
+    model.lowerPositionLimit.head<3>().setConstant(-1.0);
+    model.upperPositionLimit.head<3>().setConstant(1.0);
+  }
   pin::Data data(model);
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);

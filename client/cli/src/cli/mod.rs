@@ -230,7 +230,10 @@ pub struct ModelAt {
     #[arg(long, value_name = "NAME")]
     pub model: String,
     /// Joint positions q (rad, or m for prismatic joints), comma-separated, in the model's dof
-    /// order.
+    /// order. A floating model (free-flyer, `torquectl models` says) takes the base's x, y, z
+    /// (m, world) and unit quaternion qx, qy, qz, qw (world_from_base, scalar last) first, and
+    /// its q̇, q̈, τ and results start with the base's linear and angular entries (base
+    /// frame).
     #[arg(long, value_parser = parse_vector, allow_hyphen_values = true, value_name = "Q1,Q2,..")]
     pub q: Vector,
 }

@@ -40,7 +40,7 @@ pub(crate) fn dot<T: Real>(a: &V3<T>, b: &V3<T>) -> T {
 /// so a quaternion the input checks let through (norm within 1e-6 of 1) counts as normalised.
 #[inline(always)]
 pub(crate) fn world_from_base<T: Real>(data: &Workspace<T>) -> Rotation<T> {
-    let [x, y, z, w] = [3, 4, 5, 6].map(|k| data.input[k]);
+    let (x, y, z, w) = (data.input[3], data.input[4], data.input[5], data.input[6]);
     let norm_squared = x.mul_add(x, y.mul_add(y, z.mul_add(z, w * w)));
     let s = norm_squared.positive_recip().scale(2.0);
     let (xs, ys, zs) = (x * s, y * s, z * s);
@@ -79,12 +79,12 @@ pub(crate) fn base_position<T: Real>(data: &Workspace<T>) -> V3<T> {
     }
 }
 
-/// Three consecutive entries of the input as a vector.
+/// Three consecutive entries of the input, from `first`, as a vector.
 #[inline(always)]
-pub(crate) fn triple<T: Real>(values: impl Fn(usize) -> T, first: usize) -> V3<T> {
+pub(crate) fn input_triple<T: Real>(data: &Workspace<T>, first: usize) -> V3<T> {
     V3 {
-        x: values(first),
-        y: values(first + 1),
-        z: values(first + 2),
+        x: data.input[first],
+        y: data.input[first + 1],
+        z: data.input[first + 2],
     }
 }

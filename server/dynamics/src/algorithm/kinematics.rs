@@ -139,9 +139,16 @@ impl<T: Real> Placement<T> {
     /// translation in this frame): world_from_child.
     #[inline(always)]
     fn then(&self, rotation: &glam::DMat3, translation: glam::DVec3) -> Placement<T> {
+        // No closures here or below: a closure is compiled for the baseline instruction set,
+        // not for the lane kernel's that inlines this text (fused operations become calls).
+        let [r0, r1, r2] = &self.rotation.rows;
         Placement {
             rotation: Rotation {
-                rows: self.rotation.rows.map(|row| const_tr_mul(rotation, row)),
+                rows: [
+                    const_tr_mul(rotation, *r0),
+                    const_tr_mul(rotation, *r1),
+                    const_tr_mul(rotation, *r2),
+                ],
             },
             origin: self.rotation.apply(V3::splat(translation)) + self.origin,
         }
@@ -169,10 +176,12 @@ pub(crate) fn forward_kinematics<T: Real>(model: &Model, data: &mut Workspace<T>
         match joint.motion {
             Motion::Revolute => {
                 let CosSin { cos, sin } = data.cos_sin[i];
-                placement.rotation.rows = placement
-                    .rotation
-                    .rows
-                    .map(|row| turn_to_joint(cos, sin, row));
+                let [r0, r1, r2] = placement.rotation.rows;
+                placement.rotation.rows = [
+                    turn_to_joint(cos, sin, r0),
+                    turn_to_joint(cos, sin, r1),
+                    turn_to_joint(cos, sin, r2),
+                ];
             }
             Motion::Prismatic => {
                 placement.origin = placement.axis(2).times_add(data.q(i), placement.origin);
@@ -231,36 +240,45 @@ pub(crate) fn kinematics<T: Real>(
     }
 }
 
-/// The columns of the dofs that move `slot`'s body, by `column(dof, axis, origin, revolute)`:
-/// each joint on the way to the root, then a free-flyer's six (its linear ones as slides along
-/// the base axes, its angular ones as turns about them through the base origin).
+/// Writes column `dof` of a 6 × n Jacobian (rows [linear; angular]), row-major.
 #[inline(always)]
-fn for_each_supporting_dof<T: Real>(
-    model: &Model,
-    data: &Workspace<T>,
-    slot: usize,
-    mut column: impl FnMut(usize, V3<T>, V3<T>, bool),
-) {
-    let joints = model.constants();
-    let base_dofs = model.base_dofs();
-    let mut slot = slot;
-    while slot > 0 {
-        let i = slot - 1;
-        let placement = &data.placements[slot];
-        let revolute = joints[i].motion == Motion::Revolute;
-        column(base_dofs + i, placement.axis(2), placement.origin, revolute);
-        slot = joints[i].parent_slot;
-    }
-    if base_dofs > 0 {
-        let base = &data.placements[0];
-        for k in 0..3 {
-            column(k, base.axis(k), base.origin, false);
-            column(3 + k, base.axis(k), base.origin, true);
-        }
+fn write_column<T: Real>(out: &mut [T], n: usize, dof: usize, linear: V3<T>, angular: V3<T>) {
+    let values = [
+        linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+    ];
+    for (row, value) in values.into_iter().enumerate() {
+        out[row * n + dof] = value;
     }
 }
 
-/// The 6 × nv frame Jacobian of `link` in `reference`, row-major into `out`.
+/// The Jacobian column of a dof moving along or about `axis` through `origin` (world), for
+/// the velocity of `point` (world); in the link's axes for `Local`.
+#[inline(always)]
+fn jacobian_column<T: Real>(
+    axis: V3<T>,
+    origin: V3<T>,
+    revolute: bool,
+    point: V3<T>,
+    link: &Placement<T>,
+    reference: Reference,
+) -> (V3<T>, V3<T>) {
+    let (linear, angular) = if revolute {
+        (axis.cross(point - origin), axis)
+    } else {
+        (axis, V3::ZERO)
+    };
+    match reference {
+        Reference::Local => (
+            link.rotation.apply_transposed(linear),
+            link.rotation.apply_transposed(angular),
+        ),
+        _ => (linear, angular),
+    }
+}
+
+/// The 6 × nv frame Jacobian of `link` in `reference`, row-major into `out`: a column for each
+/// joint on the way to the root, then a free-flyer's six (its linear ones slides along the base
+/// axes, its angular ones turns about them through the base origin).
 #[inline(always)]
 fn frame_jacobian<T: Real>(
     model: &Model,
@@ -270,6 +288,8 @@ fn frame_jacobian<T: Real>(
     out: &mut [T],
 ) {
     let n = model.dof();
+    let joints = model.constants();
+    let base_dofs = model.base_dofs();
     out[..6 * n].fill(T::ZERO);
     let placement = link_placement(model, data, link);
     // The point whose velocity the linear rows give: the link origin, or the world origin.
@@ -277,52 +297,72 @@ fn frame_jacobian<T: Real>(
         Reference::World => V3::ZERO,
         Reference::Local | Reference::LocalWorldAligned => placement.origin,
     };
-    let slot = model.link_frames()[link].body.map_or(0, |b| b + 1);
-    for_each_supporting_dof(model, data, slot, |dof, axis, origin, revolute| {
-        let (linear, angular) = if revolute {
-            (axis.cross(point - origin), axis)
-        } else {
-            (axis, V3::ZERO)
-        };
-        let (linear, angular) = match reference {
-            Reference::Local => (
-                placement.rotation.apply_transposed(linear),
-                placement.rotation.apply_transposed(angular),
-            ),
-            _ => (linear, angular),
-        };
-        for (row, value) in [
-            linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            out[row * n + dof] = value;
+    let mut slot = model.link_frames()[link].body.map_or(0, |b| b + 1);
+    while slot > 0 {
+        let i = slot - 1;
+        let body = &data.placements[slot];
+        let revolute = joints[i].motion == Motion::Revolute;
+        let (linear, angular) = jacobian_column(
+            body.axis(2),
+            body.origin,
+            revolute,
+            point,
+            &placement,
+            reference,
+        );
+        write_column(out, n, base_dofs + i, linear, angular);
+        slot = joints[i].parent_slot;
+    }
+    if base_dofs > 0 {
+        let base = &data.placements[0];
+        for k in 0..3 {
+            let axis = base.axis(k);
+            let (linear, angular) =
+                jacobian_column(axis, base.origin, false, point, &placement, reference);
+            write_column(out, n, k, linear, angular);
+            let (linear, angular) =
+                jacobian_column(axis, base.origin, true, point, &placement, reference);
+            write_column(out, n, 3 + k, linear, angular);
         }
-    });
+    }
 }
 
-/// The centre of mass (3) and its 3 × nv Jacobian (row-major) into `out`. Subtree sums of
-/// mass and first mass moment (in the world) travel from the leaves to the root in
-/// `data.bodies[..].force` (the first moment) — a column is axis × (h − M p) / M_total for a
-/// turn, axis · M / M_total for a slide.
+/// A body's first mass moment m (p + R c) in the world.
+#[inline(always)]
+fn world_first_moment<T: Real>(
+    placement: &Placement<T>,
+    mass: f64,
+    mass_com: glam::DVec3,
+) -> V3<T> {
+    placement.rotation.apply(V3::splat(mass_com)) + placement.origin.times(T::splat(mass))
+}
+
+/// Writes column `dof` of a 3 × n Jacobian, row-major.
+#[inline(always)]
+fn write_com_column<T: Real>(out: &mut [T], n: usize, dof: usize, column: V3<T>) {
+    out[dof] = column.x;
+    out[n + dof] = column.y;
+    out[2 * n + dof] = column.z;
+}
+
+/// The centre of mass (3) and its 3 × nv Jacobian (row-major) into `out`. Subtree sums of the
+/// first mass moment (in the world) travel from the leaves to the root in
+/// `data.bodies[..].force` — a column is axis × (h − M p) / M_total for a turn, axis · M /
+/// M_total for a slide.
 #[inline(always)]
 fn center_of_mass<T: Real>(model: &Model, data: &mut Workspace<T>, out: &mut [T]) {
     let n = model.dof();
     let joints = model.constants();
     let base = model.base();
+    let base_dofs = model.base_dofs();
     let total = joints.iter().map(|j| j.mass).sum::<f64>() + base.map_or(0.0, |b| b.mass);
-    // Each body's first moment m (p + R c), in the world.
-    let first_moment = |placement: &Placement<T>, mass: f64, mass_com: glam::DVec3| {
-        placement.rotation.apply(V3::splat(mass_com)) + placement.origin.times(T::splat(mass))
-    };
     data.bodies[0].force = match base {
-        Some(b) => first_moment(&data.placements[0], b.mass, b.mass_com),
+        Some(b) => world_first_moment(&data.placements[0], b.mass, b.mass_com),
         None => V3::ZERO,
     };
     for (i, joint) in joints.iter().enumerate() {
         data.bodies[i + 1].force =
-            first_moment(&data.placements[i + 1], joint.mass, joint.mass_com);
+            world_first_moment(&data.placements[i + 1], joint.mass, joint.mass_com);
     }
     for (i, joint) in joints.iter().enumerate().rev() {
         let h = data.bodies[i + 1].force;
@@ -334,11 +374,6 @@ fn center_of_mass<T: Real>(model: &Model, data: &mut Workspace<T>, out: &mut [T]
     out[..3].copy_from_slice(&[com.x, com.y, com.z]);
     let jacobian = &mut out[3..3 + 3 * n];
     jacobian.fill(T::ZERO);
-    let mut write = |dof: usize, column: V3<T>| {
-        jacobian[dof] = column.x;
-        jacobian[n + dof] = column.y;
-        jacobian[2 * n + dof] = column.z;
-    };
     for (i, joint) in joints.iter().enumerate() {
         let placement = &data.placements[i + 1];
         let axis = placement.axis(2);
@@ -350,15 +385,15 @@ fn center_of_mass<T: Real>(model: &Model, data: &mut Workspace<T>, out: &mut [T]
             ),
             Motion::Prismatic => axis.times(share),
         };
-        write(model.base_dofs() + i, column);
+        write_com_column(jacobian, n, base_dofs + i, column);
     }
     if base.is_some() {
         let placement = data.placements[0];
         let lever = com - placement.origin;
         for k in 0..3 {
             let axis = placement.axis(k);
-            write(k, axis);
-            write(3 + k, axis.cross(lever));
+            write_com_column(jacobian, n, k, axis);
+            write_com_column(jacobian, n, 3 + k, axis.cross(lever));
         }
     }
 }

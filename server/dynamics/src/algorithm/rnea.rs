@@ -7,7 +7,7 @@
 use glam::{DMat3, DVec3};
 
 use super::data::Data;
-use super::free_flyer::{triple, world_from_base};
+use super::free_flyer::{input_triple, world_from_base};
 use super::input::{check_call, InputError};
 use super::joint::{add_in_parent_axes, lever, to_joint_axes, turn_from_joint, turn_to_joint};
 use super::workspace::{CosSin, Workspace};
@@ -248,10 +248,12 @@ fn start_at_root<T: Real>(model: &Model, data: &mut Workspace<T>) {
         return;
     };
     let base_from_world_gravity = world_from_base(data).apply_transposed(gravity);
-    let velocity = triple(|k| data.velocity(k), 0);
-    let omega = triple(|k| data.velocity(k), 3);
-    let accel = triple(|k| data.acceleration(k), 0);
-    let omega_dot = triple(|k| data.acceleration(k), 3);
+    // The base's q̇ and q̈ follow q (nq values) and q̇ (nv).
+    let (second, third) = (data.nq, data.nq + data.tau.len());
+    let velocity = input_triple(data, second);
+    let omega = input_triple(data, second + 3);
+    let accel = input_triple(data, third);
+    let omega_dot = input_triple(data, third + 3);
     let accel = omega.cross_add(velocity, accel) + base_from_world_gravity;
     let root = &mut data.bodies[0];
     root.omega = omega;

@@ -194,16 +194,4 @@ impl<T: Real> Workspace<T> {
     pub(crate) fn qdd(&self, i: usize) -> T {
         self.input[self.nq + self.tau.len() + self.base_dofs + i]
     }
-
-    /// Entry `k` of the second field (q̇), the base's included.
-    #[inline(always)]
-    pub(crate) fn velocity(&self, k: usize) -> T {
-        self.input[self.nq + k]
-    }
-
-    /// Entry `k` of the third field (q̈), the base's included.
-    #[inline(always)]
-    pub(crate) fn acceleration(&self, k: usize) -> T {
-        self.input[self.nq + self.tau.len() + k]
-    }
 }
