@@ -17,6 +17,15 @@ class Model:
     @property
     def dof(self) -> int: ...
     @property
+    def nv(self) -> int:
+        """Entries of q̇, q̈, τ (= dof)."""
+    @property
+    def nq(self) -> int:
+        """Entries of q: dof, or dof + 1 with a free-flyer ([x, y, z, qx, qy, qz, qw, joints...])."""
+    @property
+    def root_joint(self) -> str:
+        """'fixed' or 'free-flyer'."""
+    @property
     def joint_names(self) -> list[str]: ...
     @property
     def joint_types(self) -> list[str]: ...
@@ -41,6 +50,19 @@ class Model:
     ) -> npt.NDArray[np.float64]:
         """τ = M(q) q̈ + C(q, q̇) q̇ + g(q) (N·m, N); shape (dof,) or (n, dof). wrenches:
         {link: (fx, fy, fz, mx, my, mz)} in the link frame (N, N·m); friction on/off/None."""
+    def frame_placement(
+        self, q: ArrayLike, link: str
+    ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """world_from_link: (R (3, 3), p (3,)), or ((n, 3, 3), (n, 3)) for q of shape (n, nq); m."""
+    def jacobian(
+        self, q: ArrayLike, link: str, reference: str = "local-world-aligned"
+    ) -> npt.NDArray[np.float64]:
+        """The frame Jacobian (6, nv) or (n, 6, nv), rows [linear; angular]; reference world,
+        local or local-world-aligned (Pinocchio's ReferenceFrame)."""
+    def com(self, q: ArrayLike) -> npt.NDArray[np.float64]:
+        """The centre of mass in the world (m): (3,) or (n, 3)."""
+    def com_jacobian(self, q: ArrayLike) -> npt.NDArray[np.float64]:
+        """The centre of mass's Jacobian: (3, nv) or (n, 3, nv)."""
     def gravity(self, q: ArrayLike) -> npt.NDArray[np.float64]:
         """g(q) (N·m, N); shape (dof,) or (n, dof)."""
     def mass_matrix(self, q: ArrayLike) -> npt.NDArray[np.float64]:
