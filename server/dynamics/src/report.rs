@@ -21,9 +21,15 @@ pub fn fixed_column(values: &[f64]) -> Vec<String> {
     values.iter().map(|v| format!("{v:.decimals$}")).collect()
 }
 
-/// The unit of a generalised force for a joint type ("prismatic" → N, otherwise N·m).
+/// Whether a dof of this type moves along a line: a prismatic joint, or a free-flyer's linear
+/// dofs (`base-linear`; its angular ones are `base-angular`).
+fn slides(joint_type: &str) -> bool {
+    matches!(joint_type, "prismatic" | "base-linear")
+}
+
+/// The unit of a generalised force for a joint type (a slide → N, otherwise N·m).
 pub fn force_unit(joint_type: &str) -> &'static str {
-    if joint_type == "prismatic" {
+    if slides(joint_type) {
         "N"
     } else {
         "N·m"
@@ -39,7 +45,7 @@ pub fn joint_table(label: &str, joints: &[(&str, &str)], values: &[f64]) -> Stri
 /// [`joint_table`] of accelerations q̈ (rad/s², m/s² for prismatic joints).
 pub fn acceleration_table(label: &str, joints: &[(&str, &str)], values: &[f64]) -> String {
     joint_table_in(label, joints, values, |kind| {
-        if kind == "prismatic" {
+        if slides(kind) {
             "m/s²"
         } else {
             "rad/s²"

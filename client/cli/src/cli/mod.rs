@@ -529,12 +529,12 @@ fn print_joint_values(model: &torqued_client::ModelHandle, key: &str, values: &[
         }
         crate::out!("{document}");
     } else {
-        // A free-flyer's rows first: linear ones in the units of a slide, angular of a turn.
+        // A free-flyer's rows first (base-linear: N, m/s²; base-angular: N·m, rad/s²).
         let base = model.dof() - model.info().joints.len();
         let joints: Vec<(&str, &str)> = torqued_shared::protocol::FREE_FLYER_DOF_NAMES[..base]
             .iter()
             .enumerate()
-            .map(|(k, name)| (*name, if k < 3 { "prismatic" } else { "revolute" }))
+            .map(|(k, name)| (*name, if k < 3 { "base-linear" } else { "base-angular" }))
             .chain(
                 model
                     .info()
