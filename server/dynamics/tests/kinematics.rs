@@ -130,6 +130,8 @@ fn check(model: &Model, reference: &Value) {
                 &mut output
             ));
             for (k, row) in output.chunks(stride).enumerate() {
+                // SAFETY: `output` was made of initialised values (NaN), and the evaluation
+                // only overwrites them.
                 let row: Vec<f64> = row.iter().map(|v| unsafe { v.assume_init() }).collect();
                 let e = relative_error(&row, &want[k]);
                 assert!(

@@ -196,7 +196,8 @@ fn kinematics(
         evaluate_kinematics_simd_into(detected_isa(), model, &mut lanes, query, wire, &mut results);
     let results: Vec<f64> = results
         .into_iter()
-        // SAFETY: the evaluation wrote every value (it was initialised to 0.0 besides).
+        // SAFETY: every value was initialised (to 0.0) when the vector was made; the
+        // evaluation only overwrites them.
         .map(|v| unsafe { v.assume_init() })
         .collect();
     if !finite {
