@@ -7,10 +7,12 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::aba::articulated_body;
 use super::crba::mass_matrix_unchecked;
 use super::data::Data;
 use super::input::{check_call, InputError};
 use super::nle::nonlinear_effects_loaded_unchecked;
+use super::rnea::update_cos_sin;
 use super::tree_ldl;
 use crate::loads::Loads;
 use crate::model::Model;
@@ -76,6 +78,9 @@ pub fn forward_dynamics_loaded_unchecked(
 ) -> bool {
     let n = model.dof();
     let qdd = &mut qdd[..n];
+    if model.plan().forward_methods().one == ForwardMethod::ArticulatedBody {
+        return by_articulated_body(model, data, q, qd, tau, loads, qdd);
+    }
     // qdd holds the right-hand side τ − nle until the solve overwrites it.
     nonlinear_effects_loaded_unchecked(model, data, q, qd, loads, qdd);
     for (rhs, &t) in qdd.iter_mut().zip(&tau[..n]) {
@@ -87,6 +92,49 @@ pub fn forward_dynamics_loaded_unchecked(
     let solved = solve_in_place(model, data, &mut mass, qdd);
     data.work.mass = mass;
     solved
+}
+
+/// How forward dynamics is computed for a model (chosen when its plan is built).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForwardMethod {
+    /// The articulated-body algorithm (`algorithm::aba`): O(n) on any tree.
+    ArticulatedBody,
+    /// M(q) by the composite rigid body algorithm, then its tree-sparse factorisation.
+    FactorisedMassMatrix,
+}
+
+/// The method of one configuration and of lane blocks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ForwardMethods {
+    /// One configuration at a time (`f64`).
+    pub one: ForwardMethod,
+    /// Lane blocks of a batch.
+    pub lanes: ForwardMethod,
+}
+
+/// [`forward_dynamics_loaded_unchecked`] by the articulated-body algorithm.
+fn by_articulated_body(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    loads: &Loads,
+    qdd: &mut [f64],
+) -> bool {
+    let (n, nq) = (model.dof(), model.nq());
+    let work = &mut data.work;
+    work.input[..nq].copy_from_slice(&q[..nq]);
+    work.input[nq..nq + n].copy_from_slice(&qd[..n]);
+    work.input[nq + n..nq + 2 * n].copy_from_slice(&tau[..n]);
+    update_cos_sin(model, work);
+    articulated_body(model, loads, work);
+    if !work.tau[..n].iter().all(|v| v.is_finite()) {
+        qdd.fill(0.0);
+        return false;
+    }
+    qdd.copy_from_slice(&work.tau[..n]);
+    true
 }
 
 /// Solves M x = b for x, in place in `b`, with the factor U D Uᵀ of M(q) (the mass matrix of

@@ -1,6 +1,7 @@
 //! Dynamics algorithms over an immutable [`Model`](crate::model::Model) and a per-worker
 //! [`Data`] workspace. One file per algorithm.
 
+pub(crate) mod aba;
 pub mod batch;
 pub mod crba;
 pub mod data;
@@ -12,6 +13,7 @@ pub(crate) mod joint;
 pub mod kinematics;
 pub mod nle;
 pub mod rnea;
+pub(crate) mod spatial_inertia;
 pub mod tree_ldl;
 pub mod workspace;
 

@@ -2,6 +2,7 @@
 //! configuration (`Workspace<f64>`) or a block of them, one per lane (`Workspace<Lanes>`, the
 //! lane kernels' [`SimdData`](crate::simd::SimdData)).
 
+use super::aba::ArticulatedBody;
 use super::kinematics::Placement;
 use crate::model::Model;
 use crate::real::Real;
@@ -115,6 +116,8 @@ pub struct Workspace<T = Lanes> {
     pub(crate) scaled_row: Vec<T>,
     /// world_from_body of the root (slot 0) and of every joint's body (kinematics).
     pub(crate) placements: Vec<Placement<T>>,
+    /// The articulated-body algorithm's bodies, by slot (forward dynamics).
+    pub(crate) articulated: Vec<ArticulatedBody<T>>,
     /// A kinematics query's results (grown to the largest query asked, then reused).
     pub(crate) results: Vec<T>,
 }
@@ -166,6 +169,7 @@ impl<T: Real> Workspace<T> {
             inverse_pivots: vec![T::ZERO; n],
             scaled_row: vec![T::ZERO; n],
             placements: vec![Placement::IDENTITY; joints + 1],
+            articulated: vec![ArticulatedBody::ZERO; joints + 1],
             results: vec![T::ZERO; 3 + 3 * n],
         }
     }

@@ -255,6 +255,16 @@ impl Model {
         &self.plan
     }
 
+    /// The same model with forward dynamics computed by `methods` instead of the plan's
+    /// choice (to compare the two methods: both give q̈ to rounding).
+    pub fn with_forward_methods(
+        mut self,
+        methods: crate::algorithm::forward::ForwardMethods,
+    ) -> Model {
+        self.plan.forward = methods;
+        self
+    }
+
     /// Whether τ includes joint friction unless a request says otherwise: built with
     /// `BuildOptions::friction` from a file that gives some.
     pub fn has_friction(&self) -> bool {

@@ -3,11 +3,14 @@
 //! factorising M, and the constants of the chain kernels of the mass matrix.
 
 use super::{JointConstants, RootJoint};
+use crate::algorithm::forward::{ForwardMethod, ForwardMethods};
 use crate::algorithm::tree_ldl::TreeSparsity;
 
 /// The per-model precomputation of the kernels.
 #[derive(Debug, Clone)]
 pub struct Plan {
+    /// How forward dynamics is computed for one configuration and for lane blocks.
+    pub(crate) forward: ForwardMethods,
     /// Which entries of M and of its factor can be non-zero.
     pub(crate) sparsity: TreeSparsity,
     /// A chain of at most eight joints: the constants of its mass-matrix kernel.
@@ -34,8 +37,10 @@ impl Plan {
             }))
             .collect();
         let floating = base > 0;
+        let sparsity = TreeSparsity::new(&parents);
         Plan {
-            sparsity: TreeSparsity::new(&parents),
+            forward: ForwardMethods::for_model(sparsity.dof(), floating),
+            sparsity,
             #[cfg(target_arch = "x86_64")]
             chain: crate::simd::chain_mass_matrix_joints_in_lanes::ChainConstants::of(constants)
                 .filter(|_| !floating),
@@ -47,8 +52,36 @@ impl Plan {
         }
     }
 
+    /// How forward dynamics is computed for this model.
+    pub fn forward_methods(&self) -> ForwardMethods {
+        self.forward
+    }
+
     /// The tree's sparsity pattern.
     pub fn sparsity(&self) -> &TreeSparsity {
         &self.sparsity
+    }
+}
+
+impl ForwardMethods {
+    /// The faster method for a model of `dof` degrees of freedom, as measured against each
+    /// other (release build, AVX-512, `torqued bench --op forward --forward …`, see
+    /// docs/performance.md): for one configuration the articulated-body algorithm wins on a
+    /// floating base (Solo-12 0.5–0.85× the factorisation's time, Talos 0.54–0.86×) and on
+    /// trees past two dozen dofs (fixed Talos 0.75×), the factorisation on small fixed models
+    /// (Panda, Solo-12); on lane blocks the factorisation wins except on a large floating
+    /// model (Talos on a free-flyer 0.7–0.95×).
+    pub fn for_model(dof: usize, floating: bool) -> ForwardMethods {
+        let pick = |aba: bool| {
+            if aba {
+                ForwardMethod::ArticulatedBody
+            } else {
+                ForwardMethod::FactorisedMassMatrix
+            }
+        };
+        ForwardMethods {
+            one: pick(floating || dof >= 24),
+            lanes: pick(floating && dof >= 30),
+        }
     }
 }

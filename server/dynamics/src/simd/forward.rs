@@ -6,6 +6,8 @@
 use super::data::SimdData;
 use super::instruction_set::InstructionSet;
 use super::lanes::Lanes;
+use crate::algorithm::aba::articulated_body;
+use crate::algorithm::forward::ForwardMethod;
 use crate::algorithm::rnea::{add_joint_terms, newton_euler};
 use crate::algorithm::tree_ldl;
 use crate::loads::Loads;
@@ -22,6 +24,11 @@ pub(crate) fn forward_block<I: InstructionSet>(
     data: &mut SimdData,
 ) {
     let (n, nq) = (model.dof(), model.nq());
+    if model.plan().forward_methods().lanes == ForwardMethod::ArticulatedBody {
+        isa.update_cos_sin(model, data);
+        articulated_body(model, loads, data);
+        return;
+    }
     // The τ lanes move aside; Newton–Euler then runs at q̈ = 0, giving the nonlinear effects.
     let tau = nq + n..nq + 2 * n;
     data.rhs[..n].copy_from_slice(&data.input[tau.clone()]);

@@ -10,6 +10,7 @@ use torqued_dynamics::inputs::random_wire_batch;
 use torqued_dynamics::{BatchEngine, KernelChoice, Model, Operation};
 
 use super::{EvalOp, KernelArg, ReferenceArg};
+use torqued_dynamics::algorithm::forward::{ForwardMethod, ForwardMethods};
 use torqued_dynamics::algorithm::kinematics::{kinematics_unchecked, KinematicsQuery};
 use torqued_dynamics::algorithm::Data;
 use torqued_dynamics::simd::{detected_isa, evaluate_kinematics_simd_into, SimdData};
@@ -48,10 +49,26 @@ pub struct BenchArgs {
     /// Print one JSON object instead of a sentence.
     #[arg(long)]
     pub json: bool,
+    /// How --op forward is computed: auto (the model's plan picks, by its size and root
+    /// joint), articulated-body, or mass-matrix (M by CRBA, then its tree-sparse LDLᵀ).
+    /// Both give q̈ to rounding; the choice is only for comparing them.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub forward: ForwardArg,
     #[command(flatten)]
     pub load: ModelLoadArgs,
     #[command(flatten)]
     pub root: super::RootJointArgs,
+}
+
+/// `--forward`: which forward-dynamics method `--op forward` times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ForwardArg {
+    /// The model's plan picks.
+    Auto,
+    /// The articulated-body algorithm.
+    ArticulatedBody,
+    /// M(q) by the composite rigid body algorithm and its tree-sparse factorisation.
+    MassMatrix,
 }
 
 #[derive(Debug, Serialize)]
@@ -82,7 +99,19 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         args.seconds > 0.0 && args.seconds.is_finite(),
         "--seconds must be positive"
     );
-    let model = std::sync::Arc::new(args.load.load_as(&args.model, args.root)?);
+    let mut model = args.load.load_as(&args.model, args.root)?;
+    let method = match args.forward {
+        ForwardArg::Auto => None,
+        ForwardArg::ArticulatedBody => Some(ForwardMethod::ArticulatedBody),
+        ForwardArg::MassMatrix => Some(ForwardMethod::FactorisedMassMatrix),
+    };
+    if let Some(method) = method {
+        model = model.with_forward_methods(ForwardMethods {
+            one: method,
+            lanes: method,
+        });
+    }
+    let model = std::sync::Arc::new(model);
     let report = measure(model, args)?;
     if args.json {
         crate::out!("{}", serde_json::to_string(&report)?);
