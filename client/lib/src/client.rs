@@ -36,6 +36,12 @@ impl Client {
         })
     }
 
+    /// Sets how long every call of this client's handles waits for its answer (the options'
+    /// `timeout` until then) before it fails with [`ClientError::Timeout`].
+    pub fn set_timeout(&self, timeout: std::time::Duration) {
+        self.connection.timeout.set(timeout);
+    }
+
     /// The instance this client talks to.
     pub fn instance(&self) -> &str {
         &self.connection.instance

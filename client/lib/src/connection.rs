@@ -31,6 +31,8 @@ pub(crate) struct Connection {
     pub(crate) node: Node<ipc::Service>,
     pub(crate) catalog: Catalog,
     pub(crate) options: ClientOptions,
+    /// How long a call waits for its answer: the options' timeout until set again.
+    pub(crate) timeout: Cell<Duration>,
     /// Unique to this connection among all on the machine: it names the handles' services.
     pub(crate) client_id: String,
     next_handle: Cell<u64>,
@@ -197,6 +199,7 @@ impl Connection {
             node,
             catalog,
             options,
+            timeout: Cell::new(options.timeout),
             client_id: format!("{}-{}", std::process::id(), started.as_nanos()),
             next_handle: Cell::new(0),
         })

@@ -100,6 +100,13 @@ impl ModelHandle {
         Ok(handle)
     }
 
+    /// Sets how long every call of this handle's client (this handle and the others opened
+    /// from the same [`Client`](crate::Client)) waits for its answer before it fails with
+    /// [`ClientError::Timeout`].
+    pub fn set_timeout(&self, timeout: Duration) {
+        self.connection.timeout.set(timeout);
+    }
+
     /// The model's name on the server.
     pub fn name(&self) -> &str {
         &self.info.name

@@ -31,7 +31,7 @@ pub(crate) fn wait_for(
     spin: Duration,
 ) -> Result<Response, ClientError> {
     let start = Instant::now();
-    let timeout = connection.options.timeout;
+    let timeout = connection.timeout.get();
     let mut last_liveness = start;
     let mut polls = 0u32;
     loop {
