@@ -218,7 +218,6 @@ fn a_killed_server_is_reported_within_100_ms_and_a_restarted_one_found_again() {
     std::io::Read::read_to_string(&mut stdout, &mut rest).unwrap();
     let _ = child.wait();
     assert!(rest.contains("again TORQUED_OK"), "{rest}");
-    let _ = binary("torqued");
 }
 
 /// The C layer allocates nothing per call. iceoryx2 0.10 allocates one small block per

@@ -38,6 +38,19 @@ fn link_index(model: &torqued_model, link: *const c_char) -> Result<usize, Clien
     model.handle.link_index(name)
 }
 
+/// A kinematics call's one input, q (n × nq), and the model's nv (0 and 0 for a NULL model,
+/// which `on_model` then refuses).
+unsafe fn q_input(m: *const torqued_model, q: *const f64) -> ([Input; 1], usize) {
+    // SAFETY: NULL or an open model.
+    let (nq, nv) = unsafe { m.as_ref() }.map_or((0, 0), |m| (m.handle.nq(), m.handle.dof()));
+    let input = Input {
+        name: "q",
+        values: q,
+        stride: nq,
+    };
+    ([input], nv)
+}
+
 /// `query` over `n` configurations of `q`; each configuration's answer (`stride` values) goes
 /// to `scatter(k, answer)`.
 fn run(
@@ -83,12 +96,7 @@ pub unsafe extern "C" fn torqued_frame_placement(
     translation: *mut f64,
 ) -> torqued_status {
     // SAFETY: NULL or an open model.
-    let nq = unsafe { m.as_ref() }.map_or(0, |m| m.handle.nq());
-    let q_input = [Input {
-        name: "q",
-        values: q,
-        stride: nq,
-    }];
+    let (q_input, _) = unsafe { q_input(m, q) };
     if translation.is_null() {
         // SAFETY: NULL or an open model.
         return unsafe { null_argument(m, "p") };
@@ -136,12 +144,7 @@ pub unsafe extern "C" fn torqued_jacobian(
     jacobian: *mut f64,
 ) -> torqued_status {
     // SAFETY: NULL or an open model.
-    let (nq, nv) = unsafe { m.as_ref() }.map_or((0, 0), |m| (m.handle.nq(), m.handle.dof()));
-    let q_input = [Input {
-        name: "q",
-        values: q,
-        stride: nq,
-    }];
+    let (q_input, nv) = unsafe { q_input(m, q) };
     // SAFETY: the caller's pointers under the header's contract, checked by `on_model`.
     unsafe {
         on_model(
@@ -187,20 +190,20 @@ pub unsafe extern "C" fn torqued_com(
     jacobian: *mut f64,
 ) -> torqued_status {
     // SAFETY: NULL or an open model.
-    let (nq, nv) = unsafe { m.as_ref() }.map_or((0, 0), |m| (m.handle.nq(), m.handle.dof()));
-    let q_input = [Input {
-        name: "q",
-        values: q,
-        stride: nq,
-    }];
+    let (q_input, nv) = unsafe { q_input(m, q) };
     // SAFETY: the caller's pointers under the header's contract, checked by `on_model`.
     unsafe {
         on_model(m, n, &q_input, ("com", com, 3), |model, inputs, com| {
             let mut jacobian = if jacobian.is_null() {
                 None
             } else {
-                // SAFETY: the caller's n × 3 × nv output, writable for the call.
-                Some(std::slice::from_raw_parts_mut(jacobian, 3 * nv * n))
+                let len = (3 * nv).checked_mul(n).ok_or(ClientError::BatchSize {
+                    got: n,
+                    max: usize::MAX / (3 * nv).max(1),
+                })?;
+                // SAFETY: the caller's n × 3 × nv output (`len`, no overflow), writable for the
+                // call and overlapping neither q nor com (the header's contract).
+                Some(std::slice::from_raw_parts_mut(jacobian, len))
             };
             let stride = 3 * nv;
             run(

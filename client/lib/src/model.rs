@@ -76,7 +76,8 @@ impl ModelHandle {
             wake: None,
             own_payloads: RefCell::new(Vec::new()),
         };
-        let deadline = Instant::now() + handle.connection.options.timeout;
+        let timeout = handle.connection.timeout.get();
+        let deadline = Instant::now() + timeout;
         if !handle.connection.attach(
             &handle.info.name,
             handle.dof(),
@@ -86,7 +87,7 @@ impl ModelHandle {
         )? {
             return Err(ClientError::ServerNotAnswering {
                 instance: handle.connection.instance.clone(),
-                timeout_ms: handle.connection.options.timeout.as_millis(),
+                timeout_ms: timeout.as_millis(),
             });
         }
         if handle.connection.wait_mode() {
