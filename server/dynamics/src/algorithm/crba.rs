@@ -13,8 +13,9 @@ use super::data::Data;
 use super::input::{check_call, InputError};
 use super::joint::{in_parent_axes, lever, turn_from_joint};
 use super::rnea::update_cos_sin;
+use super::spatial_inertia::add_sym_in_parent_axes;
 use super::workspace::{Composite, Sym3, Workspace};
-use crate::model::{JointAxes, JointConstants, Model, Motion};
+use crate::model::{JointConstants, Model, Motion};
 use crate::real::Real;
 use crate::vec3::V3;
 
@@ -314,44 +315,5 @@ fn add_to_parent<T: Real>(joint: &JointConstants, data: &mut Workspace<T>, i: us
     let target = &mut data.composites[joint.parent_slot];
     target.mass = target.mass + mass;
     target.first_moment = target.first_moment + first_moment;
-    match joint.axes {
-        JointAxes::SignedPermutation { source, sign } => {
-            // Axis k of the joint is the parent's axis source[k] times sign[k].
-            for a in 0..3 {
-                for b in a..3 {
-                    let entry = target.inertia.get_mut(source[a], source[b]);
-                    *entry = inertia
-                        .get(a, b)
-                        .mul_add(T::splat(sign[a] * sign[b]), *entry);
-                }
-            }
-        }
-        JointAxes::General => {
-            let r = &joint.parent_from_joint_rotation;
-            // r I rᵀ: first r I (full 3 × 3), then its products with r's rows.
-            let mut r_inertia = [[T::ZERO; 3]; 3];
-            for (a, row) in r_inertia.iter_mut().enumerate() {
-                for (b, value) in row.iter_mut().enumerate() {
-                    *value = inertia.get(2, b).mul_add(
-                        T::splat(r.col(2)[a]),
-                        inertia
-                            .get(1, b)
-                            .mul_add(T::splat(r.col(1)[a]), inertia.get(0, b).scale(r.col(0)[a])),
-                    );
-                }
-            }
-            for a in 0..3 {
-                for b in a..3 {
-                    let entry = target.inertia.get_mut(a, b);
-                    *entry = r_inertia[a][2].mul_add(
-                        T::splat(r.col(2)[b]),
-                        r_inertia[a][1].mul_add(
-                            T::splat(r.col(1)[b]),
-                            r_inertia[a][0].mul_add(T::splat(r.col(0)[b]), *entry),
-                        ),
-                    );
-                }
-            }
-        }
-    }
+    add_sym_in_parent_axes(joint, &inertia, &mut target.inertia);
 }
