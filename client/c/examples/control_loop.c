@@ -2,13 +2,16 @@
  * control_loop.c: a 1 kHz gravity-compensation loop against a running torqued.
  *
  *   torqued serve --model panda &
- *   ./control_loop [MODEL [SECONDS [INSTANCE]]]     (defaults: panda 2 $TORQUED_INSTANCE)
+ *   ./control_loop [MODEL [SECONDS [INSTANCE [busy]]]]   (defaults: panda 2 $TORQUED_INSTANCE)
  *
  * Each period it reads the "measured" joint positions (here a slow sine), asks
  * torqued for g(q) and would send it to the drives. It keeps the time of every
  * round trip and every deadline missed (the answer arriving after the period
- * ended), and prints their statistics at the end. Under a real-time scheduler
- * (chrt -f 80) with polling busy it shows what the machine can hold.
+ * ended), and prints their statistics at the end. It waits for each answer by
+ * spinning briefly and then yielding its core (TORQUED_POLLING_SPIN); with "busy"
+ * it keeps the core for the whole wait (TORQUED_POLLING_BUSY), which is right under
+ * a real-time scheduler (chrt -f 80) on a core of its own and wrong on a machine
+ * with fewer free cores than busy threads: there the server waits for the core.
  */
 #define _GNU_SOURCE
 #include <math.h>
@@ -33,9 +36,10 @@ int main(int argc, char **argv) {
     const char *model_name = argc > 1 ? argv[1] : "panda";
     double seconds = argc > 2 ? atof(argv[2]) : 2.0;
     const char *instance = argc > 3 ? argv[3] : NULL; /* NULL: $TORQUED_INSTANCE or "torqued" */
+    int busy = argc > 4 && strcmp(argv[4], "busy") == 0;
 
     torqued_options options = torqued_options_default();
-    options.polling = TORQUED_POLLING_BUSY; /* a control loop keeps its core */
+    options.polling = busy ? TORQUED_POLLING_BUSY : TORQUED_POLLING_SPIN;
     options.timeout_ms = 100;
     torqued_client *client = NULL;
     torqued_status s = torqued_client_open_with(instance, &options, &client);
