@@ -46,6 +46,8 @@ target_link_options(torqued_client INTERFACE $<BUILD_INTERFACE:-Wl,-rpath,${torq
 if(TORQUED_BUILD_EXAMPLES)
   add_executable(control_loop examples/control_loop.c)
   target_link_libraries(control_loop PRIVATE torqued::client m)
+  add_executable(latency examples/latency.c)
+  target_link_libraries(latency PRIVATE torqued::client m)
   find_package(Eigen3 CONFIG)
   if(Eigen3_FOUND)
     add_executable(eigen_controller ../cpp/examples/eigen_controller.cpp)

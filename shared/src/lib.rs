@@ -15,6 +15,8 @@
 //!
 //! The response carries τ per configuration, `count·dof` values, configuration-major. A model
 //! with a fixed base has nq = dof; a free-flyer's q has one more value ([`protocol::Shape`]).
+//!
+//! Between hosts the same headers and payloads travel over Zenoh ([`zenoh_wire`]).
 
 #![warn(missing_docs)]
 
@@ -23,6 +25,7 @@ pub mod catalog;
 pub mod protocol;
 pub mod root_path;
 pub mod services;
+pub mod zenoh_wire;
 
 pub use catalog::{Catalog, CatalogJoint, CatalogModel};
 pub use protocol::{Operation, RequestHeader, ResponseHeader, Shape, Status, PROTOCOL_VERSION};

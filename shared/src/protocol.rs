@@ -252,6 +252,10 @@ pub enum Status {
     /// Jacobian: exactly one), links where it takes none, or a reference frame that does not
     /// exist.
     InvalidQuery = 15,
+    /// The operation is not offered over the transport the request came by: a set-payload
+    /// request over Zenoh (a payload belongs to a client handle, which only the iceoryx2 path
+    /// has).
+    Unsupported = 16,
 }
 
 impl Status {
@@ -273,6 +277,7 @@ impl Status {
             13 => Status::InvalidLoads,
             14 => Status::NotUnitQuaternion,
             15 => Status::InvalidQuery,
+            16 => Status::Unsupported,
             _ => Status::Internal,
         }
     }
@@ -296,6 +301,7 @@ impl Status {
             Status::InvalidLoads => "invalid loads",
             Status::NotUnitQuaternion => "not a unit quaternion",
             Status::InvalidQuery => "invalid kinematics query",
+            Status::Unsupported => "not offered over this transport",
         }
     }
 }

@@ -500,3 +500,100 @@ pub fn example(name: &str) -> PathBuf {
     );
     path
 }
+
+/// A TCP port on 127.0.0.1 that was free a moment ago (the system's pick), for a server's
+/// `--zenoh-listen`.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|listener| listener.local_addr())
+        .expect("a free port on 127.0.0.1")
+        .port()
+}
+
+/// A Zenoh session on loopback only (multicast scouting off) that connects to `endpoints`.
+pub fn loopback_zenoh_session(endpoints: &[String]) -> zenoh::Session {
+    use zenoh::Wait;
+    let mut config = zenoh::Config::default();
+    config
+        .insert_json5("scouting/multicast/enabled", "false")
+        .unwrap();
+    config.insert_json5("listen/endpoints", "[]").unwrap();
+    config
+        .insert_json5(
+            "connect/endpoints",
+            &serde_json::to_string(endpoints).unwrap(),
+        )
+        .unwrap();
+    zenoh::open(config).wait().expect("a Zenoh session")
+}
+
+/// Sends whatever header and values it is given to the one server at an endpoint over Zenoh,
+/// as [`torqued_shared::zenoh_wire`] lays them out.
+pub struct RawZenohClient {
+    session: zenoh::Session,
+    key: String,
+}
+
+impl std::fmt::Debug for RawZenohClient {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RawZenohClient")
+            .field("key", &self.key)
+            .finish()
+    }
+}
+
+impl RawZenohClient {
+    /// Connects to the server listening on `endpoint` and finds its id by its token.
+    pub fn open(endpoint: &str, model: &str) -> RawZenohClient {
+        use torqued_shared::zenoh_wire::{
+            fleet_servers_key, model_key, server_of_key, DEFAULT_FLEET,
+        };
+        use zenoh::Wait;
+        let session = loopback_zenoh_session(&[endpoint.to_string()]);
+        let deadline = Instant::now() + START_TIMEOUT;
+        let server = loop {
+            let replies = session
+                .liveliness()
+                .get(fleet_servers_key(DEFAULT_FLEET))
+                .wait()
+                .unwrap();
+            if let Ok(reply) = replies.recv() {
+                if let Ok(sample) = reply.result() {
+                    break server_of_key(sample.key_expr().as_str()).to_string();
+                }
+            }
+            assert!(Instant::now() < deadline, "no server's token at {endpoint}");
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        RawZenohClient {
+            key: model_key(DEFAULT_FLEET, &server, model),
+            session,
+        }
+    }
+
+    /// Sends one request and returns the answer (within 10 s).
+    pub fn send(
+        &self,
+        header: torqued_shared::RequestHeader,
+        payload: &[f64],
+    ) -> (torqued_shared::ResponseHeader, Vec<f64>) {
+        use torqued_shared::zenoh_wire::{values_from_le_bytes, values_to_le_bytes};
+        use zenoh::Wait;
+        let replies = self
+            .session
+            .get(&self.key)
+            .payload(values_to_le_bytes(payload))
+            .attachment(header.to_le_bytes().to_vec())
+            .timeout(Duration::from_secs(10))
+            .wait()
+            .unwrap();
+        let reply = replies.recv().expect("an answer within 10 s");
+        let sample = reply.result().expect("an ok reply");
+        let header = torqued_shared::ResponseHeader::from_le_bytes(
+            &sample.attachment().expect("a header").to_bytes(),
+        )
+        .expect("a response header");
+        let values = values_from_le_bytes(&sample.payload().to_bytes()).expect("whole values");
+        (header, values)
+    }
+}

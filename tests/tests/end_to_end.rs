@@ -1125,6 +1125,7 @@ fn expected_status(
     payload: &[f64],
     links: usize,
     max_batch: u32,
+    set_payload_offered: bool,
 ) -> Status {
     let (count, dof) = (header.count as usize, 7usize);
     if header.version != PROTOCOL_VERSION {
@@ -1189,6 +1190,9 @@ fn expected_status(
         return Status::PayloadSizeMismatch;
     }
     let is_link = |v: f64| v >= 0.0 && v.fract() == 0.0 && v < links as f64;
+    if header.operation == 7 && !set_payload_offered {
+        return Status::Unsupported; // over Zenoh: a payload belongs to a client handle
+    }
     if header.operation == 7 {
         // Checked values first, then the link; these payloads never name a link with valid
         // mass properties (value 0 is −1).
@@ -1281,10 +1285,43 @@ fn randomised_attach_requests_are_refused_with_a_reason() {
 /// count · dof values and an error none, and the server keeps serving.
 #[test]
 fn randomised_hostile_requests_get_the_prescribed_status() {
-    use proptest::prelude::*;
-    const MAX_BATCH: u32 = 4;
     let server = ServerProcess::start("fuzz", &["--model", "panda", "--max-batch", "4"]);
     let raw = RawClient::open(&server.instance, "panda");
+    hostile_requests_get_the_prescribed_status(&server, &|h, p| raw.send(h, p), true);
+}
+
+/// The same requests over Zenoh get the same statuses (set-payload aside: not offered there).
+#[test]
+fn randomised_hostile_requests_over_zenoh_get_the_prescribed_status() {
+    let port = torqued_tests::free_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let server = ServerProcess::start(
+        "fuzz-zenoh",
+        &[
+            "--model",
+            "panda",
+            "--max-batch",
+            "4",
+            "--zenoh-listen",
+            &endpoint,
+        ],
+    );
+    let raw = torqued_tests::RawZenohClient::open(&endpoint, "panda");
+    hostile_requests_get_the_prescribed_status(&server, &|h, p| raw.send(h, p), false);
+}
+
+/// A transport's way of sending one request and waiting for its answer.
+type Send<'a> = &'a dyn Fn(RequestHeader, &[f64]) -> (ResponseHeader, Vec<f64>);
+
+/// Sends 600 randomised requests through `send` and checks each answer against
+/// [`expected_status`].
+fn hostile_requests_get_the_prescribed_status(
+    server: &ServerProcess,
+    send: Send<'_>,
+    set_payload_offered: bool,
+) {
+    use proptest::prelude::*;
+    const MAX_BATCH: u32 = 4;
     let links = torqued_dynamics::model::source::load_model("panda", Default::default())
         .unwrap()
         .link_names()
@@ -1371,8 +1408,9 @@ fn randomised_hostile_requests_get_the_prescribed_status() {
                 if let Some(at) = bad_at.filter(|&at| at < len) {
                     payload[at] = f64::NAN;
                 }
-                let want = expected_status(&header, &payload, links, MAX_BATCH);
-                let (got, values) = raw.send(header, &payload);
+                let want =
+                    expected_status(&header, &payload, links, MAX_BATCH, set_payload_offered);
+                let (got, values) = send(header, &payload);
                 *seen.borrow_mut().entry(got.status).or_default() += 1;
                 prop_assert_eq!(got.request_id, request_id);
                 prop_assert_eq!(

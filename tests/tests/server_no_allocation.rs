@@ -54,6 +54,7 @@ fn answering_requests_does_not_allocate_on_the_service_thread() {
         max_shared_memory: torqued_server::config::DEFAULT_MAX_SHARED_MEMORY_MIB << 20,
         realtime_priority: None,
         shared_payloads: false,
+        zenoh: None,
     };
     let shutdown = Arc::new(AtomicBool::new(false));
     let stop = shutdown.clone();

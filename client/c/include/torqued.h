@@ -121,6 +121,10 @@ typedef enum torqued_status {
    */
   TORQUED_INVALID_QUERY = 15,
   /*
+   The operation is not offered over the transport the request came by.
+   */
+  TORQUED_UNSUPPORTED = 16,
+  /*
    No torqued server serves the instance.
    */
   TORQUED_NO_SERVER = 100,

@@ -44,6 +44,8 @@ pub enum torqued_status {
     TORQUED_NOT_UNIT_QUATERNION = 14,
     /// A kinematics query the server cannot answer.
     TORQUED_INVALID_QUERY = 15,
+    /// The operation is not offered over the transport the request came by.
+    TORQUED_UNSUPPORTED = 16,
     /// No torqued server serves the instance.
     TORQUED_NO_SERVER = 100,
     /// The server died or was killed while the call waited for its answer (a server started
@@ -113,6 +115,7 @@ impl torqued_status {
             Status::InvalidLoads => TORQUED_INVALID_LOADS,
             Status::NotUnitQuaternion => TORQUED_NOT_UNIT_QUATERNION,
             Status::InvalidQuery => TORQUED_INVALID_QUERY,
+            Status::Unsupported => TORQUED_UNSUPPORTED,
         }
     }
 
@@ -136,6 +139,7 @@ impl torqued_status {
             TORQUED_INVALID_LOADS => b"TORQUED_INVALID_LOADS\0",
             TORQUED_NOT_UNIT_QUATERNION => b"TORQUED_NOT_UNIT_QUATERNION\0",
             TORQUED_INVALID_QUERY => b"TORQUED_INVALID_QUERY\0",
+            TORQUED_UNSUPPORTED => b"TORQUED_UNSUPPORTED\0",
             TORQUED_NO_SERVER => b"TORQUED_NO_SERVER\0",
             TORQUED_SERVER_GONE => b"TORQUED_SERVER_GONE\0",
             TORQUED_TIMEOUT => b"TORQUED_TIMEOUT\0",

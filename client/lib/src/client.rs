@@ -36,6 +36,14 @@ impl Client {
         })
     }
 
+    /// Joins the default Zenoh fleet through `endpoints` (servers on other hosts, `torqued
+    /// serve --zenoh-listen …`): the same calls on [`crate::ZenohModel`]s, batches split across
+    /// every server of the model.
+    #[cfg(feature = "zenoh")]
+    pub fn connect_zenoh(endpoints: &[String]) -> Result<crate::ZenohClient, ClientError> {
+        crate::ZenohClient::connect(endpoints)
+    }
+
     /// Sets how long every call of this client's handles waits for its answer (the options'
     /// `timeout` until then) before it fails with [`ClientError::Timeout`].
     pub fn set_timeout(&self, timeout: std::time::Duration) {

@@ -17,7 +17,8 @@
 
 //! Modules: [`client`] (connect, open models), [`model`] (one model: single calls), [`batch`]
 //! (zero-copy batches), [`options`], [`error`]; the connection, ports and the wait loop are
-//! internal.
+//! internal. With the `zenoh` feature, [`fleet`]: servers on other hosts over Zenoh, batches
+//! split across them.
 
 #![warn(missing_docs)]
 
@@ -25,6 +26,8 @@ pub mod batch;
 pub mod client;
 mod connection;
 pub mod error;
+#[cfg(feature = "zenoh")]
+pub mod fleet;
 pub mod kinematics;
 pub mod loads;
 pub mod model;
@@ -36,6 +39,8 @@ mod wait;
 pub use batch::{BatchRequest, BatchResponse, PendingBatch};
 pub use client::Client;
 pub use error::ClientError;
+#[cfg(feature = "zenoh")]
+pub use fleet::{ZenohClient, ZenohModel};
 pub use kinematics::{KinematicsQuery, Placement, Reference};
 pub use loads::{Friction, Loads, Payload, Wrench};
 pub use model::ModelHandle;

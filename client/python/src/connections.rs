@@ -7,13 +7,95 @@ use std::cell::RefCell;
 use std::collections::HashMap;
 use std::rc::Rc;
 
-use torqued_client::{Client, ClientError, ClientOptions, ModelHandle};
+use torqued_client::{Client, ClientError, ClientOptions, ModelHandle, ZenohClient, ZenohModel};
 
-/// What a Python `Client` stands for: an instance and how to talk to it.
+/// What a Python `Client` stands for: an instance and how to talk to it, or a Zenoh fleet.
 #[derive(Debug, Clone)]
 pub(crate) struct Target {
     pub(crate) instance: String,
     pub(crate) options: ClientOptions,
+    /// `Client(zenoh=[...])`: the servers of a fleet on other hosts instead of the instance.
+    pub(crate) zenoh: Option<ZenohTarget>,
+}
+
+/// A Zenoh fleet reached through endpoints.
+#[derive(Debug, Clone)]
+pub(crate) struct ZenohTarget {
+    pub(crate) endpoints: Vec<String>,
+    pub(crate) fleet: String,
+}
+
+impl ZenohTarget {
+    fn key(&self) -> String {
+        format!("{}|{}", self.fleet, self.endpoints.join(","))
+    }
+}
+
+/// A thread's session in a fleet and its models.
+struct ThreadFleet {
+    client: ZenohClient,
+    models: HashMap<String, Rc<ZenohModel>>,
+}
+
+thread_local! {
+    static FLEETS: RefCell<HashMap<String, ThreadFleet>> = RefCell::new(HashMap::new());
+}
+
+/// A fresh session of this thread in the fleet (the servers' catalogs fetched now): every
+/// server's models, each once.
+pub(crate) fn connect_zenoh(
+    zenoh: &ZenohTarget,
+    options: ClientOptions,
+) -> Result<torqued_client::Catalog, ClientError> {
+    let client = ZenohClient::connect_with(&zenoh.endpoints, &zenoh.fleet, options)?;
+    let servers = client.servers();
+    let mut catalog = servers
+        .first()
+        .map(|(_, c)| c.clone())
+        .expect("connected to at least one server");
+    for (_, other) in &servers[1..] {
+        for model in &other.models {
+            if !catalog.models.iter().any(|m| m.name == model.name) {
+                catalog.models.push(model.clone());
+            }
+        }
+    }
+    catalog.max_batch = servers.iter().map(|(_, c)| c.max_batch).min().unwrap_or(1);
+    FLEETS.with(|fleets| {
+        fleets.borrow_mut().insert(
+            zenoh.key(),
+            ThreadFleet {
+                client,
+                models: HashMap::new(),
+            },
+        )
+    });
+    Ok(catalog)
+}
+
+/// Runs `f` with this thread's model `model` of the fleet, joining it first if this thread has
+/// not yet.
+pub(crate) fn with_zenoh_model<T>(
+    zenoh: &ZenohTarget,
+    options: ClientOptions,
+    model: &str,
+    f: impl FnOnce(&ZenohModel) -> Result<T, ClientError>,
+) -> Result<T, ClientError> {
+    let key = zenoh.key();
+    if !FLEETS.with(|fleets| fleets.borrow().contains_key(&key)) {
+        connect_zenoh(zenoh, options)?;
+    }
+    let handle = FLEETS.with(|fleets| -> Result<Rc<ZenohModel>, ClientError> {
+        let mut fleets = fleets.borrow_mut();
+        let fleet = fleets.get_mut(&key).expect("joined above");
+        if let Some(handle) = fleet.models.get(model) {
+            return Ok(handle.clone());
+        }
+        let handle = Rc::new(fleet.client.model(model)?);
+        fleet.models.insert(model.to_string(), handle.clone());
+        Ok(handle)
+    })?;
+    f(&handle)
 }
 
 struct ThreadConnection {

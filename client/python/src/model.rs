@@ -4,12 +4,12 @@
 use pyo3::prelude::*;
 use torqued_client::{
     ClientError, Friction, KinematicsQuery, Loads, ModelHandle, Operation, Payload, Reference,
-    Wrench,
+    Wrench, ZenohModel,
 };
 
 use crate::arrays::{configurations, float_array, into_array, shape, values};
 use crate::batch::Batch;
-use crate::connections::{handle, with_handle, Target};
+use crate::connections::{handle, with_handle, with_zenoh_model, Target};
 use crate::errors::to_py;
 
 /// A model served by a torqued server: its description, and its dynamics computed by the
@@ -67,11 +67,25 @@ impl Model {
         }
         let fields: Vec<&[f64]> = arrays.iter().map(values).collect();
         let (target, name) = (&self.target, self.info.name.as_str());
-        let result = py.allow_threads(|| {
-            with_handle(target, name, |handle| {
-                run(handle, op, &fields, batch, loads.as_ref())
-            })
-        });
+        let result = match &target.zenoh {
+            Some(zenoh) => {
+                if loads.as_ref().is_some_and(|l| {
+                    !l.wrenches.is_empty() || l.friction != Friction::ServerDefault
+                }) {
+                    return Err(over_zenoh_unsupported("wrenches and friction switches"));
+                }
+                py.allow_threads(|| {
+                    with_zenoh_model(zenoh, target.options, name, |model| {
+                        run_over_zenoh(model, op, &fields, batch.unwrap_or(1))
+                    })
+                })
+            }
+            None => py.allow_threads(|| {
+                with_handle(target, name, |handle| {
+                    run(handle, op, &fields, batch, loads.as_ref())
+                })
+            }),
+        };
         let values = result.map_err(|e| to_py(py, e))?;
         let result_shape: Vec<usize> = match (batch, op) {
             (None, Operation::MassMatrix) => vec![dof, dof],
@@ -103,6 +117,44 @@ impl Model {
     }
 }
 
+/// The error of a call a Zenoh client does not offer.
+fn over_zenoh_unsupported(what: &str) -> PyErr {
+    pyo3::exceptions::PyNotImplementedError::new_err(format!(
+        "{what} are not offered over Zenoh (Client(zenoh=...)): ask the local server"
+    ))
+}
+
+impl Model {
+    /// Refuses a call that a Zenoh client does not offer.
+    fn local_only(&self, what: &str) -> PyResult<()> {
+        match self.target.zenoh {
+            Some(_) => Err(over_zenoh_unsupported(what)),
+            None => Ok(()),
+        }
+    }
+}
+
+/// `count` configurations of `fields` (each `count` rows, configuration-major) as one batch
+/// of a fleet over Zenoh, split across its servers.
+fn run_over_zenoh(
+    model: &ZenohModel,
+    op: Operation,
+    fields: &[&[f64]],
+    count: usize,
+) -> Result<Vec<f64>, ClientError> {
+    let widths: Vec<usize> = fields.iter().map(|f| f.len() / count.max(1)).collect();
+    let stride: usize = widths.iter().sum();
+    let mut inputs = Vec::with_capacity(count * stride);
+    for k in 0..count {
+        for (field, &width) in fields.iter().zip(&widths) {
+            inputs.extend_from_slice(&field[k * width..(k + 1) * width]);
+        }
+    }
+    let mut out = vec![0.0; count * op.output_stride(model.dof())];
+    model.evaluate(op, &inputs, &mut out)?;
+    Ok(out)
+}
+
 /// What a kinematics call asks of the server.
 enum KinematicsCall {
     Frame(String),
@@ -118,6 +170,7 @@ impl Model {
         q: &Bound<'_, PyAny>,
         call: &KinematicsCall,
     ) -> PyResult<(Vec<f64>, Option<usize>)> {
+        self.local_only("kinematics (frames, Jacobians, the centre of mass)")?;
         let array = float_array(py, q, "q")?;
         let batch = configurations(&shape(&array), self.info.nq, "q")
             .map_err(|e| self.explain_layout(py, e))?;
@@ -480,6 +533,12 @@ impl Model {
     /// of any client's on a server started with ``--shared-payloads``).
     #[getter]
     fn model_version(&self, py: Python<'_>) -> PyResult<u32> {
+        if let Some(zenoh) = &self.target.zenoh {
+            return with_zenoh_model(zenoh, self.target.options, &self.info.name, |m| {
+                Ok(m.model_version())
+            })
+            .map_err(|e| to_py(py, e));
+        }
         with_handle(&self.target, &self.info.name, |h| Ok(h.model_version()))
             .map_err(|e| to_py(py, e))
     }
@@ -502,6 +561,7 @@ impl Model {
         com: (f64, f64, f64),
         inertia: (f64, f64, f64, f64, f64, f64),
     ) -> PyResult<u32> {
+        self.local_only("payloads")?;
         let payload = Payload {
             mass,
             com: [com.0, com.1, com.2],
@@ -517,6 +577,7 @@ impl Model {
     /// Removes the payload of ``link`` (this thread's, as ``set_payload``); returns the model's
     /// new version.
     fn clear_payload(&self, py: Python<'_>, link: &str) -> PyResult<u32> {
+        self.local_only("payloads")?;
         let (target, name) = (&self.target, self.info.name.as_str());
         py.allow_threads(|| with_handle(target, name, |h| h.clear_payload(link)))
             .map_err(|e| to_py(py, e))
@@ -541,6 +602,7 @@ impl Model {
                 )))
             }
         };
+        self.local_only("zero-copy batches")?;
         let handle = handle(&self.target, &self.info.name).map_err(|e| to_py(py, e))?;
         Batch::new(py, handle, operation, fields, n)
     }

@@ -133,6 +133,35 @@ pub struct ConfigFile {
     pub realtime_priority: Option<u8>,
     /// A payload change applies to every client, not only to the handle that made it.
     pub shared_payloads: Option<bool>,
+    /// `[zenoh] listen = ["tcp/…"], connect = [..], config = "FILE", fleet = "NAME"`.
+    pub zenoh: Option<ZenohFile>,
+}
+
+/// The config file's `[zenoh]` table: the keys of the `--zenoh-*` flags.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZenohFile {
+    /// Endpoints to listen on (`zenoh.listen`).
+    pub listen: Option<Vec<String>>,
+    /// Routers or peers to join (`zenoh.connect`).
+    pub connect: Option<Vec<String>>,
+    /// A Zenoh JSON5 configuration file (`zenoh.config`).
+    pub config: Option<PathBuf>,
+    /// The fleet (`zenoh.fleet`).
+    pub fleet: Option<String>,
+}
+
+/// Serving over Zenoh as well as iceoryx2 (`None` in [`Settings::zenoh`]: not at all).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ZenohSettings {
+    /// Endpoints to listen on, e.g. `tcp/127.0.0.1:7447`.
+    pub listen: Vec<String>,
+    /// Routers or peers to join.
+    pub connect: Vec<String>,
+    /// A Zenoh JSON5 configuration file, read first; the endpoints above are added to it.
+    pub config: Option<PathBuf>,
+    /// The fleet's name: the second segment of every key.
+    pub fleet: String,
 }
 
 impl ConfigFile {
@@ -182,6 +211,14 @@ pub struct Overrides {
     pub realtime_priority: Option<u8>,
     /// `--shared-payloads`.
     pub shared_payloads: bool,
+    /// `--zenoh-listen` (repeatable).
+    pub zenoh_listen: Vec<String>,
+    /// `--zenoh-connect` (repeatable).
+    pub zenoh_connect: Vec<String>,
+    /// `--zenoh-config`.
+    pub zenoh_config: Option<PathBuf>,
+    /// `--zenoh-fleet`.
+    pub zenoh_fleet: Option<String>,
 }
 
 /// Resolved settings of `torqued serve`.
@@ -215,6 +252,8 @@ pub struct Settings {
     /// Whether a payload change applies to every client of the model (replacing the served
     /// model and bumping its version) instead of to the handle that made it only.
     pub shared_payloads: bool,
+    /// Serving over Zenoh as well (`None`: iceoryx2 only, nothing listens).
+    pub zenoh: Option<ZenohSettings>,
 }
 
 impl Settings {
@@ -336,6 +375,34 @@ impl Settings {
             max_shared_memory: max_shared_memory_mib << 20,
             realtime_priority: choices.realtime_priority.or(file.realtime_priority),
             shared_payloads: choices.shared_payloads || file.shared_payloads.unwrap_or(false),
+            zenoh: zenoh_settings(choices, file.zenoh.unwrap_or_default())?,
         })
     }
+}
+
+/// Zenoh is on when an endpoint or a Zenoh configuration is given (flags over the file's
+/// `[zenoh]` table); a fleet alone turns nothing on.
+fn zenoh_settings(choices: &Overrides, file: ZenohFile) -> anyhow::Result<Option<ZenohSettings>> {
+    let pick = |flag: &Vec<String>, key: Option<Vec<String>>| {
+        if flag.is_empty() {
+            key.unwrap_or_default()
+        } else {
+            flag.clone()
+        }
+    };
+    let settings = ZenohSettings {
+        listen: pick(&choices.zenoh_listen, file.listen),
+        connect: pick(&choices.zenoh_connect, file.connect),
+        config: choices.zenoh_config.clone().or(file.config),
+        fleet: choices
+            .zenoh_fleet
+            .clone()
+            .or(file.fleet)
+            .unwrap_or_else(|| torqued_shared::zenoh_wire::DEFAULT_FLEET.to_string()),
+    };
+    torqued_shared::zenoh_wire::validate_fleet(&settings.fleet)
+        .map_err(|e| anyhow::anyhow!("--zenoh-fleet: {e}"))?;
+    let on =
+        !settings.listen.is_empty() || !settings.connect.is_empty() || settings.config.is_some();
+    Ok(on.then_some(settings))
 }

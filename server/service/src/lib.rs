@@ -8,6 +8,7 @@
 //! - [`realtime`]: SCHED_FIFO for the service thread (`--realtime-priority`).
 //! - [`logging`]: the server's log; [`root_dir`]: the instance's private root directory;
 //!   [`shm_files`]: its files in /dev/shm, none foreign, none writable by others.
+//! - `zenoh_front`: the same requests over Zenoh, for clients on other hosts.
 
 #![warn(missing_docs)]
 
@@ -19,3 +20,4 @@ pub mod realtime;
 pub mod root_dir;
 pub mod service;
 pub mod shm_files;
+mod zenoh_front;

@@ -1,6 +1,7 @@
 //! torquectl's command line: the subcommands and their flags, and what each one does.
 
 pub mod bench;
+mod over_zenoh;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
@@ -33,6 +34,20 @@ pub struct Cli {
     /// before saying there is none; 0 fails at once.
     #[arg(long, global = true, default_value_t = 3.0, value_name = "SECONDS")]
     pub wait_for_server: f64,
+    /// Ask the servers of a Zenoh fleet on other hosts (`torqued serve --zenoh-listen …`)
+    /// through this endpoint (repeatable, e.g. `tcp/10.0.0.2:7447`) instead of the local
+    /// server over shared memory: batches are split across every server of the model, in
+    /// proportion to their workers, and a share whose server dies goes to the others. Over
+    /// Zenoh: models, wait, rnea, gravity, mass-matrix, nle, forward and eval (dynamics)
+    #[arg(long, global = true, value_name = "ENDPOINT")]
+    pub zenoh: Vec<String>,
+    /// The Zenoh fleet to ask (the servers' --zenoh-fleet)
+    #[arg(long, global = true, value_name = "NAME", default_value = torqued_shared::zenoh_wire::DEFAULT_FLEET)]
+    pub zenoh_fleet: String,
+    /// A Zenoh JSON5 configuration file (TLS, access control, scouting) for --zenoh; its
+    /// `connect` endpoints get those of --zenoh
+    #[arg(long, global = true, value_name = "FILE")]
+    pub zenoh_config: Option<std::path::PathBuf>,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -45,6 +60,7 @@ const EXAMPLES: &str = "Examples (with `torqued` serving the built-in models):
   torquectl eval --model panda --op mass-matrix --input examples/panda_rnea.json
   torquectl eval --model panda --input examples/panda_rnea.json
   torquectl bench latency --model panda --n 20000
+  torquectl --zenoh tcp/127.0.0.1:7447 rnea --model panda --q 0,0.1,0.2,-1,0,1,0.3
   torquectl completions bash > ~/.local/share/bash-completion/completions/torquectl";
 
 #[derive(Debug, Subcommand)]
@@ -518,27 +534,36 @@ pub fn connect(cli: &Cli) -> anyhow::Result<Client> {
 /// Prints one configuration's τ (`key` "tau") or q̈ ("qdd"): JSON at full precision, or a
 /// table of joint, type, value and unit.
 fn print_joint_values(model: &torqued_client::ModelHandle, key: &str, values: &[f64], json: bool) {
-    let names: Vec<&str> = model.joint_names().collect();
+    print_values_of(model.info(), model.model_version(), key, values, json);
+}
+
+/// [`print_joint_values`] for the model `info` describes, answered with `model_version`.
+fn print_values_of(
+    info: &torqued_client::CatalogModel,
+    model_version: u32,
+    key: &str,
+    values: &[f64],
+    json: bool,
+) {
+    let names: Vec<&str> = info.joints.iter().map(|j| j.name.as_str()).collect();
     if json {
         let mut document = serde_json::json!({
-            "joints": names, key: values, "model_version": model.model_version()
+            "joints": names, key: values, "model_version": model_version
         });
-        if model.root_joint() != "fixed" {
+        if info.root_joint != "fixed" {
             // The base's six entries come first in `key`; `joints` names the joints only.
-            document["root_joint"] = model.root_joint().into();
+            document["root_joint"] = info.root_joint.as_str().into();
         }
         crate::out!("{document}");
     } else {
         // A free-flyer's rows first (base-linear: N, m/s²; base-angular: N·m, rad/s²).
-        let base = model.dof() - model.info().joints.len();
+        let base = info.dof - info.joints.len();
         let joints: Vec<(&str, &str)> = torqued_shared::protocol::FREE_FLYER_DOF_NAMES[..base]
             .iter()
             .enumerate()
             .map(|(k, name)| (*name, if k < 3 { "base-linear" } else { "base-angular" }))
             .chain(
-                model
-                    .info()
-                    .joints
+                info.joints
                     .iter()
                     .map(|j| (j.name.as_str(), j.kind.as_str())),
             )
@@ -585,6 +610,11 @@ fn eval_query(
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
+    if (!cli.zenoh.is_empty() || cli.zenoh_config.is_some())
+        && !matches!(cli.command, Command::Completions { .. })
+    {
+        return over_zenoh::run(&cli);
+    }
     match &cli.command {
         Command::Bench(command) => {
             bench::run(&cli.instance, options(&cli)?, command)?;

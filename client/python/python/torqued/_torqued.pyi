@@ -138,6 +138,9 @@ class Client:
         instance: Optional[str] = None,
         timeout: float = 5.0,
         reattach_timeout: float = 2.0,
+        zenoh: Optional[list[str]] = None,
+        fleet: str = "default",
+        start_wait: float = 0.0,
     ) -> None: ...
     @property
     def instance(self) -> str: ...

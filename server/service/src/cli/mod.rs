@@ -165,6 +165,26 @@ pub struct ServeArgs {
     /// `[models.NAME] path = "…", root_joint = "free-flyer"`.
     #[arg(long = "root-joint", value_name = "NAME=KIND", value_parser = parse_named_root_joint)]
     pub root_joints: Vec<(String, RootJoint)>,
+    /// Also serve over Zenoh, for clients on other hosts, listening on this endpoint
+    /// (repeatable), e.g. `tcp/0.0.0.0:7447`. Off unless an endpoint or --zenoh-config is
+    /// given: nothing listens otherwise. Multicast scouting stays off unless the Zenoh
+    /// configuration turns it on. Config key `[zenoh] listen = ["tcp/…"]`
+    #[arg(long = "zenoh-listen", value_name = "ENDPOINT")]
+    pub zenoh_listen: Vec<String>,
+    /// Join a Zenoh router or peer at this endpoint (repeatable). Config key
+    /// `[zenoh] connect = [..]`
+    #[arg(long = "zenoh-connect", value_name = "ENDPOINT")]
+    pub zenoh_connect: Vec<String>,
+    /// A Zenoh JSON5 configuration (TLS, access control, scouting), read first; the
+    /// endpoints of --zenoh-listen and --zenoh-connect are set over it. Config key
+    /// `[zenoh] config = "FILE"`
+    #[arg(long = "zenoh-config", value_name = "FILE")]
+    pub zenoh_config: Option<std::path::PathBuf>,
+    /// The fleet this server joins over Zenoh (default `default`): clients of the same fleet
+    /// split their batches across its servers, whatever their iceoryx2 --instance. Config
+    /// key `[zenoh] fleet = "NAME"`
+    #[arg(long = "zenoh-fleet", value_name = "NAME")]
+    pub zenoh_fleet: Option<String>,
     #[command(flatten)]
     pub load: ModelLoadArgs,
 }
@@ -432,6 +452,10 @@ pub fn serve(instance: &str, args: &ServeArgs) -> anyhow::Result<()> {
         max_shared_memory_mib: args.max_shared_memory_mib,
         realtime_priority: args.realtime_priority,
         shared_payloads: args.shared_payloads,
+        zenoh_listen: args.zenoh_listen.clone(),
+        zenoh_connect: args.zenoh_connect.clone(),
+        zenoh_config: args.zenoh_config.clone(),
+        zenoh_fleet: args.zenoh_fleet.clone(),
     })?;
     torqued_server::service::run(instance, &settings)
 }

@@ -3,14 +3,13 @@
 
 use std::time::Instant;
 
-use iceoryx2::port::LoanError;
-
 use torqued_dynamics::output::write_values;
 use torqued_shared::protocol::{ResponseHeader, Status, WRENCH_VALUES};
 use tracing::{debug, warn};
 
 use super::batches::InFlight;
-use super::ports::{ActiveRequest, LoanedResponse};
+use super::exchange::{Exchange, Reply};
+use super::ports::ActiveRequest;
 use super::request::{self, check_request, read_loads, read_query, Accepted};
 use super::Server;
 use torqued_dynamics::operation::Operation;
@@ -45,23 +44,55 @@ impl Server {
         if departed {
             self.let_departed_handles_go();
         }
+        served + self.serve_zenoh()
+    }
+
+    /// Answers the requests that came over Zenoh since the last turn; returns how many.
+    fn serve_zenoh(&mut self) -> usize {
+        let mut served = 0;
+        while let Some(arrival) = self.zenoh.as_ref().and_then(|z| z.arrivals.try_recv().ok()) {
+            served += 1;
+            self.answer_exchange(
+                Asker::Zenoh {
+                    model: arrival.model,
+                },
+                Exchange::Zenoh(arrival.request),
+            );
+        }
         served
     }
 
     /// Answers one request of handle `k` (an index into `self.handles`), evaluated with the handle's
     /// version of its model: the served model with the handle's own payloads, if it set any.
     fn answer(&mut self, k: usize, active: ActiveRequest) {
-        let header = *active.user_header();
-        let (index, handle) = (self.handles[k].model, self.handles[k].id);
+        self.answer_exchange(Asker::Handle(k), Exchange::Ipc(active));
+    }
+
+    /// Answers one request, of a client handle or over Zenoh: the same checks, evaluation and
+    /// statuses for both.
+    pub(crate) fn answer_exchange(&mut self, asker: Asker, exchange: Exchange) {
+        let header = *exchange.header();
+        let (index, handle) = match asker {
+            Asker::Handle(k) => (self.handles[k].model, Some(self.handles[k].id)),
+            Asker::Zenoh { model } => (model, None),
+        };
+        let own_model = match asker {
+            Asker::Handle(k) => self.handles[k].own_model.clone(),
+            Asker::Zenoh { .. } => None,
+        };
         let shape = super::catalog::shape(&self.pool.models()[index]);
         let dof = shape.nv;
-        let model_version = self.handles[k].model_version(self.catalog.models[index].version);
+        let served_version = self.catalog.models[index].version;
+        let model_version = match asker {
+            Asker::Handle(k) => self.handles[k].model_version(served_version),
+            Asker::Zenoh { .. } => served_version,
+        };
         // Every answer says which version of the model it comes from.
         let stamp = |header: ResponseHeader| ResponseHeader {
             model_version,
             ..header
         };
-        let payload: &[f64] = active.payload();
+        let payload: &[f64] = exchange.payload();
         let (accepted, mut response_header) =
             match check_request(&header, payload, shape, self.max_batch) {
                 Ok(accepted) => (
@@ -84,16 +115,19 @@ impl Server {
             response_len: len,
         }) = accepted
         else {
-            send_header_only(&active, response_header);
+            exchange.send_header_only(response_header);
             return;
         };
         if operation == torqued_shared::protocol::Operation::SetPayload {
-            let answer = self.set_payload(k, &header, payload);
-            send_header_only(&active, answer);
+            let answer = match asker {
+                Asker::Handle(k) => self.set_payload(k, &header, payload),
+                // A payload belongs to a client handle, which a Zenoh query does not have.
+                Asker::Zenoh { .. } => stamp(request::rejection(&header, Status::Unsupported)),
+            };
+            exchange.send_header_only(answer);
             return;
         }
-        let own_model = self.handles[k].own_model.as_deref();
-        let model = own_model.unwrap_or(&self.pool.models()[index]);
+        let model = own_model.as_deref().unwrap_or(&self.pool.models()[index]);
         let wrenches = header.wrench_count as usize * WRENCH_VALUES;
         let loaded = read_loads(
             &header,
@@ -113,42 +147,24 @@ impl Server {
             Ok(())
         };
         if let Err(rejected) = loaded.and(queried) {
-            send_header_only(&active, stamp(rejected));
+            exchange.send_header_only(stamp(rejected));
             return;
         }
         let payload = &payload[..configs_len];
-        if let Err(available_mib) = self.memory.admit(len * std::mem::size_of::<f64>()) {
-            debug!(len, available_mib, "response refused: shared memory limit");
-            let mut rejection = stamp(request::rejection(&header, Status::OutOfMemory));
-            rejection.detail_expected = available_mib;
-            send_header_only(&active, rejection);
-            return;
+        if matches!(exchange, Exchange::Ipc(_)) {
+            if let Err(available_mib) = self.memory.admit(len * std::mem::size_of::<f64>()) {
+                debug!(len, available_mib, "response refused: shared memory limit");
+                let mut rejection = stamp(request::rejection(&header, Status::OutOfMemory));
+                rejection.detail_expected = available_mib;
+                exchange.send_header_only(rejection);
+                return;
+            }
         }
-        let mut response = match active.loan_slice_uninit(len) {
-            Ok(response) if response.payload().len() == len => response,
-            loaned => {
-                // Never an ok status over a payload that was not (or could not be) written.
-                let status = match loaned {
-                    Ok(response) => {
-                        warn!(
-                            len,
-                            got = response.payload().len(),
-                            "loaned response of the wrong size"
-                        );
-                        Status::Internal
-                    }
-                    // Every response slot in use (clients holding many answers), or no room
-                    // for a segment of this size.
-                    Err(e @ (LoanError::OutOfMemory | LoanError::ExceedsMaxLoans)) => {
-                        debug!(len, "cannot loan a response: {e:?}");
-                        Status::OutOfMemory
-                    }
-                    Err(e) => {
-                        warn!(len, "cannot loan a response: {e:?}");
-                        Status::Internal
-                    }
-                };
-                send_header_only(&active, stamp(request::rejection(&header, status)));
+        // Never an ok status over a payload that was not (or could not be) written.
+        let mut response = match exchange.loan(len) {
+            Ok(response) => response,
+            Err(status) => {
+                exchange.send_header_only(stamp(request::rejection(&header, status)));
                 return;
             }
         };
@@ -159,7 +175,7 @@ impl Server {
                 // On this thread, in lane blocks (kinematics costs a fraction of dynamics).
                 if !self.pool.evaluate_kinematics_here_as(
                     index,
-                    self.handles[k].own_model.as_deref(),
+                    own_model.as_deref(),
                     &self.query,
                     payload,
                     out,
@@ -168,7 +184,7 @@ impl Server {
                     // SAFETY: the evaluation has returned, having written every value.
                     unsafe {
                         reject_non_finite_kinematics(
-                            &active,
+                            &exchange,
                             response,
                             shape,
                             stride,
@@ -186,7 +202,7 @@ impl Server {
             Some(op) => {
                 // A reference count where the handle has a version of its own (none otherwise):
                 // the batch finishes with it whatever the handle changes meanwhile.
-                let version = self.handles[k].own_model.clone();
+                let version = own_model.clone();
                 if let Some((progress, loads)) =
                     self.start_batch(index, version.as_ref(), op, count, payload, out)
                 {
@@ -200,21 +216,21 @@ impl Server {
                         op,
                         shape,
                         loads,
-                        request: active,
+                        request: exchange,
                     });
                     return;
                 }
                 // Writes every one of the `len` values (or reports a non-finite input).
                 if !self.pool.evaluate_loaded_as(
                     index,
-                    self.handles[k].own_model.as_deref(),
+                    own_model.as_deref(),
                     op,
                     &self.loads,
                     payload,
                     out,
                 ) {
                     // SAFETY: `Pool::evaluate` has returned, having written every value.
-                    unsafe { reject_non_finite(&active, response, op, shape, model_version) };
+                    unsafe { reject_non_finite(&exchange, response, op, shape, model_version) };
                     return;
                 }
             }
@@ -224,8 +240,16 @@ impl Server {
         // written: by the echo's copy, or by `Pool::evaluate`, which writes all
         // `count · output_stride` = `len` of them when it returns (its kernels store every
         // configuration of every claimed range, and the claims cover the batch).
-        unsafe { send_written(response, response_header) };
+        unsafe { exchange.send_written(response, response_header) };
     }
+}
+
+/// Who asked: a client handle (an index into `Server::handles`), or a Zenoh query for a
+/// served model (an index into the pool's models).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Asker {
+    Handle(usize),
+    Zenoh { model: usize },
 }
 
 /// [`reject_non_finite`] for a kinematics request (q only; `out_stride` values per
@@ -234,19 +258,16 @@ impl Server {
 /// # Safety
 /// Every value of `response`'s payload must have been written.
 unsafe fn reject_non_finite_kinematics(
-    active: &ActiveRequest,
-    response: LoanedResponse,
+    exchange: &Exchange,
+    response: Reply,
     shape: torqued_shared::Shape,
     out_stride: usize,
     model_version: u32,
 ) {
-    let written = response.payload();
-    // SAFETY: every value is initialised (the caller's promise), and `MaybeUninit<f64>` has the
-    // layout of `f64`, so the slice may be read as `[f64]`.
-    let output =
-        unsafe { std::slice::from_raw_parts(written.as_ptr().cast::<f64>(), written.len()) };
-    let header = active.user_header();
-    let configs = &active.payload()[..header.count as usize * shape.nq];
+    // SAFETY: every value is initialised (the caller's promise).
+    let output = unsafe { response.written() };
+    let header = exchange.header();
+    let configs = &exchange.payload()[..header.count as usize * shape.nq];
     let rejection = ResponseHeader {
         model_version,
         ..request::non_finite_rejection_of(
@@ -259,7 +280,7 @@ unsafe fn reject_non_finite_kinematics(
         )
     };
     drop(response);
-    send_header_only(active, rejection);
+    exchange.send_header_only(rejection);
 }
 
 /// Answers a request whose evaluation met a non-finite input or result with where it was (the
@@ -269,50 +290,22 @@ unsafe fn reject_non_finite_kinematics(
 /// Every value of `response`'s payload must have been written (its evaluation has returned, or
 /// its batch is complete): the results are read to locate a non-finite one.
 pub(crate) unsafe fn reject_non_finite(
-    active: &ActiveRequest,
-    response: LoanedResponse,
+    exchange: &Exchange,
+    response: Reply,
     op: Operation,
     shape: torqued_shared::Shape,
     model_version: u32,
 ) {
-    let written = response.payload();
-    // SAFETY: every value is initialised (the caller's promise), and `MaybeUninit<f64>` has the
-    // layout of `f64`, so the slice may be read as `[f64]`.
-    let output =
-        unsafe { std::slice::from_raw_parts(written.as_ptr().cast::<f64>(), written.len()) };
-    let header = active.user_header();
+    // SAFETY: every value is initialised (the caller's promise).
+    let output = unsafe { response.written() };
+    let header = exchange.header();
     // The configurations only (the wrenches after them were checked when they were read).
-    let configs = &active.payload()[..header.count as usize * op.input_stride(shape.nq, shape.nv)];
+    let configs =
+        &exchange.payload()[..header.count as usize * op.input_stride(shape.nq, shape.nv)];
     let rejection = ResponseHeader {
         model_version,
         ..request::non_finite_rejection(header, configs, output, op, shape)
     };
     drop(response);
-    send_header_only(active, rejection);
-}
-
-/// Answers with a header and an empty payload (a rejection, an internal error, a payload
-/// change).
-pub(crate) fn send_header_only(active: &ActiveRequest, header: ResponseHeader) {
-    match active.loan_slice_uninit(0) {
-        Ok(response) if response.payload().is_empty() => {
-            // SAFETY: an empty payload has no value to initialise.
-            unsafe { send_written(response, header) }
-        }
-        Ok(_) => warn!("loaned a non-empty response for a header-only answer"),
-        Err(e) => warn!("cannot loan a response: {e:?}"),
-    }
-}
-
-/// Sends a response under `header`.
-///
-/// # Safety
-/// Every value of the response's payload must have been written.
-pub(crate) unsafe fn send_written(mut response: LoanedResponse, header: ResponseHeader) {
-    *response.user_header_mut() = header;
-    // SAFETY: the caller guarantees that the whole payload is initialised.
-    let response = unsafe { response.assume_init() };
-    if let Err(e) = response.send() {
-        debug!("response not delivered (client gone?): {e:?}");
-    }
+    exchange.send_header_only(rejection);
 }

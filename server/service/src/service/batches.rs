@@ -11,8 +11,8 @@ use torqued_dynamics::pool::{Pool, Ticket, MAX_RUNNING};
 use torqued_dynamics::routing::{service_bite, service_shares_from, SERVICE_CHUNK};
 use torqued_shared::protocol::ResponseHeader;
 
-use super::answer::{reject_non_finite, send_written};
-use super::ports::{ActiveRequest, LoanedResponse};
+use super::answer::reject_non_finite;
+use super::exchange::{Exchange, Reply};
 use super::Server;
 
 /// A real-time service thread still evaluates batches up to this size at once (a few
@@ -36,23 +36,25 @@ pub(crate) enum Progress {
 
 /// A large batch in progress while the service thread keeps answering.
 pub(crate) struct InFlight {
-    /// The client handle it came on (which stays until the batch is answered).
-    pub(crate) handle: u64,
+    /// The client handle it came on (which stays until the batch is answered); `None` over
+    /// Zenoh.
+    pub(crate) handle: Option<u64>,
     /// The handle's own version of the model when the batch came (its payloads), if it had one:
     /// the whole batch is evaluated with it, whatever the handle changes meanwhile. `None`: the
     /// served model, which changes only between batches (`--shared-payloads`).
     pub(crate) version: Option<Arc<Model>>,
     pub(crate) progress: Progress,
     pub(crate) header: ResponseHeader,
-    pub(crate) response: LoanedResponse,
+    pub(crate) response: Reply,
     pub(crate) started: Instant,
     pub(crate) op: Operation,
     pub(crate) shape: torqued_shared::Shape,
     /// The request's wrenches and friction switch, if any (the workers read them: boxed, so
     /// that they stay where they are while this record moves).
     pub(crate) loads: Option<Box<Loads>>,
-    /// Owns the request's shared memory, which the workers are reading.
-    pub(crate) request: ActiveRequest,
+    /// Owns the request's values (in shared memory, or on the heap for Zenoh: a buffer that
+    /// stays where it is while this record moves), which the workers are reading.
+    pub(crate) request: Exchange,
 }
 
 impl InFlight {
@@ -265,7 +267,7 @@ impl Server {
             // batch is reported done by the pool only once every configuration was written.
             // The payload was loaned with exactly count · output stride values (checked in
             // `answer`).
-            unsafe { send_written(done.response, header) };
+            unsafe { done.request.send_written(done.response, header) };
         }
         finished
     }

@@ -79,7 +79,7 @@ impl Server {
                 || self
                     .in_flight
                     .iter()
-                    .any(|flight| flight.handle == handle.id)
+                    .any(|flight| flight.handle == Some(handle.id))
             {
                 k += 1;
                 continue;

@@ -13,10 +13,11 @@ mod answer;
 mod attacher;
 mod batches;
 mod catalog;
+mod exchange;
 mod handle_services;
 mod memory;
 mod payload;
-mod ports;
+pub(crate) mod ports;
 pub mod request;
 mod serve_loop;
 
@@ -239,6 +240,8 @@ pub struct Server {
     /// The sweeper and cleaner threads ([`crate::dead_processes`]).
     housekeeping: Option<crate::dead_processes::Housekeeping>,
     _wake: Option<iceoryx2::service::port_factory::event::PortFactory<Ipc>>,
+    /// Serving over Zenoh too (`--zenoh-listen`, `--zenoh-connect`, `--zenoh-config`).
+    zenoh: Option<crate::zenoh_front::ZenohFront>,
 }
 
 impl std::fmt::Debug for Server {
@@ -407,6 +410,33 @@ impl Server {
             info!(priority, "service thread under SCHED_FIFO");
         }
         let batches_on_workers = settings.realtime_priority.is_some() && pool.threads() > 1;
+        let zenoh = match &settings.zenoh {
+            Some(zenoh_settings) => {
+                let notifier = match &wake {
+                    Some(wake) => Some(
+                        wake.notifier_builder()
+                            .create()
+                            .map_err(|e| anyhow!("cannot create the wake notifier: {e:?}"))?,
+                    ),
+                    None => None,
+                };
+                let names: Vec<String> = models.iter().map(|m| m.name().to_string()).collect();
+                match crate::zenoh_front::ZenohFront::open(
+                    zenoh_settings,
+                    &names,
+                    catalog_json.clone(),
+                    notifier,
+                ) {
+                    Ok(front) => Some(front),
+                    Err(refused) => {
+                        attacher::stop(attacher, &stop_attacher, &attacher_notifier, STOP_WAIT);
+                        housekeeping.stop(STOP_WAIT);
+                        return Err(refused);
+                    }
+                }
+            }
+            None => None,
+        };
 
         info!(
             instance,
@@ -444,6 +474,7 @@ impl Server {
             stop_attacher,
             housekeeping: Some(housekeeping),
             _wake: wake,
+            zenoh,
         })
     }
 }

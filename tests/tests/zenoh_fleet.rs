@@ -1,0 +1,261 @@
+//! Servers over Zenoh on loopback: reference rows through one server, a batch split across a
+//! fleet of three that loses one of them mid-batch, and a client that is there before its
+//! servers and outlives a restart. Every endpoint is 127.0.0.1; multicast scouting is off on
+//! both sides (the server's default, `loopback_zenoh_session` and the client library's).
+
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+use torqued_client::{ClientOptions, Operation, ZenohClient};
+use torqued_tests::{assert_rows_match, free_port, reference, relative_error, ServerProcess};
+
+fn rows(value: &Value, key: &str) -> Vec<Vec<f64>> {
+    serde_json::from_value(value["samples"][key].clone()).expect("rows of numbers")
+}
+
+fn endpoint(port: u16) -> String {
+    format!("tcp/127.0.0.1:{port}")
+}
+
+/// A server of Panda on its own instance, also listening over Zenoh on `port`.
+fn zenoh_server(tag: &str, port: u16, workers: &str) -> ServerProcess {
+    ServerProcess::start(
+        tag,
+        &[
+            "--model",
+            "panda",
+            "--workers",
+            workers,
+            "--zenoh-listen",
+            &endpoint(port),
+        ],
+    )
+}
+
+fn options(start_wait: Duration) -> ClientOptions {
+    ClientOptions {
+        timeout: Duration::from_secs(10),
+        start_wait,
+        reattach_timeout: Duration::from_secs(10),
+        ..ClientOptions::default()
+    }
+}
+
+/// Panda's reference samples through torquectl --zenoh (a separate process) and the library.
+#[test]
+fn one_server_over_zenoh_gives_the_reference_rows() {
+    let port = free_port();
+    let server = zenoh_server("zenoh-ref", port, "1");
+    let data = reference("panda_arm.json");
+    let input = json!({"q": data["samples"]["q_angle"], "qd": data["samples"]["v"], "qdd": data["samples"]["a"]});
+    let zenoh = endpoint(port);
+    for (op, key) in [("rnea", "tau"), ("gravity", "g"), ("nle", "nle")] {
+        let out = server.torquectl(
+            &[
+                "--zenoh", &zenoh, "eval", "--model", "panda", "--op", op, "--input", "-",
+            ],
+            Some(&input.to_string()),
+        );
+        assert!(
+            out.status.success(),
+            "torquectl --zenoh eval --op {op}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let value: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let got: Vec<Vec<f64>> = serde_json::from_value(value["tau"].clone()).expect("tau rows");
+        assert_rows_match(&got, &rows(&data, key), 1e-9, op);
+    }
+    // One configuration from the command line, as the README shows it.
+    let q: Vec<String> = rows(&data, "q_angle")[0]
+        .iter()
+        .map(f64::to_string)
+        .collect();
+    let out = server.torquectl(
+        &[
+            "--zenoh",
+            &zenoh,
+            "gravity",
+            "--model",
+            "panda",
+            "--q",
+            &q.join(","),
+            "--json",
+        ],
+        None,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let value: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let tau: Vec<f64> = serde_json::from_value(value["tau"].clone()).unwrap();
+    assert!(relative_error(&tau, &rows(&data, "g")[0]) <= 1e-9);
+
+    // The library: single calls of every operation.
+    let client = ZenohClient::connect_with(
+        std::slice::from_ref(&zenoh),
+        "default",
+        options(Duration::ZERO),
+    )
+    .expect("a fleet of one");
+    let panda = client.model("panda").unwrap();
+    assert_eq!((panda.dof(), panda.nq()), (7, 7));
+    let (qs, vs, accs) = (rows(&data, "q_angle"), rows(&data, "v"), rows(&data, "a"));
+    for k in 0..qs.len() {
+        let mut tau = [0.0; 7];
+        panda
+            .inverse_dynamics(&qs[k], &vs[k], &accs[k], &mut tau)
+            .unwrap();
+        assert!(
+            relative_error(&tau, &rows(&data, "tau")[k]) <= 1e-9,
+            "rnea {k}"
+        );
+        let mut mass = [0.0; 49];
+        panda.mass_matrix(&qs[k], &mut mass).unwrap();
+        let want: Vec<f64> =
+            serde_json::from_value::<Vec<Vec<f64>>>(data["samples"]["M"][k].clone())
+                .unwrap()
+                .concat();
+        assert!(relative_error(&mass, &want) <= 1e-9, "M {k}");
+        let mut qdd = [0.0; 7];
+        let tau_k = rows(&data, "tau")[k].clone();
+        panda
+            .forward_dynamics(&qs[k], &vs[k], &tau_k, &mut qdd)
+            .unwrap();
+        assert!(relative_error(&qdd, &accs[k]) <= 1e-8, "forward {k}");
+    }
+    // A rejection names the configuration, counted from the start of the batch.
+    let mut batch: Vec<f64> = qs.iter().flatten().copied().collect();
+    batch[7 * 3 + 2] = f64::NAN;
+    let mut out = vec![0.0; batch.len()];
+    let error = panda
+        .evaluate(Operation::Gravity, &batch, &mut out)
+        .unwrap_err();
+    let message = error.to_string();
+    assert!(message.contains("configuration 3"), "{message}");
+    drop(server);
+}
+
+/// `count` deterministic Panda configurations within ±2 rad, [q | q̇ | q̈] each.
+fn configurations(count: usize) -> Vec<f64> {
+    (0..count * 21)
+        .map(|i| ((i as u64 * 2_654_435_761) % 4001) as f64 / 1000.0 - 2.0)
+        .collect()
+}
+
+/// Inverse dynamics of `inputs` evaluated in this process by the engine.
+fn in_process(inputs: &[f64]) -> Vec<f64> {
+    let model =
+        torqued_dynamics::model::source::load_model("panda", Default::default()).expect("panda");
+    let mut data = torqued_dynamics::Data::new(&model);
+    let mut tau = vec![0.0; inputs.len() / 3];
+    for (config, out) in inputs.chunks_exact(21).zip(tau.chunks_exact_mut(7)) {
+        torqued_dynamics::algorithm::rnea::rnea_unchecked(
+            &model,
+            &mut data,
+            &config[..7],
+            &config[7..14],
+            &config[14..],
+            out,
+        );
+    }
+    tau
+}
+
+/// A batch of 20 000 through a fleet of three equals the engine in process; one server killed
+/// while batches run loses no configuration; the two left answer on.
+#[test]
+fn a_fleet_splits_a_batch_and_survives_losing_a_server() {
+    let ports = [free_port(), free_port(), free_port()];
+    let mut servers: Vec<Option<ServerProcess>> = ports
+        .iter()
+        .enumerate()
+        .map(|(k, &port)| Some(zenoh_server(&format!("fleet{k}"), port, "1")))
+        .collect();
+    let endpoints: Vec<String> = ports.iter().map(|&p| endpoint(p)).collect();
+    let client = ZenohClient::connect_with(&endpoints, "default", options(Duration::from_secs(10)))
+        .expect("the fleet");
+    let panda = client.model("panda").unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while panda.servers().len() < 3 {
+        assert!(
+            Instant::now() < deadline,
+            "three servers never seen: {:?}",
+            panda.servers()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let inputs = configurations(20_000);
+    let want = in_process(&inputs);
+    let mut tau = vec![0.0; want.len()];
+    panda
+        .evaluate(Operation::InverseDynamics, &inputs, &mut tau)
+        .unwrap();
+    assert!(
+        relative_error(&tau, &want) <= 1e-12,
+        "{}",
+        relative_error(&tau, &want)
+    );
+
+    // Kill one while a long run of batches goes on.
+    let victim = servers[1].take().expect("server 1");
+    let killer = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(300));
+        let mut victim = victim;
+        victim.stop_with("KILL");
+    });
+    let started = Instant::now();
+    let mut batches = 0;
+    while started.elapsed() < Duration::from_secs(2) || batches < 3 {
+        tau.iter_mut().for_each(|t| *t = f64::NAN);
+        panda
+            .evaluate(Operation::InverseDynamics, &inputs, &mut tau)
+            .unwrap_or_else(|e| panic!("batch {batches}: {e}"));
+        let error = relative_error(&tau, &want);
+        assert!(error <= 1e-12, "batch {batches}: {error}");
+        batches += 1;
+    }
+    killer.join().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while panda.servers().len() != 2 {
+        assert!(Instant::now() < deadline, "{:?}", panda.servers());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panda
+        .evaluate(Operation::InverseDynamics, &inputs, &mut tau)
+        .unwrap();
+    assert!(relative_error(&tau, &want) <= 1e-12);
+    drop(servers);
+}
+
+/// A client started before any server finds it when it comes, and the server started again
+/// after a kill.
+#[test]
+fn a_client_finds_servers_that_come_later_and_come_back() {
+    let port = free_port();
+    let starter = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(500));
+        zenoh_server("zenoh-late", port, "1")
+    });
+    let client = ZenohClient::connect_with(
+        &[endpoint(port)],
+        "default",
+        options(Duration::from_secs(30)),
+    )
+    .expect("the server that came late");
+    let mut server = starter.join().unwrap();
+    let panda = client.model("panda").unwrap();
+    let mut tau = [0.0; 7];
+    panda.gravity(&[0.3; 7], &mut tau).unwrap();
+    let first = tau;
+    assert!(tau.iter().any(|t| t.abs() > 1.0), "{tau:?}");
+    server.stop_with("KILL");
+    let mut again = zenoh_server("zenoh-again", port, "1");
+    tau = [0.0; 7];
+    panda
+        .gravity(&[0.3; 7], &mut tau)
+        .expect("the server started again");
+    assert_eq!(tau, first);
+    again.stop_with("TERM");
+}
