@@ -1445,8 +1445,44 @@ fn hostile_requests_get_the_prescribed_status(
             },
         )
         .unwrap();
+    // A wrench on a link the model does not have (the randomised cases reach it mostly
+    // through set-payload requests, which Zenoh does not offer).
+    let header = RequestHeader {
+        operation: 1,
+        count: 1,
+        dof: 7,
+        request_id: 77,
+        wrench_count: 1,
+        ..RequestHeader::default()
+    };
+    let mut payload = vec![0.1; 21];
+    payload.extend([1e9, 0.0, 0.0, -10.0, 0.0, 0.0, 0.0]);
+    let want = expected_status(&header, &payload, links, MAX_BATCH, set_payload_offered);
+    assert_eq!(want, Status::UnknownLink);
+    let (got, values) = send(header, &payload);
+    assert_eq!(Status::from_u32(got.status), want);
+    assert!(values.is_empty());
+    seen.borrow_mut().insert(got.status, 1);
+    // A set-payload request of a negative mass: refused by the model, or not offered.
+    let header = RequestHeader {
+        operation: 7,
+        count: 1,
+        dof: 7,
+        request_id: 78,
+        ..RequestHeader::default()
+    };
+    let payload = [0.0, -1.0, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.01, 0.0, 0.01];
+    let want = expected_status(&header, &payload, links, MAX_BATCH, set_payload_offered);
+    let (got, _) = send(header, &payload);
+    assert_eq!(Status::from_u32(got.status), want);
+    seen.borrow_mut().insert(got.status, 1);
     // The cases reached every status a client can cause here.
     let seen = seen.into_inner();
+    let set_payload_status = if set_payload_offered {
+        Status::InvalidPayload
+    } else {
+        Status::Unsupported
+    };
     for status in [
         Status::Ok,
         Status::DofMismatch,
@@ -1459,6 +1495,7 @@ fn hostile_requests_get_the_prescribed_status(
         Status::UnknownLink,
         Status::InvalidLoads,
         Status::InvalidQuery,
+        set_payload_status,
     ] {
         assert!(
             seen.contains_key(&(status as u32)),

@@ -92,6 +92,56 @@ fn one_server_over_zenoh_gives_the_reference_rows() {
     let tau: Vec<f64> = serde_json::from_value(value["tau"].clone()).unwrap();
     assert!(relative_error(&tau, &rows(&data, "g")[0]) <= 1e-9);
 
+    // Kinematics and loads: the same answers over Zenoh as over shared memory.
+    let q = q.join(",");
+    for args in [
+        vec!["frames", "--links", "panda_link7,panda_hand"],
+        vec!["jacobian", "--link", "panda_hand", "--reference", "world"],
+        vec!["com"],
+        vec![
+            "rnea",
+            "--wrench",
+            "panda_hand:0,0,-10,0,0.1,0",
+            "--friction",
+            "off",
+        ],
+    ] {
+        let mut args: Vec<&str> = args;
+        args.extend(["--model", "panda", "--q", &q, "--json"]);
+        let local = server.torquectl(&args, None);
+        let zenoh_args: Vec<&str> = ["--zenoh", zenoh.as_str()]
+            .into_iter()
+            .chain(args.iter().copied())
+            .collect();
+        let remote = server.torquectl(&zenoh_args, None);
+        assert!(
+            local.status.success() && remote.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&remote.stderr)
+        );
+        let (local, remote): (Value, Value) = (
+            serde_json::from_slice(&local.stdout).unwrap(),
+            serde_json::from_slice(&remote.stdout).unwrap(),
+        );
+        assert_eq!(local, remote, "{args:?}");
+    }
+    let out = server.torquectl(
+        &[
+            "--zenoh",
+            &zenoh,
+            "payload",
+            "--model",
+            "panda",
+            "--link",
+            "panda_hand",
+            "--mass",
+            "1",
+        ],
+        None,
+    );
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not offered over --zenoh"));
+
     // The library: single calls of every operation.
     let client = ZenohClient::connect_with(
         std::slice::from_ref(&zenoh),

@@ -86,7 +86,7 @@ pub enum KinematicsQuery {
 }
 
 impl KinematicsQuery {
-    fn operation(&self) -> Operation {
+    pub(crate) fn operation(&self) -> Operation {
         match self {
             KinematicsQuery::Frames(_) => Operation::Frames,
             KinematicsQuery::Jacobian { .. } => Operation::Jacobian,
@@ -94,7 +94,7 @@ impl KinematicsQuery {
         }
     }
 
-    fn links(&self) -> &[usize] {
+    pub(crate) fn links(&self) -> &[usize] {
         match self {
             KinematicsQuery::Frames(links) => links,
             KinematicsQuery::Jacobian { link, .. } => std::slice::from_ref(link),

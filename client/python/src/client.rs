@@ -19,8 +19,8 @@ use crate::model::Model;
 ///
 /// ``zenoh=["tcp/HOST:PORT", ...]`` asks the servers of a Zenoh fleet on other hosts
 /// (``torqued serve --zenoh-listen ...``; ``fleet``: their ``--zenoh-fleet``) instead of the
-/// local instance: the dynamics calls (one configuration or batches, which are split across
-/// every server of the model) without loads, kinematics, payloads or zero-copy batches.
+/// local instance: the same calls (one configuration or batches, which are split across every
+/// server of the model, loads and kinematics included), but payloads and zero-copy batches.
 #[pyclass(frozen, module = "torqued")]
 pub struct Client {
     target: Target,

@@ -69,14 +69,10 @@ impl Model {
         let (target, name) = (&self.target, self.info.name.as_str());
         let result = match &target.zenoh {
             Some(zenoh) => {
-                if loads.as_ref().is_some_and(|l| {
-                    !l.wrenches.is_empty() || l.friction != Friction::ServerDefault
-                }) {
-                    return Err(over_zenoh_unsupported("wrenches and friction switches"));
-                }
+                let loads = loads.unwrap_or_default();
                 py.allow_threads(|| {
                     with_zenoh_model(zenoh, target.options, name, |model| {
-                        run_over_zenoh(model, op, &fields, batch.unwrap_or(1))
+                        run_over_zenoh(model, op, &fields, batch.unwrap_or(1), &loads)
                     })
                 })
             }
@@ -141,6 +137,7 @@ fn run_over_zenoh(
     op: Operation,
     fields: &[&[f64]],
     count: usize,
+    loads: &Loads,
 ) -> Result<Vec<f64>, ClientError> {
     let widths: Vec<usize> = fields.iter().map(|f| f.len() / count.max(1)).collect();
     let stride: usize = widths.iter().sum();
@@ -151,7 +148,7 @@ fn run_over_zenoh(
         }
     }
     let mut out = vec![0.0; count * op.output_stride(model.dof())];
-    model.evaluate(op, &inputs, &mut out)?;
+    model.evaluate_with(op, &inputs, loads, &mut out)?;
     Ok(out)
 }
 
@@ -170,12 +167,28 @@ impl Model {
         q: &Bound<'_, PyAny>,
         call: &KinematicsCall,
     ) -> PyResult<(Vec<f64>, Option<usize>)> {
-        self.local_only("kinematics (frames, Jacobians, the centre of mass)")?;
         let array = float_array(py, q, "q")?;
         let batch = configurations(&shape(&array), self.info.nq, "q")
             .map_err(|e| self.explain_layout(py, e))?;
         let q = values(&array);
         let (target, name) = (&self.target, self.info.name.as_str());
+        if let Some(zenoh) = &target.zenoh {
+            let result = py.allow_threads(|| {
+                with_zenoh_model(zenoh, target.options, name, |model| {
+                    let query = match call {
+                        KinematicsCall::Frame(link) => model.frames_query(&[link.as_str()])?,
+                        KinematicsCall::Jacobian(link, reference) => {
+                            model.jacobian_query(link, *reference)?
+                        }
+                        KinematicsCall::CenterOfMass => KinematicsQuery::CenterOfMass,
+                    };
+                    let mut out = vec![0.0; batch.unwrap_or(1) * query.output_stride(model.dof())];
+                    model.kinematics(&query, q, &mut out)?;
+                    Ok(out)
+                })
+            });
+            return Ok((result.map_err(|e| to_py(py, e))?, batch));
+        }
         let result = py.allow_threads(|| {
             with_handle(target, name, |handle| {
                 let query = match call {

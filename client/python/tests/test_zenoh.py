@@ -44,11 +44,32 @@ def test_pinocchio_values_over_zenoh_split_across_two_servers(two_zenoh_servers)
     np.testing.assert_allclose(M, np.array(samples["M"]), rtol=1e-9, atol=1e-9)
 
 
+def test_kinematics_and_loads_over_zenoh_equal_the_local_server(two_zenoh_servers):
+    remote = torqued.Client(zenoh=two_zenoh_servers, start_wait=10.0).model("panda")
+    local_server = Server("panda").start()
+    try:
+        local = torqued.Client(instance=local_server.instance).model("panda")
+        q = np.linspace(-1.0, 1.0, 7 * 5).reshape(5, 7)
+        R, p = remote.frame_placement(q, "panda_hand")
+        R0, p0 = local.frame_placement(q, "panda_hand")
+        np.testing.assert_allclose(R, R0, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(p, p0, rtol=1e-12, atol=1e-12)
+        J, J0 = remote.jacobian(q, "panda_hand"), local.jacobian(q, "panda_hand")
+        np.testing.assert_allclose(J, J0, atol=1e-12)
+        np.testing.assert_allclose(remote.com(q), local.com(q), atol=1e-12)
+        wrenches = {"panda_hand": [0.0, 0.0, -10.0, 0.0, 0.1, 0.0]}
+        np.testing.assert_allclose(
+            remote.rnea(q, q, q, wrenches=wrenches), local.rnea(q, q, q, wrenches=wrenches), atol=1e-10
+        )
+    finally:
+        local_server.stop()
+
+
 def test_what_zenoh_does_not_offer_is_refused_by_name(two_zenoh_servers):
     panda = torqued.Client(zenoh=two_zenoh_servers, start_wait=10.0).model("panda")
     with pytest.raises(NotImplementedError, match="payloads"):
         panda.set_payload("panda_hand", 1.0)
-    with pytest.raises(NotImplementedError, match="kinematics"):
-        panda.frame_placement(np.zeros(7), "panda_hand")
+    with pytest.raises(NotImplementedError, match="zero-copy"):
+        panda.batch("rnea", 4)
     with pytest.raises(ValueError, match="endpoint"):
         torqued.Client(zenoh=[])

@@ -37,8 +37,8 @@ pub struct Cli {
     /// Ask the servers of a Zenoh fleet on other hosts (`torqued serve --zenoh-listen …`)
     /// through this endpoint (repeatable, e.g. `tcp/10.0.0.2:7447`) instead of the local
     /// server over shared memory: batches are split across every server of the model, in
-    /// proportion to their workers, and a share whose server dies goes to the others. Over
-    /// Zenoh: models, wait, rnea, gravity, mass-matrix, nle, forward and eval (dynamics)
+    /// proportion to their workers, and a share whose server dies goes to the others. Every
+    /// subcommand but payload and bench works over Zenoh
     #[arg(long, global = true, value_name = "ENDPOINT")]
     pub zenoh: Vec<String>,
     /// The Zenoh fleet to ask (the servers' --zenoh-fleet)
@@ -577,6 +577,77 @@ fn print_values_of(
     }
 }
 
+/// The names of q̇'s entries: a free-flyer's six, then the joints.
+fn dof_names_of(info: &torqued_client::CatalogModel) -> Vec<String> {
+    let base = info.dof - info.joints.len();
+    torqued_shared::protocol::FREE_FLYER_DOF_NAMES[..base.min(6)]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(info.joints.iter().map(|j| j.name.clone()))
+        .collect()
+}
+
+/// Prints the placements of `links` (12 values each: R row-major, p).
+fn print_frames(info: &torqued_client::CatalogModel, links: &[&str], out: &[f64], json: bool) {
+    if json {
+        let what = KinematicsOutput::Frames(links);
+        crate::out!("{}", format_kinematics(&info.name, what, info.dof, out));
+    } else {
+        for (link, values) in links.iter().zip(out.chunks(12)) {
+            crate::out!("{link}: p = {} m", row_text(&values[9..]));
+            for row in values[..9].chunks(3) {
+                crate::out!("  R  {}", row_text(row));
+            }
+        }
+    }
+}
+
+/// Prints a frame Jacobian (6 × dof).
+fn print_jacobian(
+    info: &torqued_client::CatalogModel,
+    link: &str,
+    reference: Reference,
+    jacobian: &[f64],
+    json: bool,
+) {
+    let n = info.dof;
+    if json {
+        let what = KinematicsOutput::Jacobian {
+            link,
+            reference: reference.name(),
+        };
+        crate::out!("{}", format_kinematics(&info.name, what, n, jacobian));
+    } else {
+        crate::out!(
+            "J of {link} ({}), columns in dof order ({}):",
+            reference.name(),
+            dof_names_of(info).join(", ")
+        );
+        let rows = ["vx", "vy", "vz", "wx", "wy", "wz"];
+        for (name, row) in rows.iter().zip(jacobian.chunks(n.max(1))) {
+            crate::out!("  {name}  {}", row_text(row));
+        }
+    }
+}
+
+/// Prints the centre of mass and its Jacobian (3 + 3 × dof values).
+fn print_com(info: &torqued_client::CatalogModel, values: &[f64], json: bool) {
+    let n = info.dof;
+    if json {
+        let what = KinematicsOutput::CenterOfMass;
+        crate::out!("{}", format_kinematics(&info.name, what, n, values));
+    } else {
+        crate::out!("com = {} m", row_text(&values[..3]));
+        crate::out!(
+            "Jcom, columns in dof order ({}):",
+            dof_names_of(info).join(", ")
+        );
+        for (name, row) in ["x", "y", "z"].iter().zip(values[3..].chunks(n.max(1))) {
+            crate::out!("  {name}  {}", row_text(row));
+        }
+    }
+}
+
 /// Values on one line, 6 significant digits each.
 fn row_text(values: &[f64]) -> String {
     let cells: Vec<String> = values.iter().map(|v| format!("{v:>12.6}")).collect();
@@ -585,28 +656,69 @@ fn row_text(values: &[f64]) -> String {
 
 /// The kinematics query of `eval --op frames|jacobian|com` (`None` for the dynamics).
 fn eval_query(
-    model: &torqued_client::ModelHandle,
+    info: &torqued_client::CatalogModel,
     args: &EvalFiles,
 ) -> anyhow::Result<Option<KinematicsQuery>> {
+    let index = |link: &str| -> anyhow::Result<usize> {
+        info.links.iter().position(|l| l == link).ok_or_else(|| {
+            torqued_client::ClientError::UnknownLink {
+                model: info.name.clone(),
+                link: link.to_string(),
+                links: info.links.join(", "),
+            }
+            .into()
+        })
+    };
     Ok(Some(match args.op {
         EvalOp::Frames => {
             anyhow::ensure!(
                 !args.links.is_empty(),
                 "--op frames needs --links LINK,.. (the links whose placements to compute)"
             );
-            let links: Vec<&str> = args.links.iter().map(String::as_str).collect();
-            model.frames_query(&links)?
+            let links = args
+                .links
+                .iter()
+                .map(|l| index(l))
+                .collect::<Result<_, _>>()?;
+            KinematicsQuery::Frames(links)
         }
         EvalOp::Jacobian => {
             let link = args
                 .link
                 .as_deref()
                 .ok_or_else(|| anyhow::anyhow!("--op jacobian needs --link LINK"))?;
-            model.jacobian_query(link, args.reference.into())?
+            KinematicsQuery::Jacobian {
+                link: index(link)?,
+                reference: args.reference.into(),
+            }
         }
         EvalOp::Com => KinematicsQuery::CenterOfMass,
         _ => return Ok(None),
     }))
+}
+
+/// Writes the answer to an `eval --op frames|jacobian|com` (`values`: the query's output per
+/// configuration) to `--output`.
+fn write_kinematics_eval(
+    info: &torqued_client::CatalogModel,
+    query: &KinematicsQuery,
+    args: &EvalFiles,
+    values: &[f64],
+) -> anyhow::Result<()> {
+    let names: Vec<&str>;
+    let what = match query {
+        KinematicsQuery::Frames(_) => {
+            names = args.links.iter().map(String::as_str).collect();
+            KinematicsOutput::Frames(&names)
+        }
+        KinematicsQuery::Jacobian { reference, .. } => KinematicsOutput::Jacobian {
+            link: args.link.as_deref().unwrap_or(""),
+            reference: reference.name(),
+        },
+        KinematicsQuery::CenterOfMass => KinematicsOutput::CenterOfMass,
+    };
+    let out = format_kinematics(&info.name, what, info.dof, values);
+    write_output(&args.output, &out).with_context(|| format!("cannot write {}", args.output))
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -836,20 +948,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let query = model.frames_query(&links)?;
             let mut out = vec![0.0; query.output_stride(model.dof())];
             model.kinematics(&query, &args.at.q.0, &mut out)?;
-            if args.json {
-                let what = KinematicsOutput::Frames(&links);
-                crate::out!(
-                    "{}",
-                    format_kinematics(model.name(), what, model.dof(), &out)
-                );
-            } else {
-                for (link, values) in links.iter().zip(out.chunks(12)) {
-                    crate::out!("{link}: p = {} m", row_text(&values[9..]));
-                    for row in values[..9].chunks(3) {
-                        crate::out!("  R  {}", row_text(row));
-                    }
-                }
-            }
+            print_frames(model.info(), &links, &out, args.json);
         }
         Command::Jacobian(args) => {
             let client = connect(&cli)?;
@@ -858,24 +957,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let reference = Reference::from(args.reference);
             let mut jacobian = vec![0.0; 6 * n];
             model.jacobian(&args.at.q.0, &args.link, reference, &mut jacobian)?;
-            if args.json {
-                let what = KinematicsOutput::Jacobian {
-                    link: &args.link,
-                    reference: reference.name(),
-                };
-                crate::out!("{}", format_kinematics(model.name(), what, n, &jacobian));
-            } else {
-                crate::out!(
-                    "J of {} ({}), columns in dof order ({}):",
-                    args.link,
-                    reference.name(),
-                    model.dof_names().join(", ")
-                );
-                let rows = ["vx", "vy", "vz", "wx", "wy", "wz"];
-                for (name, row) in rows.iter().zip(jacobian.chunks(n.max(1))) {
-                    crate::out!("  {name}  {}", row_text(row));
-                }
-            }
+            print_jacobian(model.info(), &args.link, reference, &jacobian, args.json);
         }
         Command::Com(args) => {
             let client = connect(&cli)?;
@@ -883,20 +965,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let n = model.dof();
             let (mut com, mut jacobian) = (vec![0.0; 3], vec![0.0; 3 * n]);
             model.center_of_mass(&args.at.q.0, &mut com, &mut jacobian)?;
-            if args.json {
-                let values = [com, jacobian].concat();
-                let what = KinematicsOutput::CenterOfMass;
-                crate::out!("{}", format_kinematics(model.name(), what, n, &values));
-            } else {
-                crate::out!("com = {} m", row_text(&com));
-                crate::out!(
-                    "Jcom, columns in dof order ({}):",
-                    model.dof_names().join(", ")
-                );
-                for (name, row) in ["x", "y", "z"].iter().zip(jacobian.chunks(n.max(1))) {
-                    crate::out!("  {name}  {}", row_text(row));
-                }
-            }
+            print_com(model.info(), &[com, jacobian].concat(), args.json);
         }
         Command::Eval(EvalArgs { model, files: args }) => {
             let text =
@@ -906,7 +975,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let n = model.dof();
             let joints: Vec<&str> = model.joint_names().collect();
             let root_joint: RootJoint = model.root_joint().parse().map_err(anyhow::Error::msg)?;
-            if let Some(query) = eval_query(&model, args)? {
+            if let Some(query) = eval_query(model.info(), args)? {
                 // Kinematics reads q only, as gravity does.
                 let op = Operation::Gravity;
                 let batch =
@@ -914,22 +983,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 let mut request = model.kinematics_batch(&query, batch.count)?;
                 batch.write_wire(op, model.nq(), n, request.values_mut());
                 let response = request.send()?;
-                let names: Vec<&str>;
-                let what = match &query {
-                    KinematicsQuery::Frames(_) => {
-                        names = args.links.iter().map(String::as_str).collect();
-                        KinematicsOutput::Frames(&names)
-                    }
-                    KinematicsQuery::Jacobian { reference, .. } => KinematicsOutput::Jacobian {
-                        link: args.link.as_deref().unwrap_or(""),
-                        reference: reference.name(),
-                    },
-                    KinematicsQuery::CenterOfMass => KinematicsOutput::CenterOfMass,
-                };
-                let out = format_kinematics(model.name(), what, n, response.as_slice());
-                write_output(&args.output, &out)
-                    .with_context(|| format!("cannot write {}", args.output))?;
-                return Ok(());
+                return write_kinematics_eval(model.info(), &query, args, response.as_slice());
             }
             let op = args.op.dynamics().expect("a dynamics operation");
             let batch = parse_batch(&text, op, &joints, root_joint).map_err(anyhow::Error::msg)?;

@@ -1,17 +1,18 @@
 //! The subcommands with `--zenoh ENDPOINT`: the same requests to a fleet of servers on other
 //! hosts (`torqued serve --zenoh-listen …`), batches split across every server of the model.
-//! Over Zenoh: `models`, `wait`, `rnea`, `gravity`, `mass-matrix`, `nle`, `forward` and `eval`
-//! of the dynamics; the others (wrenches, friction switches, payloads, kinematics, benchmarks)
-//! say that they need the local server.
+//! Over Zenoh: `models`, `wait`, `rnea`, `gravity`, `mass-matrix`, `nle`, `forward` (with
+//! wrenches and friction switches), `frames`, `jacobian`, `com` and `eval`; `payload` and
+//! `bench` say that they need the local server.
 
 use anyhow::Context;
-use torqued_client::{Operation as WireOperation, ZenohClient, ZenohModel};
+use torqued_client::{
+    KinematicsQuery, Operation as WireOperation, Reference, ZenohClient, ZenohModel,
+};
 use torqued_dynamics::batch_json::{format_output, parse_batch, read_input, write_output};
 use torqued_dynamics::model::RootJoint;
+use torqued_dynamics::Operation;
 
-use super::{
-    options, or_zeros, print_values_of, wire_operation, Cli, Command, FrictionArg, LoadArgs,
-};
+use super::{options, or_zeros, print_values_of, wire_operation, Cli, Command};
 
 /// Runs `cli.command` over Zenoh through `cli.zenoh`.
 pub fn run(cli: &Cli) -> anyhow::Result<()> {
@@ -69,15 +70,22 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
             }
         }
         Command::Rnea(args) => {
-            local_loads_only(&args.loads)?;
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
             let n = model.dof();
             let mut tau = vec![0.0; n];
-            model.inverse_dynamics(
-                &args.at.q.0,
-                &or_zeros(&args.velocities.qd, n),
-                &or_zeros(&args.qdd, n),
+            let config = one_configuration(
+                &model,
+                &[
+                    ("q", &args.at.q.0),
+                    ("qd", &or_zeros(&args.velocities.qd, n)),
+                    ("qdd", &or_zeros(&args.qdd, n)),
+                ],
+            )?;
+            model.evaluate_with(
+                WireOperation::InverseDynamics,
+                &config,
+                &args.loads.loads(),
                 &mut tau,
             )?;
             print_values_of(model.info(), model.model_version(), "tau", &tau, args.json);
@@ -110,32 +118,76 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
             }
         }
         Command::Nle(args) => {
-            local_loads_only(&args.loads)?;
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
             let n = model.dof();
             let mut tau = vec![0.0; n];
-            model.nonlinear_effects(&args.at.q.0, &or_zeros(&args.velocities.qd, n), &mut tau)?;
+            let config = one_configuration(
+                &model,
+                &[
+                    ("q", &args.at.q.0),
+                    ("qd", &or_zeros(&args.velocities.qd, n)),
+                ],
+            )?;
+            model.evaluate_with(
+                WireOperation::NonlinearEffects,
+                &config,
+                &args.loads.loads(),
+                &mut tau,
+            )?;
             print_values_of(model.info(), model.model_version(), "tau", &tau, args.json);
         }
         Command::Forward(args) => {
-            local_loads_only(&args.loads)?;
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
             let n = model.dof();
             let mut qdd = vec![0.0; n];
-            model.forward_dynamics(
-                &args.at.q.0,
-                &or_zeros(&args.velocities.qd, n),
-                &or_zeros(&args.tau, n),
+            let config = one_configuration(
+                &model,
+                &[
+                    ("q", &args.at.q.0),
+                    ("qd", &or_zeros(&args.velocities.qd, n)),
+                    ("tau", &or_zeros(&args.tau, n)),
+                ],
+            )?;
+            model.evaluate_with(
+                WireOperation::ForwardDynamics,
+                &config,
+                &args.loads.loads(),
                 &mut qdd,
             )?;
             print_values_of(model.info(), model.model_version(), "qdd", &qdd, args.json);
         }
+        Command::Frames(args) => {
+            let client = connect(None)?;
+            let model = open(&client, &args.at.model)?;
+            let links: Vec<&str> = args.links.iter().map(String::as_str).collect();
+            let query = model.frames_query(&links)?;
+            let mut out = vec![0.0; query.output_stride(model.dof())];
+            one_configuration(&model, &[("q", &args.at.q.0)])?;
+            model.kinematics(&query, &args.at.q.0, &mut out)?;
+            super::print_frames(model.info(), &links, &out, args.json);
+        }
+        Command::Jacobian(args) => {
+            let client = connect(None)?;
+            let model = open(&client, &args.at.model)?;
+            let reference = Reference::from(args.reference);
+            let query = model.jacobian_query(&args.link, reference)?;
+            let mut jacobian = vec![0.0; query.output_stride(model.dof())];
+            one_configuration(&model, &[("q", &args.at.q.0)])?;
+            model.kinematics(&query, &args.at.q.0, &mut jacobian)?;
+            super::print_jacobian(model.info(), &args.link, reference, &jacobian, args.json);
+        }
+        Command::Com(args) => {
+            let client = connect(None)?;
+            let model = open(&client, &args.at.model)?;
+            let query = KinematicsQuery::CenterOfMass;
+            let mut values = vec![0.0; query.output_stride(model.dof())];
+            one_configuration(&model, &[("q", &args.at.q.0)])?;
+            model.kinematics(&query, &args.at.q.0, &mut values)?;
+            super::print_com(model.info(), &values, args.json);
+        }
         Command::Eval(super::EvalArgs { model, files: args }) => {
-            let Some(op) = args.op.dynamics() else {
-                anyhow::bail!("eval --op frames|jacobian|com is not offered over --zenoh yet: ask the local server");
-            };
             let text =
                 read_input(&args.input).with_context(|| format!("cannot read {}", args.input))?;
             let client = connect(None)?;
@@ -143,6 +195,18 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
             let (n, nq) = (model.dof(), model.nq());
             let joints: Vec<&str> = model.joint_names().collect();
             let root_joint: RootJoint = model.root_joint().parse().map_err(anyhow::Error::msg)?;
+            if let Some(query) = super::eval_query(model.info(), args)? {
+                // Kinematics reads q only, as gravity does.
+                let op = Operation::Gravity;
+                let batch =
+                    parse_batch(&text, op, &joints, root_joint).map_err(anyhow::Error::msg)?;
+                let mut qs = vec![0.0; batch.count * nq];
+                batch.write_wire(op, nq, n, &mut qs);
+                let mut values = vec![0.0; batch.count * query.output_stride(n)];
+                model.kinematics(&query, &qs, &mut values)?;
+                return super::write_kinematics_eval(model.info(), &query, args, &values);
+            }
+            let op = args.op.dynamics().expect("a dynamics operation");
             let batch = parse_batch(&text, op, &joints, root_joint).map_err(anyhow::Error::msg)?;
             let wire: WireOperation = wire_operation(op);
             let mut inputs = vec![0.0; batch.count * op.input_stride(nq, n)];
@@ -160,22 +224,43 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
             write_output(&args.output, &out)
                 .with_context(|| format!("cannot write {}", args.output))?;
         }
-        _ => anyhow::bail!(
-            "this subcommand is not offered over --zenoh: over Zenoh torquectl has models, wait, \
-             rnea, gravity, mass-matrix, nle, forward and eval (dynamics); ask the local server \
-             (without --zenoh) for the others"
+        Command::Payload(_) => anyhow::bail!(
+            "payload is not offered over --zenoh: a payload belongs to a client handle of the \
+             local server (torquectl payload without --zenoh, on a server with \
+             --shared-payloads)"
         ),
+        Command::Bench(_) => anyhow::bail!(
+            "bench is not offered over --zenoh: bench/zenoh.sh measures Zenoh against iceoryx2"
+        ),
+        Command::Completions { .. } => unreachable!("answered without a connection"),
     }
     Ok(())
 }
 
-/// Wrenches and friction switches do not travel over Zenoh yet.
-fn local_loads_only(loads: &LoadArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        loads.wrench.is_empty() && loads.friction == FrictionArg::Default,
-        "--wrench and --friction are not offered over --zenoh yet: ask the local server"
-    );
-    Ok(())
+/// One configuration's fields after one another, each checked for its length (q: nq, the
+/// others dof).
+fn one_configuration(model: &ZenohModel, fields: &[(&str, &[f64])]) -> anyhow::Result<Vec<f64>> {
+    let mut config = Vec::new();
+    for &(field, values) in fields {
+        let expected = if field == "q" {
+            model.nq()
+        } else {
+            model.dof()
+        };
+        anyhow::ensure!(
+            values.len() == expected,
+            "{field} has {} values, model '{}' needs {expected}{}",
+            values.len(),
+            model.name(),
+            if field == "q" && model.root_joint() == "free-flyer" {
+                " (it floats: q is the base's [x, y, z, qx, qy, qz, qw] then the joints)"
+            } else {
+                ""
+            }
+        );
+        config.extend_from_slice(values);
+    }
+    Ok(config)
 }
 
 /// Every model name the fleet serves, once.

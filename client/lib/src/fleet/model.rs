@@ -9,13 +9,15 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use torqued_shared::catalog::CatalogModel;
-use torqued_shared::protocol::{Operation, RequestHeader, ResponseHeader, Status};
+use torqued_shared::protocol::{Operation, RequestHeader, ResponseHeader, Status, WRENCH_VALUES};
 use torqued_shared::zenoh_wire::append_le_bytes;
 
 use super::share::{Event, Share};
 use super::split::shares;
 use super::Fleet;
 use crate::error::ClientError;
+use crate::kinematics::{KinematicsQuery, Reference};
+use crate::loads::Loads;
 
 /// Fewest configurations worth a server of their own: below it a batch goes to fewer servers
 /// (a round trip costs more than evaluating a few configurations).
@@ -249,10 +251,108 @@ impl ZenohModel {
         inputs: &[f64],
         out: &mut [f64],
     ) -> Result<(), ClientError> {
-        let (nq, dof) = (self.nq(), self.dof());
-        let stride = operation.input_stride(self.info.shape()).unwrap_or(nq);
-        let out_stride = operation.output_stride(dof);
-        if operation == Operation::SetPayload || stride == 0 {
+        self.evaluate_with(operation, inputs, &Loads::default(), out)
+    }
+
+    /// [`ZenohModel::evaluate`] with the external wrenches and friction switch of `loads`
+    /// (inverse dynamics, nonlinear effects, forward dynamics), applied to every configuration.
+    pub fn evaluate_with(
+        &self,
+        operation: Operation,
+        inputs: &[f64],
+        loads: &Loads,
+        out: &mut [f64],
+    ) -> Result<(), ClientError> {
+        let stride = operation
+            .input_stride(self.info.shape())
+            .unwrap_or(self.nq());
+        let mut tail = Vec::with_capacity(loads.wrenches.len() * WRENCH_VALUES);
+        for wrench in &loads.wrenches {
+            tail.push(self.link_index(&wrench.link)? as f64);
+            tail.extend(wrench.force);
+            tail.extend(wrench.moment);
+        }
+        let header = RequestHeader {
+            operation: operation as u32,
+            friction: loads.friction_code(),
+            wrench_count: loads.wrenches.len() as u32,
+            ..RequestHeader::default()
+        };
+        let out_stride = operation.output_stride(self.dof());
+        self.evaluate_request(header, inputs, stride, &tail, out_stride, out)
+    }
+
+    /// `query` at every configuration q of `qs` (nq values each) into `out`
+    /// (`query.output_stride(dof)` values per configuration).
+    pub fn kinematics(
+        &self,
+        query: &KinematicsQuery,
+        qs: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ClientError> {
+        let links: Vec<f64> = query.links().iter().map(|&l| l as f64).collect();
+        let header = RequestHeader {
+            operation: query.operation() as u32,
+            links: links.len() as u32,
+            reference: match query {
+                KinematicsQuery::Jacobian { reference, .. } => reference.code(),
+                _ => RequestHeader::default().reference,
+            },
+            ..RequestHeader::default()
+        };
+        let out_stride = query.output_stride(self.dof());
+        self.evaluate_request(header, qs, self.nq(), &links, out_stride, out)
+    }
+
+    /// The query for frames of these links (names of the catalog's `links`).
+    pub fn frames_query(&self, links: &[&str]) -> Result<KinematicsQuery, ClientError> {
+        links
+            .iter()
+            .map(|l| self.link_index(l))
+            .collect::<Result<_, _>>()
+            .map(KinematicsQuery::Frames)
+    }
+
+    /// The query for the frame Jacobian of `link` in `reference`.
+    pub fn jacobian_query(
+        &self,
+        link: &str,
+        reference: Reference,
+    ) -> Result<KinematicsQuery, ClientError> {
+        Ok(KinematicsQuery::Jacobian {
+            link: self.link_index(link)?,
+            reference,
+        })
+    }
+
+    /// A link's index in the catalog's `links` (an unknown name is an error that lists them).
+    pub fn link_index(&self, link: &str) -> Result<usize, ClientError> {
+        self.info
+            .links
+            .iter()
+            .position(|l| l == link)
+            .ok_or_else(|| ClientError::UnknownLink {
+                model: self.info.name.clone(),
+                link: link.to_string(),
+                links: self.info.links.join(", "),
+            })
+    }
+
+    /// Sends `inputs` (configurations of `stride` values) under `header` (its operation and
+    /// loads or query; count, dof and id are set per share), `tail` after each share's
+    /// configurations, and writes each share's `out_stride` values per configuration into its
+    /// place in `out`.
+    fn evaluate_request(
+        &self,
+        template: RequestHeader,
+        inputs: &[f64],
+        stride: usize,
+        tail: &[f64],
+        out_stride: usize,
+        out: &mut [f64],
+    ) -> Result<(), ClientError> {
+        let dof = self.dof();
+        if template.operation == Operation::SetPayload as u32 || stride == 0 {
             return Err(ClientError::Transport(
                 "set-payload is not offered over Zenoh (a payload belongs to a client handle)"
                     .to_string(),
@@ -308,15 +408,15 @@ impl ZenohModel {
                         for (server, share) in self.split(range, &candidates, max_batch) {
                             let request_id = self.fleet.next_request_id();
                             let header = RequestHeader {
-                                operation: operation as u32,
                                 count: share.len() as u32,
                                 dof: dof as u32,
                                 request_id,
-                                ..RequestHeader::default()
+                                ..template
                             };
                             let values = &inputs[share.start * stride..share.end * stride];
-                            let mut bytes = Vec::with_capacity(values.len() * 8);
+                            let mut bytes = Vec::with_capacity((values.len() + tail.len()) * 8);
                             append_le_bytes(&mut bytes, values);
+                            append_le_bytes(&mut bytes, tail);
                             let id = next_share;
                             next_share += 1;
                             match self.fleet.send_share(
