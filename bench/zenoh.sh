@@ -18,13 +18,17 @@ example="$bin/examples/zenoh_vs_iceoryx2"
 [ -x "$example" ] || { echo "$example is missing: cargo build --profile ci -p torqued-client --features zenoh --example zenoh_vs_iceoryx2" >&2; exit 1; }
 [ -s "$out" ] || echo "{\"date\": \"$(date -u +%F)\", \"commit\": \"$(git rev-parse --short HEAD)\", \"machine\": \"$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')\", \"cores\": $(nproc), \"workers_per_server\": $workers}" > "$out"
 free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+# The servers do not meet each other (no gossip, no multicast): a client given one endpoint uses
+# one server.
+config=$(mktemp --suffix .json5)
+echo '{ mode: "peer", scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }' > "$config"
 servers=()
 endpoints=()
 trap 'kill -TERM "${servers[@]}" 2>/dev/null || true' EXIT
 for k in 1 2 3; do
   port=$(free_port)
   "$bin/torqued" --instance "bench_zenoh_$$_$k" serve --model panda --workers "$workers" \
-    --zenoh-listen "tcp/127.0.0.1:$port" > /dev/null 2>&1 &
+    --zenoh-listen "tcp/127.0.0.1:$port" --zenoh-config "$config" > /dev/null 2>&1 &
   servers+=($!)
   endpoints+=("tcp/127.0.0.1:$port")
 done
@@ -45,5 +49,6 @@ for n in sorted({r["zenoh_servers"] for r in rows}):
     print(f"{n} server(s), {len(sel)} rounds: round trip p50 iceoryx2 {med('iceoryx2_p50_us'):.1f} us,"
           f" zenoh {med('zenoh_p50_us'):.1f} us (p99 {med('iceoryx2_p99_us'):.1f} / {med('zenoh_p99_us'):.1f});"
           f" batches of 4096: iceoryx2 {med('iceoryx2_configs_per_s'):.0f}/s, zenoh {med('zenoh_configs_per_s'):.0f}/s"
-          f" ({med('zenoh_configs_per_s') / med('iceoryx2_configs_per_s'):.2f} of iceoryx2)")
+          f" ({med('zenoh_configs_per_s') / med('iceoryx2_configs_per_s'):.2f} of iceoryx2);"
+          f" bare Zenoh queryable, same bytes: {med('floor_single_p50_us'):.1f} us one, {med('floor_batch_p50_us'):.0f} us a batch")
 PY

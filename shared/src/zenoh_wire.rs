@@ -220,6 +220,24 @@ pub fn append_le_bytes(bytes: &mut Vec<u8>, values: &[f64]) {
     }
 }
 
+/// The values of [`values_to_le_bytes`] read from `reader`, which holds `len` bytes (a Zenoh
+/// payload, fragmented or not): one copy on a little-endian host. `None` when `len` is not a
+/// multiple of 8 or the reader ends early.
+pub fn read_values(len: usize, reader: &mut impl std::io::Read) -> Option<Vec<f64>> {
+    if !len.is_multiple_of(8) {
+        return None;
+    }
+    let mut values = vec![0.0f64; len / 8];
+    let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut values);
+    reader.read_exact(bytes).ok()?;
+    if cfg!(target_endian = "big") {
+        for v in &mut values {
+            *v = f64::from_bits(u64::from_le(v.to_bits()));
+        }
+    }
+    Some(values)
+}
+
 /// The values of [`values_to_le_bytes`] (an aligned copy); `None` when the length is not a
 /// multiple of 8.
 pub fn values_from_le_bytes(bytes: &[u8]) -> Option<Vec<f64>> {
@@ -290,6 +308,11 @@ mod tests {
         assert_eq!(&bytes[8..16], &(-1.5f64).to_le_bytes());
         assert_eq!(values_from_le_bytes(&bytes).as_deref(), Some(&values[..]));
         assert_eq!(values_from_le_bytes(&bytes[1..]), None);
+        assert_eq!(
+            read_values(40, &mut &bytes[..]).as_deref(),
+            Some(&values[..])
+        );
+        assert_eq!(read_values(40, &mut &bytes[..32]), None);
     }
 
     #[test]

@@ -2,8 +2,11 @@
 //! from the same process in the same run: in each round, `--n` inverse-dynamics round trips
 //! over iceoryx2 then over Zenoh, then batches of `--batch` configurations back to back for
 //! `--seconds` over each. Over Zenoh the batch is split across every server of the endpoints
-//! given (`bench/zenoh.sh` runs it with one, two and three servers). One JSON line per round on
-//! stdout: p50/p99 in µs and configurations per second.
+//! given (`bench/zenoh.sh` runs it with one, two and three servers). The transport's own floor
+//! is measured beside them: a bare Zenoh queryable in this process, over its own TCP loopback
+//! connection, that answers each query at once with as many bytes as torqued would (no
+//! decoding, no computation). One JSON line per round on stdout: p50/p99 in µs,
+//! configurations per second, and the floor's round trips.
 //!
 //! ```sh
 //! torqued --instance bench serve --model panda --zenoh-listen tcp/127.0.0.1:7447 &
@@ -72,6 +75,95 @@ impl Args {
     }
 }
 
+/// A bare Zenoh queryable and a session that asks it, over TCP on loopback: the transport alone.
+struct Floor {
+    asker: zenoh::Session,
+    _queryable: zenoh::query::Queryable<()>,
+    _answerer: zenoh::Session,
+}
+
+impl Floor {
+    fn open() -> Result<Floor, Box<dyn std::error::Error>> {
+        use zenoh::Wait;
+        let port = std::net::TcpListener::bind("127.0.0.1:0")?
+            .local_addr()?
+            .port();
+        let endpoint = format!("[\"tcp/127.0.0.1:{port}\"]");
+        let config = |listen: bool| -> Result<zenoh::Config, Box<dyn std::error::Error>> {
+            let mut config = zenoh::Config::default();
+            config
+                .insert_json5("scouting/multicast/enabled", "false")
+                .map_err(|e| e.to_string())?;
+            config
+                .insert_json5("scouting/gossip/enabled", "false")
+                .map_err(|e| e.to_string())?;
+            if listen {
+                config
+                    .insert_json5("listen/endpoints", &endpoint)
+                    .map_err(|e| e.to_string())?;
+            } else {
+                config
+                    .insert_json5("listen/endpoints", "[]")
+                    .map_err(|e| e.to_string())?;
+                config
+                    .insert_json5("connect/endpoints", &endpoint)
+                    .map_err(|e| e.to_string())?;
+            }
+            Ok(config)
+        };
+        let answerer = zenoh::open(config(true)?)
+            .wait()
+            .map_err(|e| e.to_string())?;
+        // The answer's size travels in the query's attachment (8 bytes).
+        let queryable = answerer
+            .declare_queryable("floor")
+            .callback(|query| {
+                let len = query
+                    .attachment()
+                    .and_then(|a| a.to_bytes().as_ref().try_into().ok())
+                    .map(u64::from_le_bytes)
+                    .unwrap_or(0);
+                let _ = query
+                    .reply(query.key_expr().clone(), vec![0u8; len as usize])
+                    .wait();
+            })
+            .wait()
+            .map_err(|e| e.to_string())?;
+        let asker = zenoh::open(config(false)?)
+            .wait()
+            .map_err(|e| e.to_string())?;
+        std::thread::sleep(Duration::from_millis(300));
+        Ok(Floor {
+            asker,
+            _queryable: queryable,
+            _answerer: answerer,
+        })
+    }
+
+    /// The p50 round trip (µs) of `n` queries of `request` bytes answered with `answer` bytes.
+    fn round_trip_us(&self, request: usize, answer: usize, n: usize) -> f64 {
+        use zenoh::Wait;
+        let payload = vec![0u8; request];
+        let mut ns = Vec::with_capacity(n);
+        for i in 0..n + 20 {
+            let t0 = Instant::now();
+            let replies = self
+                .asker
+                .get("floor")
+                .payload(payload.clone())
+                .attachment((answer as u64).to_le_bytes().to_vec())
+                .wait();
+            if let Ok(replies) = replies {
+                let _ = replies.recv();
+            }
+            if i >= 20 {
+                ns.push(t0.elapsed().as_nanos() as u64);
+            }
+        }
+        percentiles(ns).0
+    }
+}
+
 /// p50 and p99 of round trips, in µs.
 fn percentiles(mut ns: Vec<u64>) -> (f64, f64) {
     ns.sort_unstable();
@@ -97,6 +189,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let local = local.model(&args.model)?;
     let fleet = ZenohClient::connect_with(&args.zenoh, "default", options)?;
     let remote = fleet.model(&args.model)?;
+    let floor = Floor::open()?;
     let (nq, dof) = (local.nq(), local.dof());
     let stride = nq + 2 * dof;
     let singles = configurations(1024, stride);
@@ -144,11 +237,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         })?;
         let zenoh_rate =
             throughput(&mut || remote.evaluate(Operation::InverseDynamics, &batch, &mut taus))?;
+        // The floor: the same bytes each way through a queryable that does nothing.
+        let single_floor = floor.round_trip_us(stride * 8, dof * 8, args.n);
+        let batch_floor = floor.round_trip_us(args.batch * stride * 8, args.batch * dof * 8, 200);
         println!(
             "{{\"round\": {round}, \"model\": \"{}\", \"zenoh_servers\": {servers}, \
              \"iceoryx2_p50_us\": {:.2}, \"iceoryx2_p99_us\": {:.2}, \"zenoh_p50_us\": {:.2}, \
              \"zenoh_p99_us\": {:.2}, \"batch\": {}, \"iceoryx2_configs_per_s\": {:.0}, \
-             \"zenoh_configs_per_s\": {:.0}}}",
+             \"zenoh_configs_per_s\": {:.0}, \"floor_single_p50_us\": {:.2}, \
+             \"floor_batch_p50_us\": {:.1}}}",
             args.model,
             iceoryx2.0,
             iceoryx2.1,
@@ -156,7 +253,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             zenoh.1,
             args.batch,
             iceoryx2_rate,
-            zenoh_rate
+            zenoh_rate,
+            single_floor,
+            batch_floor
         );
     }
     Ok(())

@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 use anyhow::{anyhow, Context};
 use torqued_shared::protocol::{RequestHeader, ResponseHeader, Status};
 use torqued_shared::zenoh_wire::{
-    catalog_key, model_key, server_key, values_from_le_bytes, values_to_le_bytes,
+    catalog_key, model_key, read_values, server_key, values_to_le_bytes,
 };
 use tracing::{debug, info};
 use zenoh::Wait;
@@ -179,7 +179,7 @@ fn decode(query: zenoh::query::Query) -> Option<ZenohRequest> {
         .attachment()
         .and_then(|bytes| RequestHeader::from_le_bytes(&bytes.to_bytes()));
     let values = match query.payload() {
-        Some(bytes) => values_from_le_bytes(&bytes.to_bytes()),
+        Some(bytes) => read_values(bytes.len(), &mut bytes.reader()),
         None => Some(Vec::new()),
     };
     match (header, values) {

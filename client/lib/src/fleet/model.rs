@@ -22,6 +22,10 @@ use crate::loads::Loads;
 /// Fewest configurations worth a server of their own: below it a batch goes to fewer servers
 /// (a round trip costs more than evaluating a few configurations).
 const MIN_SHARE: usize = 64;
+/// Pieces a large share of one server is cut into, sent at once.
+const PIPELINE_PIECES: usize = 4;
+/// Fewest configurations of a piece.
+const MIN_PIECE: usize = 512;
 /// How often a waiting call checks that the servers of its shares are still alive.
 const LIVENESS_TICK: Duration = Duration::from_millis(10);
 
@@ -541,8 +545,14 @@ impl ZenohModel {
         for ((server, _), share) in chosen.iter().zip(shares(range.len(), &weights)) {
             let mut start = range.start + share.start;
             let end = range.start + share.end;
+            // A large share goes as a few pieces in flight at once, so that the server computes
+            // one while the next is on the wire.
+            let piece = (end - start)
+                .div_ceil(PIPELINE_PIECES)
+                .max(MIN_PIECE)
+                .min(max_batch);
             while start < end {
-                let stop = end.min(start + max_batch);
+                let stop = end.min(start + piece);
                 pieces.push((server.clone(), start..stop));
                 start = stop;
             }

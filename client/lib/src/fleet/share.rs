@@ -5,7 +5,7 @@ use std::ops::Range;
 use std::sync::mpsc;
 
 use torqued_shared::protocol::{RequestHeader, ResponseHeader};
-use torqued_shared::zenoh_wire::{model_key, values_from_le_bytes};
+use torqued_shared::zenoh_wire::{model_key, read_values};
 use zenoh::Wait;
 
 use super::Fleet;
@@ -69,7 +69,8 @@ impl Fleet {
                         let header = sample
                             .attachment()
                             .and_then(|a| ResponseHeader::from_le_bytes(&a.to_bytes()));
-                        let values = values_from_le_bytes(&sample.payload().to_bytes());
+                        let payload = sample.payload();
+                        let values = read_values(payload.len(), &mut payload.reader());
                         match (header, values) {
                             (Some(header), Some(values)) => Event::Answer(header, values),
                             _ => Event::Broken("an answer that does not decode".to_string()),
