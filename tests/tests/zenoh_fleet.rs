@@ -175,6 +175,39 @@ fn one_server_over_zenoh_gives_the_reference_rows() {
             .unwrap();
         assert!(relative_error(&qdd, &accs[k]) <= 1e-8, "forward {k}");
     }
+    // The calls with loads and the kinematics give what the local server gives.
+    let local = server.client();
+    let local = local.model("panda").unwrap();
+    let loads = torqued_client::Loads {
+        friction: torqued_client::Friction::Off,
+        wrenches: vec![torqued_client::Wrench {
+            link: "panda_hand".into(),
+            force: [0.0, 0.0, -10.0],
+            moment: [0.0, 0.1, 0.0],
+        }],
+    };
+    let (mut over_zenoh, mut over_iceoryx2) = ([0.0; 7], [0.0; 7]);
+    panda
+        .inverse_dynamics_with(&qs[1], &vs[1], &accs[1], &loads, &mut over_zenoh)
+        .unwrap();
+    local
+        .inverse_dynamics_with(&qs[1], &vs[1], &accs[1], &loads, &mut over_iceoryx2)
+        .unwrap();
+    assert_eq!(over_zenoh, over_iceoryx2);
+    assert_eq!(
+        panda.frame_placement(&qs[2], "panda_hand").unwrap(),
+        local.frame_placement(&qs[2], "panda_hand").unwrap()
+    );
+    let (mut com, mut jcom) = ([0.0; 3], [0.0; 21]);
+    let (mut com0, mut jcom0) = ([0.0; 3], [0.0; 21]);
+    panda.center_of_mass(&qs[3], &mut com, &mut jcom).unwrap();
+    local.center_of_mass(&qs[3], &mut com0, &mut jcom0).unwrap();
+    assert_eq!((com, jcom), (com0, jcom0));
+    assert!(panda
+        .frame_placement(&qs[2], "no_such_link")
+        .unwrap_err()
+        .to_string()
+        .contains("panda_hand"));
     // A rejection names the configuration, counted from the start of the batch.
     let mut batch: Vec<f64> = qs.iter().flatten().copied().collect();
     batch[7 * 3 + 2] = f64::NAN;

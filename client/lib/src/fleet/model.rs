@@ -16,7 +16,7 @@ use super::share::{Event, Share};
 use super::split::shares;
 use super::Fleet;
 use crate::error::ClientError;
-use crate::kinematics::{KinematicsQuery, Reference};
+use crate::kinematics::{KinematicsQuery, Placement, Reference};
 use crate::loads::Loads;
 
 /// Fewest configurations worth a server of their own: below it a batch goes to fewer servers
@@ -221,26 +221,133 @@ impl ZenohModel {
         self.single(Operation::Echo, &[("q", q)], tau)
     }
 
+    /// [`ZenohModel::inverse_dynamics`] with external wrenches and the friction switch.
+    pub fn inverse_dynamics_with(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        loads: &Loads,
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        let fields = [("q", q), ("qd", qd), ("qdd", qdd)];
+        self.single_loaded(Operation::InverseDynamics, &fields, loads, tau)
+    }
+
+    /// [`ZenohModel::nonlinear_effects`] with external wrenches and the friction switch.
+    pub fn nonlinear_effects_with(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        loads: &Loads,
+        tau: &mut [f64],
+    ) -> Result<(), ClientError> {
+        let fields = [("q", q), ("qd", qd)];
+        self.single_loaded(Operation::NonlinearEffects, &fields, loads, tau)
+    }
+
+    /// [`ZenohModel::forward_dynamics`] with external wrenches and the friction switch.
+    pub fn forward_dynamics_with(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        loads: &Loads,
+        qdd: &mut [f64],
+    ) -> Result<(), ClientError> {
+        let fields = [("q", q), ("qd", qd), ("tau", tau)];
+        self.single_loaded(Operation::ForwardDynamics, &fields, loads, qdd)
+    }
+
+    /// world_from_link of `link` at q.
+    pub fn frame_placement(&self, q: &[f64], link: &str) -> Result<Placement, ClientError> {
+        self.check_field("q", q)?;
+        let mut out = [0.0; 12];
+        self.kinematics(&self.frames_query(&[link])?, q, &mut out)?;
+        let mut placement = Placement {
+            rotation: [0.0; 9],
+            translation: [0.0; 3],
+        };
+        placement.rotation.copy_from_slice(&out[..9]);
+        placement.translation.copy_from_slice(&out[9..]);
+        Ok(placement)
+    }
+
+    /// The 6 × dof frame Jacobian of `link` at q in `reference`, row-major.
+    pub fn jacobian(
+        &self,
+        q: &[f64],
+        link: &str,
+        reference: Reference,
+        jacobian: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.check_field("q", q)?;
+        self.kinematics(&self.jacobian_query(link, reference)?, q, jacobian)
+    }
+
+    /// The centre of mass at q (world, m) into `com` (3 values) and its 3 × dof Jacobian into
+    /// `jacobian`.
+    pub fn center_of_mass(
+        &self,
+        q: &[f64],
+        com: &mut [f64],
+        jacobian: &mut [f64],
+    ) -> Result<(), ClientError> {
+        self.check_field("q", q)?;
+        let n = self.dof();
+        for (field, got, expected) in [("com", com.len(), 3), ("Jcom", jacobian.len(), 3 * n)] {
+            if got != expected {
+                return Err(ClientError::WrongLength {
+                    model: self.info.name.clone(),
+                    field,
+                    expected,
+                    got,
+                });
+            }
+        }
+        let mut out = vec![0.0; 3 + 3 * n];
+        self.kinematics(&KinematicsQuery::CenterOfMass, q, &mut out)?;
+        com.copy_from_slice(&out[..3]);
+        jacobian.copy_from_slice(&out[3..]);
+        Ok(())
+    }
+
+    /// Checks one configuration's field: q has nq values, the others dof.
+    fn check_field(&self, field: &'static str, values: &[f64]) -> Result<(), ClientError> {
+        let expected = if field == "q" { self.nq() } else { self.dof() };
+        if values.len() == expected {
+            return Ok(());
+        }
+        Err(ClientError::WrongLength {
+            model: self.info.name.clone(),
+            field,
+            expected,
+            got: values.len(),
+        })
+    }
+
     fn single(
         &self,
         operation: Operation,
         fields: &[(&'static str, &[f64])],
         out: &mut [f64],
     ) -> Result<(), ClientError> {
+        self.single_loaded(operation, fields, &Loads::default(), out)
+    }
+
+    fn single_loaded(
+        &self,
+        operation: Operation,
+        fields: &[(&'static str, &[f64])],
+        loads: &Loads,
+        out: &mut [f64],
+    ) -> Result<(), ClientError> {
         let mut config = Vec::with_capacity(self.nq() + 2 * self.dof());
         for &(field, values) in fields {
-            let expected = if field == "q" { self.nq() } else { self.dof() };
-            if values.len() != expected {
-                return Err(ClientError::WrongLength {
-                    model: self.info.name.clone(),
-                    field,
-                    expected,
-                    got: values.len(),
-                });
-            }
+            self.check_field(field, values)?;
             config.extend_from_slice(values);
         }
-        self.evaluate(operation, &config, out)
+        self.evaluate_with(operation, &config, loads, out)
     }
 
     /// Evaluates `inputs`, configurations one after another in the layout of `operation`
