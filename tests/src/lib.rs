@@ -571,6 +571,29 @@ impl RawZenohClient {
         }
     }
 
+    /// Sends any attachment and payload bytes; returns the answer's header (within 10 s).
+    pub fn send_bytes(
+        &self,
+        attachment: Option<Vec<u8>>,
+        payload: Vec<u8>,
+    ) -> torqued_shared::ResponseHeader {
+        use zenoh::Wait;
+        let mut get = self
+            .session
+            .get(&self.key)
+            .payload(payload)
+            .timeout(Duration::from_secs(10));
+        if let Some(attachment) = attachment {
+            get = get.attachment(attachment);
+        }
+        let reply = get.wait().unwrap().recv().expect("an answer within 10 s");
+        let sample = reply.result().expect("an ok reply");
+        torqued_shared::ResponseHeader::from_le_bytes(
+            &sample.attachment().expect("a header").to_bytes(),
+        )
+        .expect("a response header")
+    }
+
     /// Sends one request and returns the answer (within 10 s).
     pub fn send(
         &self,

@@ -1308,6 +1308,30 @@ fn randomised_hostile_requests_over_zenoh_get_the_prescribed_status() {
     );
     let raw = torqued_tests::RawZenohClient::open(&endpoint, "panda");
     hostile_requests_get_the_prescribed_status(&server, &|h, p| raw.send(h, p), false);
+    // Queries that are not requests: no header, a header of the wrong length, values that are
+    // not whole f64.
+    let status = |attachment: Option<Vec<u8>>, payload: Vec<u8>| {
+        Status::from_u32(raw.send_bytes(attachment, payload).status)
+    };
+    assert_eq!(status(None, vec![0; 8]), Status::VersionMismatch);
+    assert_eq!(
+        status(Some(vec![1, 2, 3]), vec![0; 8]),
+        Status::VersionMismatch
+    );
+    let header = RequestHeader {
+        operation: 2,
+        count: 1,
+        dof: 7,
+        ..RequestHeader::default()
+    };
+    assert_eq!(
+        status(Some(header.to_le_bytes().to_vec()), vec![0; 13]),
+        Status::PayloadSizeMismatch
+    );
+    // Still serving over both transports.
+    let (got, values) = raw.send(header, &[0.1; 7]);
+    assert_eq!(Status::from_u32(got.status), Status::Ok);
+    assert_eq!(values.len(), 7);
 }
 
 /// A transport's way of sending one request and waiting for its answer.

@@ -26,8 +26,16 @@ pub(crate) struct ZenohTarget {
 }
 
 impl ZenohTarget {
-    fn key(&self) -> String {
-        format!("{}|{}", self.fleet, self.endpoints.join(","))
+    /// A thread's session per fleet, endpoints and options (two `Client`s with different
+    /// timeouts keep their own).
+    fn key(&self, options: &ClientOptions) -> String {
+        format!(
+            "{}|{}|{:?}|{:?}",
+            self.fleet,
+            self.endpoints.join(","),
+            options.timeout,
+            options.reattach_timeout
+        )
     }
 }
 
@@ -63,7 +71,7 @@ pub(crate) fn connect_zenoh(
     catalog.max_batch = servers.iter().map(|(_, c)| c.max_batch).min().unwrap_or(1);
     FLEETS.with(|fleets| {
         fleets.borrow_mut().insert(
-            zenoh.key(),
+            zenoh.key(&options),
             ThreadFleet {
                 client,
                 models: HashMap::new(),
@@ -81,7 +89,7 @@ pub(crate) fn with_zenoh_model<T>(
     model: &str,
     f: impl FnOnce(&ZenohModel) -> Result<T, ClientError>,
 ) -> Result<T, ClientError> {
-    let key = zenoh.key();
+    let key = zenoh.key(&options);
     if !FLEETS.with(|fleets| fleets.borrow().contains_key(&key)) {
         connect_zenoh(zenoh, options)?;
     }

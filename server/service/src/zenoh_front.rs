@@ -18,20 +18,44 @@ use zenoh::Wait;
 use crate::config::ZenohSettings;
 use crate::service::ports::Ipc;
 
+/// Requests waiting for the service thread, at most: beyond them a query is answered at once
+/// with status 10 (out of memory: retry later).
+const ARRIVALS: usize = 1024;
+/// Replies waiting for the reply thread, at most: beyond them a reply is dropped (its client,
+/// which is not reading its answers, times out).
+const REPLIES: usize = 256;
+
+/// A reply to send: the query, the header and the values' bytes.
+type Outgoing = (zenoh::query::Query, ResponseHeader, Vec<u8>);
+
 /// A request that came over Zenoh: the query to answer, its header and its values (copied out
 /// of the query's bytes, aligned).
 pub(crate) struct ZenohRequest {
     query: zenoh::query::Query,
     pub(crate) header: RequestHeader,
     pub(crate) values: Vec<f64>,
+    replies: mpsc::SyncSender<Outgoing>,
 }
 
 impl ZenohRequest {
-    /// Replies under `header` with `values` (little-endian bytes; none for a rejection).
+    /// Replies under `header` with `values` (little-endian bytes; none for a rejection). The
+    /// reply thread sends it: a reply takes the congestion control its query asked for, and
+    /// one whose client does not read would block the sender, which must never be the service
+    /// thread.
     pub(crate) fn reply(&self, header: ResponseHeader, values: &[f64]) {
-        let sent = self
-            .query
-            .reply(self.query.key_expr().clone(), values_to_le_bytes(values))
+        let outgoing = (self.query.clone(), header, values_to_le_bytes(values));
+        if self.replies.try_send(outgoing).is_err() {
+            debug!("Zenoh reply dropped: the reply thread is behind");
+        }
+    }
+}
+
+/// Sends the replies the service thread hands over, one after another, until every sender
+/// is gone.
+fn send_replies(replies: mpsc::Receiver<Outgoing>) {
+    for (query, header, bytes) in replies {
+        let sent = query
+            .reply(query.key_expr().clone(), bytes)
             .attachment(header.to_le_bytes().to_vec())
             .wait();
         if let Err(e) = sent {
@@ -72,8 +96,12 @@ impl Drop for ZenohFront {
 }
 
 /// The session's configuration: the file's, or Zenoh's defaults with multicast scouting off
-/// (nothing is sent beyond the endpoints given); then the endpoints of the flags.
-fn zenoh_config(settings: &ZenohSettings) -> anyhow::Result<zenoh::Config> {
+/// (nothing is sent beyond the endpoints given) and no message reassembled beyond
+/// `max_request_bytes`; then the endpoints of the flags.
+fn zenoh_config(
+    settings: &ZenohSettings,
+    max_request_bytes: usize,
+) -> anyhow::Result<zenoh::Config> {
     let mut config = match &settings.config {
         Some(path) => zenoh::Config::from_file(path)
             .map_err(|e| anyhow!("--zenoh-config {}: {e}", path.display()))?,
@@ -81,6 +109,12 @@ fn zenoh_config(settings: &ZenohSettings) -> anyhow::Result<zenoh::Config> {
             let mut config = zenoh::Config::default();
             config
                 .insert_json5("scouting/multicast/enabled", "false")
+                .map_err(|e| anyhow!("{e}"))?;
+            // No message larger than the largest legal request is reassembled (Zenoh's own
+            // limit is 1 GiB).
+            let limit = max_request_bytes.saturating_add(64 * 1024).min(1 << 30);
+            config
+                .insert_json5("transport/link/rx/max_message_size", &limit.to_string())
                 .map_err(|e| anyhow!("{e}"))?;
             config
         }
@@ -102,18 +136,34 @@ fn zenoh_config(settings: &ZenohSettings) -> anyhow::Result<zenoh::Config> {
 impl ZenohFront {
     /// Opens the session and declares the server's token and queryables. `wake`: the service
     /// thread's wake-up notifier in wait mode (`None` in spin mode, where it polls).
+    /// `max_request_values`: the most values a legal request can carry (larger payloads are
+    /// refused before their values are copied).
     pub(crate) fn open(
         settings: &ZenohSettings,
         models: &[String],
+        max_request_values: usize,
         catalog_json: Arc<Mutex<Vec<u8>>>,
         wake: Option<iceoryx2::port::notifier::Notifier<Ipc>>,
     ) -> anyhow::Result<ZenohFront> {
-        let session = zenoh::open(zenoh_config(settings)?)
+        for name in models {
+            anyhow::ensure!(
+                !name.chars().any(|c| matches!(c, '*' | '$' | '?' | '#')),
+                "model name '{name}' contains one of Zenoh's reserved characters (* $ ? #): \
+                 serve it under another name with NAME=PATH to serve it over Zenoh"
+            );
+        }
+        let max_request_bytes = max_request_values.saturating_mul(8);
+        let session = zenoh::open(zenoh_config(settings, max_request_bytes)?)
             .wait()
             .map_err(|e| anyhow!("cannot open the Zenoh session: {e}"))?;
         let server_id = session.zid().to_string();
         let fleet = &settings.fleet;
-        let (sender, arrivals) = mpsc::channel();
+        let (sender, arrivals) = mpsc::sync_channel(ARRIVALS);
+        let (replies, outgoing) = mpsc::sync_channel(REPLIES);
+        std::thread::Builder::new()
+            .name("zenoh-replies".into())
+            .spawn(move || send_replies(outgoing))
+            .context("cannot start the Zenoh reply thread")?;
         let wake = Arc::new(Mutex::new(wake));
         let mut queryables = Vec::with_capacity(models.len() + 1);
         let catalog = session
@@ -128,20 +178,27 @@ impl ZenohFront {
             .map_err(|e| anyhow!("cannot declare the Zenoh catalog: {e}"))?;
         queryables.push(catalog);
         for (model, name) in models.iter().enumerate() {
-            let sender: mpsc::Sender<Arrival> = sender.clone();
+            let sender: mpsc::SyncSender<Arrival> = sender.clone();
+            let replies = replies.clone();
             let wake = wake.clone();
             let queryable = session
                 .declare_queryable(model_key(fleet, &server_id, name))
                 .callback(move |query| {
-                    let Some(request) = decode(query) else {
+                    let Some(request) = decode(query, max_request_bytes, &replies) else {
                         return;
                     };
-                    if sender.send(Arrival { model, request }).is_ok() {
-                        if let Ok(wake) = wake.lock() {
-                            if let Some(notifier) = wake.as_ref() {
-                                let _ = notifier.notify();
+                    match sender.try_send(Arrival { model, request }) {
+                        Ok(()) => {
+                            if let Ok(wake) = wake.lock() {
+                                if let Some(notifier) = wake.as_ref() {
+                                    let _ = notifier.notify();
+                                }
                             }
                         }
+                        Err(mpsc::TrySendError::Full(Arrival { request, .. })) => {
+                            request.reply(refusal(&request.header, Status::OutOfMemory), &[]);
+                        }
+                        Err(mpsc::TrySendError::Disconnected(_)) => {}
                     }
                 })
                 .wait()
@@ -171,43 +228,51 @@ impl ZenohFront {
     }
 }
 
-/// A query's header and values; a query whose header or values are not even bytes of the
-/// right length is answered at once (payload size mismatch, or an unknown protocol version
-/// when there is no header) and not handed over.
-fn decode(query: zenoh::query::Query) -> Option<ZenohRequest> {
+/// A rejection of `header` with `status` (its request id echoed).
+fn refusal(header: &RequestHeader, status: Status) -> ResponseHeader {
+    ResponseHeader {
+        status: status as u32,
+        request_id: header.request_id,
+        ..ResponseHeader::default()
+    }
+}
+
+/// A query's header and values; a query that is not a request (no header of the right
+/// length: protocol version mismatch; values that are not whole `f64`: payload size
+/// mismatch; more values than any request may carry: batch too large) is answered at once
+/// and not handed over.
+fn decode(
+    query: zenoh::query::Query,
+    max_request_bytes: usize,
+    replies: &mpsc::SyncSender<Outgoing>,
+) -> Option<ZenohRequest> {
     let header = query
         .attachment()
         .and_then(|bytes| RequestHeader::from_le_bytes(&bytes.to_bytes()));
-    let values = match query.payload() {
-        Some(bytes) => read_values(bytes.len(), &mut bytes.reader()),
-        None => Some(Vec::new()),
+    let len = query.payload().map_or(0, |bytes| bytes.len());
+    let (status, values) = match (header, query.payload()) {
+        (None, _) => (Some(Status::VersionMismatch), None),
+        (Some(_), _) if len > max_request_bytes => (Some(Status::BatchTooLarge), None),
+        (Some(_), Some(bytes)) => match read_values(len, &mut bytes.reader()) {
+            Some(values) => (None, Some(values)),
+            None => (Some(Status::PayloadSizeMismatch), None),
+        },
+        (Some(_), None) => (None, Some(Vec::new())),
     };
-    match (header, values) {
-        (Some(header), Some(values)) => Some(ZenohRequest {
-            query,
-            header,
-            values,
-        }),
-        (header, _) => {
-            let status = if header.is_some() {
-                Status::PayloadSizeMismatch
-            } else {
-                Status::VersionMismatch
-            };
-            let request = ZenohRequest {
-                query,
-                header: header.unwrap_or_default(),
-                values: Vec::new(),
-            };
-            request.reply(
-                ResponseHeader {
-                    status: status as u32,
-                    request_id: request.header.request_id,
-                    detail_expected: torqued_shared::PROTOCOL_VERSION,
-                    ..ResponseHeader::default()
-                },
-                &[],
-            );
+    let request = ZenohRequest {
+        query,
+        header: header.unwrap_or_default(),
+        values: values.unwrap_or_default(),
+        replies: replies.clone(),
+    };
+    match status {
+        None => Some(request),
+        Some(status) => {
+            let mut rejection = refusal(&request.header, status);
+            if status == Status::VersionMismatch {
+                rejection.detail_expected = torqued_shared::PROTOCOL_VERSION;
+            }
+            request.reply(rejection, &[]);
             None
         }
     }

@@ -513,10 +513,23 @@ impl ZenohModel {
                         continue;
                     }
                 } else {
-                    no_server_since = None;
-                    let max_batch = self.max_batch();
+                    // The most configurations a server takes in one request of this operation
+                    // (M, Jacobians, frames and the centre of mass answer more values per
+                    // configuration, and take fewer).
+                    let max_batch = Operation::from_u32(template.operation)
+                        .map_or(1, |op| {
+                            op.max_count_for(dof, template.links as usize, self.max_batch())
+                        })
+                        .max(1);
+                    let echo = template.operation == Operation::Echo as u32;
                     while let Some(range) = pending.pop_front() {
-                        for (server, share) in self.split(range, &candidates, max_batch) {
+                        // Echo is the transport's baseline: one server, as a single request.
+                        let candidates = if echo {
+                            &candidates[..1]
+                        } else {
+                            &candidates[..]
+                        };
+                        for (server, share) in self.split(range, candidates, max_batch) {
                             let request_id = self.fleet.next_request_id();
                             let header = RequestHeader {
                                 count: share.len() as u32,
@@ -575,8 +588,16 @@ impl ZenohModel {
                     match event {
                         Event::Answer(header, values) if header.request_id == share.request_id => {
                             let share = in_flight.remove(&id).expect("in flight");
-                            if header.status != Status::Ok as u32 {
-                                return Err(rejection(header, share.range.start));
+                            match Status::from_u32(header.status) {
+                                Status::Ok => {}
+                                // The server's own trouble (memory, an internal error): the
+                                // share goes to another server.
+                                Status::OutOfMemory | Status::Internal => {
+                                    excluded.insert(share.server);
+                                    pending.push_back(share.range);
+                                    continue;
+                                }
+                                _ => return Err(rejection(header, share.range.start)),
                             }
                             let slot = &mut out
                                 [share.range.start * out_stride..share.range.end * out_stride];
@@ -590,6 +611,7 @@ impl ZenohModel {
                             }
                             slot.copy_from_slice(&values);
                             self.model_version.set(header.model_version);
+                            no_server_since = None;
                         }
                         Event::Answer(..) => {}
                         Event::Broken(_) | Event::Ended => {

@@ -47,10 +47,16 @@ impl Server {
         served + self.serve_zenoh()
     }
 
-    /// Answers the requests that came over Zenoh since the last turn; returns how many.
+    /// Answers the requests that came over Zenoh since the last turn, at most
+    /// `ZENOH_PER_TURN` (so that a flood of them leaves room for the iceoryx2 clients and the
+    /// batches in progress); returns how many.
     fn serve_zenoh(&mut self) -> usize {
+        const ZENOH_PER_TURN: usize = 64;
         let mut served = 0;
-        while let Some(arrival) = self.zenoh.as_ref().and_then(|z| z.arrivals.try_recv().ok()) {
+        while served < ZENOH_PER_TURN {
+            let Some(arrival) = self.zenoh.as_ref().and_then(|z| z.arrivals.try_recv().ok()) else {
+                break;
+            };
             served += 1;
             self.answer_exchange(
                 Asker::Zenoh {

@@ -421,9 +421,18 @@ impl Server {
                     None => None,
                 };
                 let names: Vec<String> = models.iter().map(|m| m.name().to_string()).collect();
+                // The largest request: a full batch of the widest operation (three fields), and
+                // room for loads and links after it.
+                let widest = models
+                    .iter()
+                    .map(|m| m.nq() + 2 * m.dof())
+                    .max()
+                    .unwrap_or(0);
+                let max_request_values = settings.max_batch.saturating_mul(widest) + (1 << 20);
                 match crate::zenoh_front::ZenohFront::open(
                     zenoh_settings,
                     &names,
+                    max_request_values,
                     catalog_json.clone(),
                     notifier,
                 ) {
