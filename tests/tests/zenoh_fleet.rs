@@ -342,3 +342,150 @@ fn a_client_finds_servers_that_come_later_and_come_back() {
     assert_eq!(tau, first);
     again.stop_with("TERM");
 }
+
+/// Runs `openssl` with `args` in `dir` (the TLS test's certificates).
+fn openssl(dir: &std::path::Path, args: &[&str]) {
+    let out = std::process::Command::new("openssl")
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("openssl (the TLS test makes its certificates with it)");
+    assert!(
+        out.status.success(),
+        "openssl {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Over TLS, configured by the Zenoh configuration files of both sides (`--zenoh-config`): a
+/// test CA, a certificate for localhost signed by it, the server listening on tls/localhost,
+/// the client trusting the CA.
+#[test]
+fn requests_travel_over_tls_when_the_zenoh_configuration_asks_for_it() {
+    let dir = std::env::temp_dir().join(format!("torqued_tls_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    openssl(
+        &dir,
+        &[
+            "req",
+            "-x509",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-keyout",
+            "ca.key",
+            "-out",
+            "ca.pem",
+            "-days",
+            "2",
+            "-subj",
+            "/CN=torqued test CA",
+        ],
+    );
+    openssl(
+        &dir,
+        &[
+            "req",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-keyout",
+            "server.key",
+            "-out",
+            "server.csr",
+            "-subj",
+            "/CN=localhost",
+        ],
+    );
+    std::fs::write(dir.join("san.ext"), "subjectAltName=DNS:localhost\n").unwrap();
+    openssl(
+        &dir,
+        &[
+            "x509",
+            "-req",
+            "-in",
+            "server.csr",
+            "-CA",
+            "ca.pem",
+            "-CAkey",
+            "ca.key",
+            "-CAcreateserial",
+            "-out",
+            "server.pem",
+            "-days",
+            "2",
+            "-extfile",
+            "san.ext",
+        ],
+    );
+    let path = |name: &str| dir.join(name).display().to_string();
+    let server_config = dir.join("server.json5");
+    std::fs::write(
+        &server_config,
+        format!(
+            r#"{{ mode: "peer", scouting: {{ multicast: {{ enabled: false }} }},
+                transport: {{ link: {{ tls: {{ listen_private_key: "{}", listen_certificate: "{}" }} }} }} }}"#,
+            path("server.key"),
+            path("server.pem")
+        ),
+    )
+    .unwrap();
+    let client_config = dir.join("client.json5");
+    std::fs::write(
+        &client_config,
+        format!(
+            r#"{{ mode: "peer", listen: {{ endpoints: [] }}, scouting: {{ multicast: {{ enabled: false }} }},
+                transport: {{ link: {{ tls: {{ root_ca_certificate: "{}" }} }} }} }}"#,
+            path("ca.pem")
+        ),
+    )
+    .unwrap();
+    let endpoint = format!("tls/localhost:{}", free_port());
+    let server = ServerProcess::start(
+        "zenoh-tls",
+        &[
+            "--model",
+            "panda",
+            "--zenoh-listen",
+            &endpoint,
+            "--zenoh-config",
+            server_config.to_str().unwrap(),
+        ],
+    );
+    let client = ZenohClient::connect_with_config(
+        std::slice::from_ref(&endpoint),
+        "default",
+        Some(&client_config),
+        options(Duration::from_secs(10)),
+    )
+    .expect("the server over TLS");
+    let mut tau = [0.0; 7];
+    client
+        .model("panda")
+        .unwrap()
+        .gravity(&[0.3; 7], &mut tau)
+        .unwrap();
+    let mut want = [0.0; 7];
+    server
+        .client()
+        .model("panda")
+        .unwrap()
+        .gravity(&[0.3; 7], &mut want)
+        .unwrap();
+    assert_eq!(tau, want);
+    // Without the CA the client trusts nothing there.
+    let untrusting = dir.join("untrusting.json5");
+    std::fs::write(&untrusting, r#"{ mode: "peer", listen: { endpoints: [] }, scouting: { multicast: { enabled: false } } }"#).unwrap();
+    let refused = ZenohClient::connect_with_config(
+        std::slice::from_ref(&endpoint),
+        "default",
+        Some(&untrusting),
+        options(Duration::ZERO),
+    );
+    assert!(
+        refused.is_err(),
+        "a client without the CA reached the server"
+    );
+    drop(server);
+    let _ = std::fs::remove_dir_all(&dir);
+}
