@@ -1,8 +1,9 @@
 //! Serving over Zenoh, for clients on other hosts: a Zenoh session, the server's liveliness
 //! token, a catalog queryable and one queryable per served model (keys in
 //! [`torqued_shared::zenoh_wire`]). Zenoh's own threads receive the queries; each request is
-//! handed over a channel to the service thread, woken in wait mode, which checks, evaluates and
-//! answers it exactly as a request over iceoryx2 (`service::answer`), on the same pool.
+//! handed over a bounded channel to the service thread, woken in wait mode, which checks,
+//! evaluates and answers it exactly as a request over iceoryx2 (`service::answer`), on the same
+//! pool; the reply thread sends the answers.
 
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
