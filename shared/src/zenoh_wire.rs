@@ -204,11 +204,9 @@ impl ResponseHeader {
 
 /// `f64` values as little-endian bytes: one copy of the whole slice on a little-endian host.
 pub fn values_to_le_bytes(values: &[f64]) -> Vec<u8> {
-    if cfg!(target_endian = "little") {
-        bytemuck::cast_slice(values).to_vec()
-    } else {
-        values.iter().flat_map(|v| v.to_le_bytes()).collect()
-    }
+    let mut bytes = Vec::with_capacity(values.len() * 8);
+    append_le_bytes(&mut bytes, values);
+    bytes
 }
 
 /// Appends `values` to `bytes` as [`values_to_le_bytes`] writes them.
@@ -236,26 +234,6 @@ pub fn read_values(len: usize, reader: &mut impl std::io::Read) -> Option<Vec<f6
         }
     }
     Some(values)
-}
-
-/// The values of [`values_to_le_bytes`] (an aligned copy); `None` when the length is not a
-/// multiple of 8.
-pub fn values_from_le_bytes(bytes: &[u8]) -> Option<Vec<f64>> {
-    if !bytes.len().is_multiple_of(8) {
-        return None;
-    }
-    if cfg!(target_endian = "little") {
-        let mut values = vec![0.0f64; bytes.len() / 8];
-        bytemuck::cast_slice_mut::<f64, u8>(&mut values).copy_from_slice(bytes);
-        Some(values)
-    } else {
-        Some(
-            bytes
-                .chunks_exact(8)
-                .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
-                .collect(),
-        )
-    }
 }
 
 #[cfg(test)]
@@ -306,13 +284,12 @@ mod tests {
         let bytes = values_to_le_bytes(&values);
         assert_eq!(bytes.len(), 40);
         assert_eq!(&bytes[8..16], &(-1.5f64).to_le_bytes());
-        assert_eq!(values_from_le_bytes(&bytes).as_deref(), Some(&values[..]));
-        assert_eq!(values_from_le_bytes(&bytes[1..]), None);
         assert_eq!(
             read_values(40, &mut &bytes[..]).as_deref(),
             Some(&values[..])
         );
         assert_eq!(read_values(40, &mut &bytes[..32]), None);
+        assert_eq!(read_values(39, &mut &bytes[..39]), None);
     }
 
     #[test]

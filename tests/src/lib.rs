@@ -600,7 +600,7 @@ impl RawZenohClient {
         header: torqued_shared::RequestHeader,
         payload: &[f64],
     ) -> (torqued_shared::ResponseHeader, Vec<f64>) {
-        use torqued_shared::zenoh_wire::{values_from_le_bytes, values_to_le_bytes};
+        use torqued_shared::zenoh_wire::{read_values, values_to_le_bytes};
         use zenoh::Wait;
         let replies = self
             .session
@@ -616,7 +616,8 @@ impl RawZenohClient {
             &sample.attachment().expect("a header").to_bytes(),
         )
         .expect("a response header");
-        let values = values_from_le_bytes(&sample.payload().to_bytes()).expect("whole values");
+        let payload = sample.payload();
+        let values = read_values(payload.len(), &mut payload.reader()).expect("whole values");
         (header, values)
     }
 }

@@ -69,6 +69,41 @@ pub struct Placement {
     pub translation: [f64; 3],
 }
 
+impl Placement {
+    /// The placement of a frames answer's 12 values (R row-major, then p).
+    pub(crate) fn from_values(values: &[f64; 12]) -> Placement {
+        let mut placement = Placement {
+            rotation: [0.0; 9],
+            translation: [0.0; 3],
+        };
+        placement.rotation.copy_from_slice(&values[..9]);
+        placement.translation.copy_from_slice(&values[9..]);
+        placement
+    }
+}
+
+/// Checks the outputs of a centre-of-mass call: 3 values, and 3 × dof for its Jacobian.
+pub(crate) fn check_com_lengths(
+    info: &torqued_shared::CatalogModel,
+    com: &[f64],
+    jacobian: &[f64],
+) -> Result<(), ClientError> {
+    for (field, got, expected) in [
+        ("com", com.len(), 3),
+        ("Jcom", jacobian.len(), 3 * info.dof),
+    ] {
+        if got != expected {
+            return Err(ClientError::WrongLength {
+                model: info.name.clone(),
+                field,
+                expected,
+                got,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// What a kinematics request asks for, with link names resolved to the catalog's indices.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum KinematicsQuery {
@@ -175,13 +210,7 @@ impl ModelHandle {
         let query = KinematicsQuery::Frames(vec![self.link_index(link)?]);
         let mut out = [0.0; 12];
         self.kinematics(&query, q, &mut out)?;
-        let mut placement = Placement {
-            rotation: [0.0; 9],
-            translation: [0.0; 3],
-        };
-        placement.rotation.copy_from_slice(&out[..9]);
-        placement.translation.copy_from_slice(&out[9..]);
-        Ok(placement)
+        Ok(Placement::from_values(&out))
     }
 
     /// The 6 × dof frame Jacobian of `link` at q in `reference`, row-major into `jacobian`
@@ -205,20 +234,8 @@ impl ModelHandle {
         com: &mut [f64],
         jacobian: &mut [f64],
     ) -> Result<(), ClientError> {
-        let n = self.dof();
-        if com.len() != 3 || jacobian.len() != 3 * n {
-            return Err(ClientError::WrongLength {
-                model: self.name().to_string(),
-                field: if com.len() != 3 { "com" } else { "Jcom" },
-                expected: if com.len() != 3 { 3 } else { 3 * n },
-                got: if com.len() != 3 {
-                    com.len()
-                } else {
-                    jacobian.len()
-                },
-            });
-        }
-        let mut out = vec![0.0; 3 + 3 * n];
+        check_com_lengths(self.info(), com, jacobian)?;
+        let mut out = vec![0.0; 3 + 3 * self.dof()];
         self.kinematics(&KinematicsQuery::CenterOfMass, q, &mut out)?;
         com.copy_from_slice(&out[..3]);
         jacobian.copy_from_slice(&out[3..]);

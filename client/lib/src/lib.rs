@@ -42,7 +42,7 @@ pub use error::ClientError;
 #[cfg(feature = "zenoh")]
 pub use fleet::{ZenohClient, ZenohModel};
 pub use kinematics::{KinematicsQuery, Placement, Reference};
-pub use loads::{Friction, Loads, Payload, Wrench};
+pub use loads::{link_index, Friction, Loads, Payload, Wrench};
 pub use model::ModelHandle;
 pub use options::{ClientOptions, Polling};
 pub use torqued_shared::protocol::{Operation, Status, FIELD_NAMES, PROTOCOL_VERSION};

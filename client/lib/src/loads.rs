@@ -5,6 +5,8 @@ use torqued_shared::protocol::{
     Operation, FRICTION_MODEL_DEFAULT, FRICTION_OFF, FRICTION_ON, PAYLOAD_VALUES, WRENCH_VALUES,
 };
 
+use torqued_shared::catalog::CatalogModel;
+
 use crate::error::ClientError;
 use crate::model::ModelHandle;
 use crate::ports::RequestUninit;
@@ -67,18 +69,23 @@ impl Loads {
     }
 }
 
+/// The index of `link` in the `links` of the model `info` describes; an unknown name is an
+/// error that lists them.
+pub fn link_index(info: &CatalogModel, link: &str) -> Result<usize, ClientError> {
+    info.links
+        .iter()
+        .position(|l| l == link)
+        .ok_or_else(|| ClientError::UnknownLink {
+            model: info.name.clone(),
+            link: link.to_string(),
+            links: info.links.join(", "),
+        })
+}
+
 impl ModelHandle {
     /// The index of a link in the catalog's `links`.
     pub fn link_index(&self, link: &str) -> Result<usize, ClientError> {
-        self.info
-            .links
-            .iter()
-            .position(|l| l == link)
-            .ok_or_else(|| ClientError::UnknownLink {
-                model: self.info.name.clone(),
-                link: link.to_string(),
-                links: self.info.links.join(", "),
-            })
+        link_index(&self.info, link)
     }
 
     /// Loans a request for `count` configurations of `configs_len` values in all, followed by

@@ -321,25 +321,7 @@ impl ModelHandle {
 
     /// Checks a field's length: q has nq values, the others dof.
     fn check_len(&self, field: &'static str, got: usize) -> Result<(), ClientError> {
-        let expected = if field == "q" { self.nq() } else { self.dof() };
-        if got == expected {
-            Ok(())
-        } else if field == "q" && self.root_joint() == "free-flyer" {
-            Err(ClientError::WrongConfigurationLength {
-                model: self.info.name.clone(),
-                got,
-                nq: self.nq(),
-                nv: self.dof(),
-                joints: self.info.joints.len(),
-            })
-        } else {
-            Err(ClientError::WrongLength {
-                model: self.info.name.clone(),
-                field,
-                expected,
-                got,
-            })
-        }
+        check_field_len(&self.info, field, got)
     }
 
     pub(crate) fn loan(
@@ -413,5 +395,33 @@ impl ModelHandle {
         if let Some((_, notifier)) = &self.wake {
             let _ = notifier.notify();
         }
+    }
+}
+
+/// Checks a field's length for the model `info` describes: q has nq values (a floating
+/// model's error spells the layout), the others dof.
+pub(crate) fn check_field_len(
+    info: &CatalogModel,
+    field: &'static str,
+    got: usize,
+) -> Result<(), ClientError> {
+    let expected = if field == "q" { info.nq } else { info.dof };
+    if got == expected {
+        Ok(())
+    } else if field == "q" && info.root_joint == "free-flyer" {
+        Err(ClientError::WrongConfigurationLength {
+            model: info.name.clone(),
+            got,
+            nq: info.nq,
+            nv: info.dof,
+            joints: info.joints.len(),
+        })
+    } else {
+        Err(ClientError::WrongLength {
+            model: info.name.clone(),
+            field,
+            expected,
+            got,
+        })
     }
 }

@@ -183,7 +183,7 @@ impl Model {
                         KinematicsCall::CenterOfMass => KinematicsQuery::CenterOfMass,
                     };
                     let mut out = vec![0.0; batch.unwrap_or(1) * query.output_stride(model.dof())];
-                    model.kinematics(&query, q, &mut out)?;
+                    model.evaluate_kinematics(&query, q, &mut out)?;
                     Ok(out)
                 })
             });

@@ -577,6 +577,53 @@ fn print_values_of(
     }
 }
 
+/// Prints M (dof × dof, row-major `mass`): JSON rows at full precision, or a table.
+fn print_mass_matrix(info: &torqued_client::CatalogModel, mass: &[f64], json: bool) {
+    let n = info.dof;
+    let names: Vec<&str> = info.joints.iter().map(|j| j.name.as_str()).collect();
+    let rows: Vec<&[f64]> = mass.chunks(n.max(1)).collect();
+    if json {
+        crate::out!("{}", serde_json::json!({ "joints": names, "M": rows }));
+    } else {
+        // Columns in the rows' order, numbered; a value that rounds to zero prints as
+        // 0 (never -0.000000).
+        let labels: Vec<String> = names
+            .iter()
+            .enumerate()
+            .map(|(i, name)| format!("[{i}] {name}"))
+            .collect();
+        let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+        crate::out!(
+            "M(q) of {}: kg·m² between revolute joints, kg between prismatic ones, \
+             kg·m across; columns in the rows' order",
+            info.name
+        );
+        let header: Vec<String> = (0..n)
+            .map(|j| format!("{:>12}", format!("[{j}]")))
+            .collect();
+        crate::out!("{:<width$} {}", "", header.join(" "));
+        for (label, row) in labels.iter().zip(&rows) {
+            let values: Vec<String> = row
+                .iter()
+                .map(|v| {
+                    let shown = format!("{v:.6}");
+                    let shown = if shown
+                        .trim_start_matches('-')
+                        .bytes()
+                        .all(|b| b == b'0' || b == b'.')
+                    {
+                        "0".to_string()
+                    } else {
+                        shown
+                    };
+                    format!("{shown:>12}")
+                })
+                .collect();
+            crate::out!("{label:<width$} {}", values.join(" "));
+        }
+    }
+}
+
 /// The names of q̇'s entries: a free-flyer's six, then the joints.
 fn dof_names_of(info: &torqued_client::CatalogModel) -> Vec<String> {
     let base = info.dof - info.joints.len();
@@ -659,16 +706,7 @@ fn eval_query(
     info: &torqued_client::CatalogModel,
     args: &EvalFiles,
 ) -> anyhow::Result<Option<KinematicsQuery>> {
-    let index = |link: &str| -> anyhow::Result<usize> {
-        info.links.iter().position(|l| l == link).ok_or_else(|| {
-            torqued_client::ClientError::UnknownLink {
-                model: info.name.clone(),
-                link: link.to_string(),
-                links: info.links.join(", "),
-            }
-            .into()
-        })
-    };
+    let index = |link: &str| torqued_client::link_index(info, link);
     Ok(Some(match args.op {
         EvalOp::Frames => {
             anyhow::ensure!(
@@ -836,48 +874,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             let n = model.dof();
             let mut mass = vec![0.0; n * n];
             model.mass_matrix(&args.at.q.0, &mut mass)?;
-            let names: Vec<&str> = model.joint_names().collect();
-            let rows: Vec<&[f64]> = mass.chunks(n.max(1)).collect();
-            if args.json {
-                crate::out!("{}", serde_json::json!({ "joints": names, "M": rows }));
-            } else {
-                // Columns in the rows' order, numbered; a value that rounds to zero prints as
-                // 0 (never -0.000000).
-                let labels: Vec<String> = names
-                    .iter()
-                    .enumerate()
-                    .map(|(i, name)| format!("[{i}] {name}"))
-                    .collect();
-                let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
-                crate::out!(
-                    "M(q) of {}: kg·m² between revolute joints, kg between prismatic ones, \
-                     kg·m across; columns in the rows' order",
-                    model.name()
-                );
-                let header: Vec<String> = (0..n)
-                    .map(|j| format!("{:>12}", format!("[{j}]")))
-                    .collect();
-                crate::out!("{:<width$} {}", "", header.join(" "));
-                for (label, row) in labels.iter().zip(&rows) {
-                    let values: Vec<String> = row
-                        .iter()
-                        .map(|v| {
-                            let shown = format!("{v:.6}");
-                            let shown = if shown
-                                .trim_start_matches('-')
-                                .bytes()
-                                .all(|b| b == b'0' || b == b'.')
-                            {
-                                "0".to_string()
-                            } else {
-                                shown
-                            };
-                            format!("{shown:>12}")
-                        })
-                        .collect();
-                    crate::out!("{label:<width$} {}", values.join(" "));
-                }
-            }
+            print_mass_matrix(model.info(), &mass, args.json);
         }
         Command::Nle(args) => {
             let client = connect(&cli)?;

@@ -5,9 +5,7 @@
 //! `bench` say that they need the local server.
 
 use anyhow::Context;
-use torqued_client::{
-    KinematicsQuery, Operation as WireOperation, Reference, ZenohClient, ZenohModel,
-};
+use torqued_client::{Operation as WireOperation, Reference, ZenohClient, ZenohModel};
 use torqued_dynamics::batch_json::{format_output, parse_batch, read_input, write_output};
 use torqued_dynamics::model::RootJoint;
 use torqued_dynamics::Operation;
@@ -73,21 +71,9 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
             let n = model.dof();
+            let (qd, qdd) = (or_zeros(&args.velocities.qd, n), or_zeros(&args.qdd, n));
             let mut tau = vec![0.0; n];
-            let config = one_configuration(
-                &model,
-                &[
-                    ("q", &args.at.q.0),
-                    ("qd", &or_zeros(&args.velocities.qd, n)),
-                    ("qdd", &or_zeros(&args.qdd, n)),
-                ],
-            )?;
-            model.evaluate_with(
-                WireOperation::InverseDynamics,
-                &config,
-                &args.loads.loads(),
-                &mut tau,
-            )?;
+            model.inverse_dynamics_with(&args.at.q.0, &qd, &qdd, &args.loads.loads(), &mut tau)?;
             print_values_of(model.info(), model.model_version(), "tau", &tau, args.json);
         }
         Command::Gravity(args) => {
@@ -100,62 +86,26 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::MassMatrix(args) => {
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
-            let n = model.dof();
-            let mut mass = vec![0.0; n * n];
+            let mut mass = vec![0.0; model.dof() * model.dof()];
             model.mass_matrix(&args.at.q.0, &mut mass)?;
-            let names: Vec<&str> = model.joint_names().collect();
-            let rows: Vec<&[f64]> = mass.chunks(n.max(1)).collect();
-            if args.json {
-                crate::out!("{}", serde_json::json!({ "joints": names, "M": rows }));
-            } else {
-                crate::out!(
-                    "M(q) of {} (kg·m², kg·m, kg), rows and columns in dof order:",
-                    model.name()
-                );
-                for row in rows {
-                    crate::out!("  {}", super::row_text(row));
-                }
-            }
+            super::print_mass_matrix(model.info(), &mass, args.json);
         }
         Command::Nle(args) => {
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
             let n = model.dof();
+            let qd = or_zeros(&args.velocities.qd, n);
             let mut tau = vec![0.0; n];
-            let config = one_configuration(
-                &model,
-                &[
-                    ("q", &args.at.q.0),
-                    ("qd", &or_zeros(&args.velocities.qd, n)),
-                ],
-            )?;
-            model.evaluate_with(
-                WireOperation::NonlinearEffects,
-                &config,
-                &args.loads.loads(),
-                &mut tau,
-            )?;
+            model.nonlinear_effects_with(&args.at.q.0, &qd, &args.loads.loads(), &mut tau)?;
             print_values_of(model.info(), model.model_version(), "tau", &tau, args.json);
         }
         Command::Forward(args) => {
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
             let n = model.dof();
+            let (qd, tau) = (or_zeros(&args.velocities.qd, n), or_zeros(&args.tau, n));
             let mut qdd = vec![0.0; n];
-            let config = one_configuration(
-                &model,
-                &[
-                    ("q", &args.at.q.0),
-                    ("qd", &or_zeros(&args.velocities.qd, n)),
-                    ("tau", &or_zeros(&args.tau, n)),
-                ],
-            )?;
-            model.evaluate_with(
-                WireOperation::ForwardDynamics,
-                &config,
-                &args.loads.loads(),
-                &mut qdd,
-            )?;
+            model.forward_dynamics_with(&args.at.q.0, &qd, &tau, &args.loads.loads(), &mut qdd)?;
             print_values_of(model.info(), model.model_version(), "qdd", &qdd, args.json);
         }
         Command::Frames(args) => {
@@ -164,7 +114,6 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
             let links: Vec<&str> = args.links.iter().map(String::as_str).collect();
             let query = model.frames_query(&links)?;
             let mut out = vec![0.0; query.output_stride(model.dof())];
-            one_configuration(&model, &[("q", &args.at.q.0)])?;
             model.kinematics(&query, &args.at.q.0, &mut out)?;
             super::print_frames(model.info(), &links, &out, args.json);
         }
@@ -172,20 +121,17 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
             let reference = Reference::from(args.reference);
-            let query = model.jacobian_query(&args.link, reference)?;
-            let mut jacobian = vec![0.0; query.output_stride(model.dof())];
-            one_configuration(&model, &[("q", &args.at.q.0)])?;
-            model.kinematics(&query, &args.at.q.0, &mut jacobian)?;
+            let mut jacobian = vec![0.0; 6 * model.dof()];
+            model.jacobian(&args.at.q.0, &args.link, reference, &mut jacobian)?;
             super::print_jacobian(model.info(), &args.link, reference, &jacobian, args.json);
         }
         Command::Com(args) => {
             let client = connect(None)?;
             let model = open(&client, &args.at.model)?;
-            let query = KinematicsQuery::CenterOfMass;
-            let mut values = vec![0.0; query.output_stride(model.dof())];
-            one_configuration(&model, &[("q", &args.at.q.0)])?;
-            model.kinematics(&query, &args.at.q.0, &mut values)?;
-            super::print_com(model.info(), &values, args.json);
+            let n = model.dof();
+            let (mut com, mut jacobian) = (vec![0.0; 3], vec![0.0; 3 * n]);
+            model.center_of_mass(&args.at.q.0, &mut com, &mut jacobian)?;
+            super::print_com(model.info(), &[com, jacobian].concat(), args.json);
         }
         Command::Eval(super::EvalArgs { model, files: args }) => {
             let text =
@@ -203,7 +149,7 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
                 let mut qs = vec![0.0; batch.count * nq];
                 batch.write_wire(op, nq, n, &mut qs);
                 let mut values = vec![0.0; batch.count * query.output_stride(n)];
-                model.kinematics(&query, &qs, &mut values)?;
+                model.evaluate_kinematics(&query, &qs, &mut values)?;
                 return super::write_kinematics_eval(model.info(), &query, args, &values);
             }
             let op = args.op.dynamics().expect("a dynamics operation");
@@ -235,32 +181,6 @@ pub fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Completions { .. } => unreachable!("answered without a connection"),
     }
     Ok(())
-}
-
-/// One configuration's fields after one another, each checked for its length (q: nq, the
-/// others dof).
-fn one_configuration(model: &ZenohModel, fields: &[(&str, &[f64])]) -> anyhow::Result<Vec<f64>> {
-    let mut config = Vec::new();
-    for &(field, values) in fields {
-        let expected = if field == "q" {
-            model.nq()
-        } else {
-            model.dof()
-        };
-        anyhow::ensure!(
-            values.len() == expected,
-            "{field} has {} values, model '{}' needs {expected}{}",
-            values.len(),
-            model.name(),
-            if field == "q" && model.root_joint() == "free-flyer" {
-                " (it floats: q is the base's [x, y, z, qx, qy, qz, qw] then the joints)"
-            } else {
-                ""
-            }
-        );
-        config.extend_from_slice(values);
-    }
-    Ok(config)
 }
 
 /// Every model name the fleet serves, once.

@@ -16,8 +16,9 @@ use super::share::{Event, Share};
 use super::split::shares;
 use super::Fleet;
 use crate::error::ClientError;
-use crate::kinematics::{KinematicsQuery, Placement, Reference};
-use crate::loads::Loads;
+use crate::kinematics::{check_com_lengths, KinematicsQuery, Placement, Reference};
+use crate::loads::{link_index, Loads};
+use crate::model::check_field_len;
 
 /// Fewest configurations worth a server of their own: below it a batch goes to fewer servers
 /// (a round trip costs more than evaluating a few configurations).
@@ -261,16 +262,9 @@ impl ZenohModel {
 
     /// world_from_link of `link` at q.
     pub fn frame_placement(&self, q: &[f64], link: &str) -> Result<Placement, ClientError> {
-        self.check_field("q", q)?;
         let mut out = [0.0; 12];
         self.kinematics(&self.frames_query(&[link])?, q, &mut out)?;
-        let mut placement = Placement {
-            rotation: [0.0; 9],
-            translation: [0.0; 3],
-        };
-        placement.rotation.copy_from_slice(&out[..9]);
-        placement.translation.copy_from_slice(&out[9..]);
-        Ok(placement)
+        Ok(Placement::from_values(&out))
     }
 
     /// The 6 × dof frame Jacobian of `link` at q in `reference`, row-major.
@@ -281,7 +275,6 @@ impl ZenohModel {
         reference: Reference,
         jacobian: &mut [f64],
     ) -> Result<(), ClientError> {
-        self.check_field("q", q)?;
         self.kinematics(&self.jacobian_query(link, reference)?, q, jacobian)
     }
 
@@ -293,37 +286,24 @@ impl ZenohModel {
         com: &mut [f64],
         jacobian: &mut [f64],
     ) -> Result<(), ClientError> {
-        self.check_field("q", q)?;
-        let n = self.dof();
-        for (field, got, expected) in [("com", com.len(), 3), ("Jcom", jacobian.len(), 3 * n)] {
-            if got != expected {
-                return Err(ClientError::WrongLength {
-                    model: self.info.name.clone(),
-                    field,
-                    expected,
-                    got,
-                });
-            }
-        }
-        let mut out = vec![0.0; 3 + 3 * n];
+        check_com_lengths(&self.info, com, jacobian)?;
+        let mut out = vec![0.0; 3 + 3 * self.dof()];
         self.kinematics(&KinematicsQuery::CenterOfMass, q, &mut out)?;
         com.copy_from_slice(&out[..3]);
         jacobian.copy_from_slice(&out[3..]);
         Ok(())
     }
 
-    /// Checks one configuration's field: q has nq values, the others dof.
-    fn check_field(&self, field: &'static str, values: &[f64]) -> Result<(), ClientError> {
-        let expected = if field == "q" { self.nq() } else { self.dof() };
-        if values.len() == expected {
-            return Ok(());
-        }
-        Err(ClientError::WrongLength {
-            model: self.info.name.clone(),
-            field,
-            expected,
-            got: values.len(),
-        })
+    /// `query` at one configuration q (nq values) into `out` (`query.output_stride(dof)`
+    /// values).
+    pub fn kinematics(
+        &self,
+        query: &KinematicsQuery,
+        q: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ClientError> {
+        check_field_len(&self.info, "q", q.len())?;
+        self.evaluate_kinematics(query, q, out)
     }
 
     fn single(
@@ -344,7 +324,7 @@ impl ZenohModel {
     ) -> Result<(), ClientError> {
         let mut config = Vec::with_capacity(self.nq() + 2 * self.dof());
         for &(field, values) in fields {
-            self.check_field(field, values)?;
+            check_field_len(&self.info, field, values.len())?;
             config.extend_from_slice(values);
         }
         self.evaluate_with(operation, &config, loads, out)
@@ -394,8 +374,8 @@ impl ZenohModel {
     }
 
     /// `query` at every configuration q of `qs` (nq values each) into `out`
-    /// (`query.output_stride(dof)` values per configuration).
-    pub fn kinematics(
+    /// (`query.output_stride(dof)` values per configuration), split across the servers.
+    pub fn evaluate_kinematics(
         &self,
         query: &KinematicsQuery,
         qs: &[f64],
@@ -438,15 +418,7 @@ impl ZenohModel {
 
     /// A link's index in the catalog's `links` (an unknown name is an error that lists them).
     pub fn link_index(&self, link: &str) -> Result<usize, ClientError> {
-        self.info
-            .links
-            .iter()
-            .position(|l| l == link)
-            .ok_or_else(|| ClientError::UnknownLink {
-                model: self.info.name.clone(),
-                link: link.to_string(),
-                links: self.info.links.join(", "),
-            })
+        link_index(&self.info, link)
     }
 
     /// Sends `inputs` (configurations of `stride` values) under `header` (its operation and

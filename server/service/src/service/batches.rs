@@ -66,11 +66,13 @@ impl InFlight {
         let input = self.request.payload().as_ptr();
         let output = self.response.payload_mut().as_mut_ptr().cast();
         let loads = self.loads.as_deref().unwrap_or(&NO_LOADS);
-        // SAFETY: the request and the response, which own `input` (count · input stride
-        // values, checked with the request) and `output` (loaned with count · output stride
-        // values), and the boxed loads stay in this record, untouched by the service thread,
-        // until `finish_batches` sees the pool report the ticket done (the pool holds the
-        // model version itself).
+        // SAFETY: the request and the response own `input` (count · input stride values,
+        // checked with the request) and `output` (loaned with count · output stride values):
+        // shared memory, or for Zenoh heap buffers of their own, which stay where they are when
+        // this record moves (a Vec moves its pointer, not its buffer, and neither is resized).
+        // They and the boxed loads live in this record, untouched by the service thread, until
+        // `finish_batches` sees the pool report the ticket done (the pool holds the model
+        // version itself).
         match unsafe {
             pool.submit_as(
                 model,
@@ -158,8 +160,10 @@ impl Server {
         }
         let loads = self.batch_loads();
         if count >= service_shares_from(op) && self.pool.shares(count) {
-            // SAFETY: both buffers and the loads stay alive and untouched until the pool reports
-            // the batch done (see above; the loads are boxed in the batch's `InFlight`).
+            // SAFETY: both buffers (shared memory, or a Zenoh exchange's heap buffers, which do
+            // not move with their record) and the loads stay alive and untouched until the pool
+            // reports the batch done: the caller keeps them in the batch's `InFlight` (see
+            // `InFlight::submit_queued`; the loads are boxed there).
             let ticket = unsafe {
                 self.pool.submit_as(
                     model,
